@@ -1,0 +1,349 @@
+//! Strided views over N points or N tangent vectors for the batched operations.
+//!
+//! A batch is N rows of `width` numbers; row `i` starts at `i · stride` in the
+//! buffer and is contiguous. Three layouts fall out of the one type:
+//!
+//! - a contiguous N × width array (`stride = width`), the usual dataset layout;
+//! - the columns of one product part inside such an array
+//!   ([`Batch::columns`]), which is how [`Product`](crate::Product) hands each
+//!   part one batched call;
+//! - one point repeated N times (`stride = 0`, [`Batch::broadcast`]), e.g. the
+//!   mean of a Gaussian against N data points.
+//!
+//! The shape is checked once when the view is built; the row accessors then
+//! cannot go out of bounds.
+
+use crate::ManifoldError;
+
+fn check_shape(buffer: usize, len: usize, width: usize, stride: usize) -> Result<(), ManifoldError> {
+    let fits = width > 0
+        && (len == 0
+            || (len - 1)
+                .checked_mul(stride)
+                .and_then(|s| s.checked_add(width))
+                .is_some_and(|end| end <= buffer));
+    if fits {
+        Ok(())
+    } else {
+        Err(ManifoldError::BatchShape {
+            len,
+            width,
+            stride,
+            buffer,
+        })
+    }
+}
+
+fn contiguous_len(buffer: usize, width: usize) -> Result<usize, ManifoldError> {
+    if width == 0 || buffer % width != 0 {
+        return Err(ManifoldError::BatchShape {
+            len: if width == 0 { 0 } else { buffer / width },
+            width,
+            stride: width,
+            buffer,
+        });
+    }
+    Ok(buffer / width)
+}
+
+/// A read-only batch of N rows (points or tangent vectors).
+#[derive(Debug, Clone, Copy)]
+pub struct Batch<'a> {
+    data: &'a [f64],
+    len: usize,
+    width: usize,
+    stride: usize,
+}
+
+impl<'a> Batch<'a> {
+    /// Contiguous rows of `width` numbers; `data.len()` must be a multiple of `width`.
+    ///
+    /// # Errors
+    /// [`ManifoldError::BatchShape`] if `width` is 0 or does not divide the length.
+    pub fn new(data: &'a [f64], width: usize) -> Result<Self, ManifoldError> {
+        let len = contiguous_len(data.len(), width)?;
+        Ok(Self {
+            data,
+            len,
+            width,
+            stride: width,
+        })
+    }
+
+    /// Rows of `width` numbers starting every `stride` numbers.
+    ///
+    /// # Errors
+    /// [`ManifoldError::BatchShape`] if the rows do not fit in `data`.
+    pub fn with_stride(
+        data: &'a [f64],
+        len: usize,
+        width: usize,
+        stride: usize,
+    ) -> Result<Self, ManifoldError> {
+        check_shape(data.len(), len, width, stride)?;
+        Ok(Self {
+            data,
+            len,
+            width,
+            stride,
+        })
+    }
+
+    /// The single row `row` repeated `len` times (stride 0).
+    ///
+    /// # Errors
+    /// [`ManifoldError::BatchShape`] if `row` is empty.
+    pub fn broadcast(row: &'a [f64], len: usize) -> Result<Self, ManifoldError> {
+        Self::with_stride(row, len, row.len(), 0)
+    }
+
+    /// Number of rows.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True if the batch has no rows.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Numbers per row.
+    #[must_use]
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Distance between the starts of consecutive rows (0 for a broadcast row).
+    #[must_use]
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// Row `i`.
+    ///
+    /// # Panics
+    /// If `i >= self.len()`.
+    #[inline]
+    #[must_use]
+    pub fn row(&self, i: usize) -> &'a [f64] {
+        assert!(i < self.len, "row {i} of a batch of {}", self.len);
+        let start = i * self.stride;
+        &self.data[start..start + self.width]
+    }
+
+    /// The rows one after the other.
+    pub fn rows(&self) -> impl ExactSizeIterator<Item = &'a [f64]> + '_ {
+        (0..self.len).map(move |i| self.row(i))
+    }
+
+    /// The view of columns `offset .. offset + width` of every row.
+    ///
+    /// # Errors
+    /// [`ManifoldError::BatchShape`] if the columns do not fit in a row.
+    pub fn columns(&self, offset: usize, width: usize) -> Result<Batch<'a>, ManifoldError> {
+        if width == 0 || offset + width > self.width {
+            return Err(ManifoldError::BatchShape {
+                len: self.len,
+                width,
+                stride: self.stride,
+                buffer: self.width.saturating_sub(offset),
+            });
+        }
+        let data = if self.len == 0 {
+            &self.data[..0]
+        } else {
+            &self.data[offset..]
+        };
+        Batch::with_stride(data, self.len, width, self.stride)
+    }
+}
+
+/// A writable batch of N rows, the output of a batched operation.
+#[derive(Debug)]
+pub struct BatchMut<'a> {
+    data: &'a mut [f64],
+    len: usize,
+    width: usize,
+    stride: usize,
+}
+
+impl<'a> BatchMut<'a> {
+    /// Contiguous rows of `width` numbers; `data.len()` must be a multiple of `width`.
+    ///
+    /// # Errors
+    /// [`ManifoldError::BatchShape`] if `width` is 0 or does not divide the length.
+    pub fn new(data: &'a mut [f64], width: usize) -> Result<Self, ManifoldError> {
+        let len = contiguous_len(data.len(), width)?;
+        Ok(Self {
+            data,
+            len,
+            width,
+            stride: width,
+        })
+    }
+
+    /// Rows of `width` numbers starting every `stride` numbers; the rows must not
+    /// overlap (`stride >= width`, or a single row).
+    ///
+    /// # Errors
+    /// [`ManifoldError::BatchShape`] if the rows overlap or do not fit in `data`.
+    pub fn with_stride(
+        data: &'a mut [f64],
+        len: usize,
+        width: usize,
+        stride: usize,
+    ) -> Result<Self, ManifoldError> {
+        check_shape(data.len(), len, width, stride)?;
+        if len > 1 && stride < width {
+            return Err(ManifoldError::BatchShape {
+                len,
+                width,
+                stride,
+                buffer: data.len(),
+            });
+        }
+        Ok(Self {
+            data,
+            len,
+            width,
+            stride,
+        })
+    }
+
+    /// Number of rows.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True if the batch has no rows.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Numbers per row.
+    #[must_use]
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Row `i`, writable.
+    ///
+    /// # Panics
+    /// If `i >= self.len()`.
+    #[inline]
+    pub fn row_mut(&mut self, i: usize) -> &mut [f64] {
+        assert!(i < self.len, "row {i} of a batch of {}", self.len);
+        let start = i * self.stride;
+        &mut self.data[start..start + self.width]
+    }
+
+    /// Row `i`, read-only.
+    ///
+    /// # Panics
+    /// If `i >= self.len()`.
+    #[inline]
+    #[must_use]
+    pub fn row(&self, i: usize) -> &[f64] {
+        assert!(i < self.len, "row {i} of a batch of {}", self.len);
+        let start = i * self.stride;
+        &self.data[start..start + self.width]
+    }
+
+    /// A shorter-lived view of the same rows.
+    pub fn reborrow(&mut self) -> BatchMut<'_> {
+        BatchMut {
+            data: self.data,
+            len: self.len,
+            width: self.width,
+            stride: self.stride,
+        }
+    }
+
+    /// The writable view of columns `offset .. offset + width` of every row.
+    ///
+    /// # Errors
+    /// [`ManifoldError::BatchShape`] if the columns do not fit in a row.
+    pub fn columns_mut(
+        &mut self,
+        offset: usize,
+        width: usize,
+    ) -> Result<BatchMut<'_>, ManifoldError> {
+        if width == 0 || offset + width > self.width {
+            return Err(ManifoldError::BatchShape {
+                len: self.len,
+                width,
+                stride: self.stride,
+                buffer: self.width.saturating_sub(offset),
+            });
+        }
+        let data = if self.len == 0 {
+            &mut self.data[..0]
+        } else {
+            &mut self.data[offset..]
+        };
+        BatchMut::with_stride(data, self.len, width, self.stride)
+    }
+
+    /// This batch as a read-only view.
+    #[must_use]
+    pub fn as_batch(&self) -> Batch<'_> {
+        Batch {
+            data: self.data,
+            len: self.len,
+            width: self.width,
+            stride: self.stride,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn contiguous_rows_and_columns() {
+        let data: Vec<f64> = (0..12).map(f64::from).collect();
+        let b = Batch::new(&data, 4).unwrap();
+        assert_eq!(b.len(), 3);
+        assert_eq!(b.row(2), &[8.0, 9.0, 10.0, 11.0]);
+        let c = b.columns(1, 2).unwrap();
+        assert_eq!(c.len(), 3);
+        assert_eq!(c.row(0), &[1.0, 2.0]);
+        assert_eq!(c.row(2), &[9.0, 10.0]);
+        assert!(b.columns(3, 2).is_err());
+        assert!(Batch::new(&data, 5).is_err());
+        assert!(Batch::new(&data, 0).is_err());
+    }
+
+    #[test]
+    fn broadcast_repeats_one_row() {
+        let p = [1.0, 2.0];
+        let b = Batch::broadcast(&p, 5).unwrap();
+        assert_eq!(b.len(), 5);
+        assert!(b.rows().all(|r| r == p));
+    }
+
+    #[test]
+    fn mutable_columns_write_through() {
+        let mut data = vec![0.0; 8];
+        let mut b = BatchMut::new(&mut data, 4).unwrap();
+        {
+            let mut c = b.columns_mut(2, 2).unwrap();
+            c.row_mut(1).copy_from_slice(&[7.0, 8.0]);
+        }
+        assert_eq!(b.row(1), &[0.0, 0.0, 7.0, 8.0]);
+        assert_eq!(data, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 7.0, 8.0]);
+    }
+
+    #[test]
+    fn overlapping_or_oversized_views_are_refused() {
+        let mut data = vec![0.0; 8];
+        assert!(BatchMut::with_stride(&mut data, 3, 4, 2).is_err());
+        assert!(Batch::with_stride(&[0.0; 8], 3, 4, 4).is_err());
+        assert!(Batch::with_stride(&[0.0; 8], 0, 4, 4).is_ok());
+    }
+}

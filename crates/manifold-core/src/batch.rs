@@ -15,7 +15,12 @@
 
 use crate::ManifoldError;
 
-fn check_shape(buffer: usize, len: usize, width: usize, stride: usize) -> Result<(), ManifoldError> {
+fn check_shape(
+    buffer: usize,
+    len: usize,
+    width: usize,
+    stride: usize,
+) -> Result<(), ManifoldError> {
     let fits = width > 0
         && (len == 0
             || (len - 1)

@@ -63,10 +63,19 @@ mod tests {
     #[test]
     fn series_branches_meet_the_closed_forms() {
         // Just above and below the switch the two branches agree to rounding.
-        for &t in &[0.99 * tol::SMALL_ANGLE, 1.01 * tol::SMALL_ANGLE, 1e-11, 0.3, 2.0] {
+        for &t in &[
+            0.99 * tol::SMALL_ANGLE,
+            1.01 * tol::SMALL_ANGLE,
+            1e-11,
+            0.3,
+            2.0,
+        ] {
             let closed_sinc = if t == 0.0 { 1.0 } else { t.sin() / t };
             assert!((sinc(t) - closed_sinc).abs() < 1e-15, "sinc({t})");
-            assert!((inv_sinc(t) - 1.0 / closed_sinc).abs() < 1e-15, "inv_sinc({t})");
+            assert!(
+                (inv_sinc(t) - 1.0 / closed_sinc).abs() < 1e-15,
+                "inv_sinc({t})"
+            );
         }
         // (1 − cos θ)/θ² at θ = 1e-3 from the exact series to 1e-16.
         let t: f64 = 1e-3;

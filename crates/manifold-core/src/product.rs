@@ -169,8 +169,9 @@ impl Product {
         let manifold = if let [p] = parts {
             self.parts[*p].clone()
         } else {
-            Arc::new(Product::new(parts.iter().map(|&p| self.parts[p].clone()).collect())?)
-                as SharedManifold
+            Arc::new(Product::new(
+                parts.iter().map(|&p| self.parts[p].clone()).collect(),
+            )?) as SharedManifold
         };
         Ok(Selection {
             parts: parts.to_vec(),
@@ -273,7 +274,13 @@ impl Selection {
     /// # Errors
     /// [`ManifoldError::WrongLength`] for wrongly sized slices.
     pub fn gather_point(&self, joint: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
-        gather(&*self.manifold, &self.point_indices, self.joint_ambient_dim, joint, out)
+        gather(
+            &*self.manifold,
+            &self.point_indices,
+            self.joint_ambient_dim,
+            joint,
+            out,
+        )
     }
 
     /// Copies the selected coordinates of the joint tangent `joint` into `out`.
@@ -281,7 +288,13 @@ impl Selection {
     /// # Errors
     /// [`ManifoldError::WrongLength`] for wrongly sized slices.
     pub fn gather_tangent(&self, joint: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
-        gather(&*self.manifold, &self.tangent_indices, self.joint_dim, joint, out)
+        gather(
+            &*self.manifold,
+            &self.tangent_indices,
+            self.joint_dim,
+            joint,
+            out,
+        )
     }
 
     /// Writes the selection's point `part` into its coordinates of `joint`.
@@ -289,7 +302,13 @@ impl Selection {
     /// # Errors
     /// [`ManifoldError::WrongLength`] for wrongly sized slices.
     pub fn scatter_point(&self, part: &[f64], joint: &mut [f64]) -> Result<(), ManifoldError> {
-        scatter(&*self.manifold, &self.point_indices, self.joint_ambient_dim, part, joint)
+        scatter(
+            &*self.manifold,
+            &self.point_indices,
+            self.joint_ambient_dim,
+            part,
+            joint,
+        )
     }
 
     /// Writes the selection's tangent `part` into its coordinates of `joint`.
@@ -297,7 +316,13 @@ impl Selection {
     /// # Errors
     /// [`ManifoldError::WrongLength`] for wrongly sized slices.
     pub fn scatter_tangent(&self, part: &[f64], joint: &mut [f64]) -> Result<(), ManifoldError> {
-        scatter(&*self.manifold, &self.tangent_indices, self.joint_dim, part, joint)
+        scatter(
+            &*self.manifold,
+            &self.tangent_indices,
+            self.joint_dim,
+            part,
+            joint,
+        )
     }
 }
 
@@ -363,7 +388,8 @@ impl Manifold for Product {
     fn check(&self, x: &[f64]) -> Result<(), ManifoldError> {
         self.check_lengths(&[(Arg::Point, x)], &[])?;
         for (p, part) in self.parts.iter().enumerate() {
-            part.check(&x[self.point_range(p)]).map_err(self.wrap_err(p))?;
+            part.check(&x[self.point_range(p)])
+                .map_err(self.wrap_err(p))?;
         }
         Ok(())
     }
@@ -372,7 +398,8 @@ impl Manifold for Product {
         self.check_lengths(&[(Arg::Point, x), (Arg::Output, out)], &[])?;
         for (p, part) in self.parts.iter().enumerate() {
             let r = self.point_range(p);
-            part.project(&x[r.clone()], &mut out[r]).map_err(self.wrap_err(p))?;
+            part.project(&x[r.clone()], &mut out[r])
+                .map_err(self.wrap_err(p))?;
         }
         Ok(())
     }

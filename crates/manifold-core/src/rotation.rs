@@ -326,7 +326,10 @@ pub fn closest_rotation(q: &Mat3) -> Result<Mat3, ManifoldError> {
     order.sort_by(|&i, &j| sv[j].total_cmp(&sv[i]));
     let (s_max, s_mid, s_min) = (sv[order[0]], sv[order[1]], sv[order[2]]);
     if s_mid <= SINGULAR_GAP * s_max || s_max == 0.0 {
-        return Err(degenerate(q, "its rank is below 2, so no closest rotation is unique"));
+        return Err(degenerate(
+            q,
+            "its rank is below 2, so no closest rotation is unique",
+        ));
     }
     let d = (u * v_t).determinant();
     let mut flip = nalgebra::Vector3::new(1.0, 1.0, 1.0);
@@ -390,7 +393,10 @@ mod tests {
     use super::*;
 
     fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
-        a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
     }
 
     fn is_rotation(r: &Mat3) -> bool {
@@ -401,7 +407,9 @@ mod tests {
 
     /// Deterministic pseudo-random numbers in [-1, 1] for table-driven tests.
     fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     }
 
@@ -424,7 +432,11 @@ mod tests {
     fn quaternion_rotation_matches_its_matrix_and_nalgebra() {
         let mut seed = 7;
         for _ in 0..50 {
-            let w = [lcg(&mut seed) * 3.0, lcg(&mut seed) * 3.0, lcg(&mut seed) * 3.0];
+            let w = [
+                lcg(&mut seed) * 3.0,
+                lcg(&mut seed) * 3.0,
+                lcg(&mut seed) * 3.0,
+            ];
             let q = quat_from_rotation_vector(&w);
             let v = [lcg(&mut seed), lcg(&mut seed), lcg(&mut seed)];
             let by_quat = quat_rotate(&q, &v);
@@ -465,7 +477,8 @@ mod tests {
         for w in cases {
             let q = quat_from_rotation_vector(&w);
             let back = quat_from_matrix(&quat_to_matrix(&q));
-            let same = max_abs_diff(&back, &q) < 1e-14 || max_abs_diff(&back, &q.map(|c| -c)) < 1e-14;
+            let same =
+                max_abs_diff(&back, &q) < 1e-14 || max_abs_diff(&back, &q.map(|c| -c)) < 1e-14;
             assert!(same, "{w:?}: {q:?} vs {back:?}");
             assert!(back[0] >= 0.0);
         }
@@ -481,7 +494,10 @@ mod tests {
                 let r = rotation_matrix_exp(&w);
                 assert!(is_rotation(&r), "θ = {theta}");
                 let back = rotation_matrix_log(&r);
-                assert!(max_abs_diff(&back, &w) < 1e-12 * (1.0 + theta), "θ = {theta}: {back:?} vs {w:?}");
+                assert!(
+                    max_abs_diff(&back, &w) < 1e-12 * (1.0 + theta),
+                    "θ = {theta}: {back:?} vs {w:?}"
+                );
                 let via_q = quat_to_rotation_vector(&quat_from_matrix(&r));
                 assert!(max_abs_diff(&via_q, &w) < 1e-12, "θ = {theta}: {via_q:?}");
             }
@@ -527,7 +543,9 @@ mod tests {
         let mut seed = 11;
         for _ in 0..40 {
             let q: Mat3 = std::array::from_fn(|_| lcg(&mut seed) * 2.0);
-            let Ok(r) = closest_rotation(&q) else { continue };
+            let Ok(r) = closest_rotation(&q) else {
+                continue;
+            };
             assert!(is_rotation(&r));
             let cost = |r: &Mat3| q.iter().zip(r).map(|(a, b)| (a - b).powi(2)).sum::<f64>();
             let best = cost(&r);

@@ -1,1 +1,260 @@
-//! placeholder
+//! # riepbd-euclidean: R^n
+//!
+//! The flat space R^n (wire name `euclidean`), thesis Table 2.1, first column:
+//!
+//! | operation | formula |
+//! |---|---|
+//! | point, tangent | n numbers; tangent basis: the standard basis at every point |
+//! | Exp_x(v) | x + v |
+//! | Log_x(y) | y − x |
+//! | transport | the identity |
+//! | dist | ‖y − x‖ |
+//! | origin | 0 |
+//! | injectivity radius | ∞ |
+//!
+//! With it the Riemannian algorithms of riepbd reduce exactly to their textbook
+//! Euclidean forms, which is how they are tested.
+//!
+//! ```
+//! use riepbd_euclidean::Euclidean;
+//! use riepbd_manifold_core::ManifoldExt;
+//!
+//! let r3 = Euclidean::new(3).unwrap();
+//! assert_eq!(r3.log(&[1.0, 2.0, 3.0], &[2.0, 2.0, 5.0]).unwrap(), [1.0, 0.0, 2.0]);
+//! ```
+#![warn(missing_docs)]
+
+use rand::{Rng, RngExt};
+use rand_distr::StandardNormal;
+use riepbd_manifold_core::validate;
+use riepbd_manifold_core::{Arg, Batch, BatchMut, Manifold, ManifoldError};
+use serde::{Deserialize, Serialize};
+
+/// R^n with the standard inner product.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "EuclideanSpec")]
+pub struct Euclidean {
+    n: usize,
+}
+
+#[derive(Deserialize)]
+struct EuclideanSpec {
+    n: usize,
+}
+
+impl TryFrom<EuclideanSpec> for Euclidean {
+    type Error = ManifoldError;
+    fn try_from(s: EuclideanSpec) -> Result<Self, ManifoldError> {
+        Euclidean::new(s.n)
+    }
+}
+
+impl Euclidean {
+    /// R^n for n ≥ 1.
+    ///
+    /// # Errors
+    /// [`ManifoldError::InvalidParameter`] for n = 0.
+    pub fn new(n: usize) -> Result<Self, ManifoldError> {
+        if n == 0 {
+            return Err(ManifoldError::InvalidParameter {
+                manifold: "euclidean",
+                name: "n",
+                value: n.to_string(),
+                reason: "the dimension must be at least 1",
+            });
+        }
+        Ok(Self { n })
+    }
+
+    /// The dimension n.
+    #[must_use]
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    fn point(&self, arg: Arg, x: &[f64]) -> Result<(), ManifoldError> {
+        validate::coordinates(self, arg, x)
+    }
+
+    /// Exp_x(v) = x + v, refusing an overflow to infinity.
+    #[inline]
+    fn add(&self, x: &[f64], v: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
+        for ((o, a), b) in out.iter_mut().zip(x).zip(v) {
+            *o = a + b;
+        }
+        validate::finite(Arg::Output, out).map_err(|_| ManifoldError::Overflow {
+            manifold: self.label(),
+            operation: "exp",
+        })
+    }
+}
+
+#[typetag::serde(name = "euclidean")]
+impl Manifold for Euclidean {
+    fn dim(&self) -> usize {
+        self.n
+    }
+
+    fn ambient_dim(&self) -> usize {
+        self.n
+    }
+
+    fn label(&self) -> String {
+        format!("R^{}", self.n)
+    }
+
+    fn origin(&self) -> Vec<f64> {
+        vec![0.0; self.n]
+    }
+
+    fn injectivity_radius(&self) -> f64 {
+        f64::INFINITY
+    }
+
+    /// Every finite vector of length n is a point.
+    fn check(&self, x: &[f64]) -> Result<(), ManifoldError> {
+        self.point(Arg::Point, x)
+    }
+
+    /// The identity on valid points.
+    fn project(&self, x: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
+        self.point(Arg::Point, x)?;
+        validate::length(self, Arg::Output, self.n, out.len())?;
+        out.copy_from_slice(x);
+        Ok(())
+    }
+
+    fn exp_into(&self, x: &[f64], v: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
+        self.point(Arg::Base, x)?;
+        validate::tangent(self, v)?;
+        validate::length(self, Arg::Output, self.n, out.len())?;
+        self.add(x, v, out)
+    }
+
+    fn log_into(&self, x: &[f64], y: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
+        self.point(Arg::Base, x)?;
+        self.point(Arg::Target, y)?;
+        validate::length(self, Arg::Output, self.n, out.len())?;
+        for ((o, a), b) in out.iter_mut().zip(x).zip(y) {
+            *o = b - a;
+        }
+        validate::finite(Arg::Output, out).map_err(|_| ManifoldError::Overflow {
+            manifold: self.label(),
+            operation: "log",
+        })
+    }
+
+    /// The identity: R^n is flat.
+    fn transport_into(
+        &self,
+        x: &[f64],
+        y: &[f64],
+        v: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ManifoldError> {
+        self.point(Arg::Base, x)?;
+        self.point(Arg::Target, y)?;
+        validate::tangent(self, v)?;
+        validate::length(self, Arg::Output, self.n, out.len())?;
+        out.copy_from_slice(v);
+        Ok(())
+    }
+
+    fn transport_matrix_into(
+        &self,
+        x: &[f64],
+        y: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ManifoldError> {
+        self.point(Arg::Base, x)?;
+        self.point(Arg::Target, y)?;
+        validate::length(self, Arg::Output, self.n * self.n, out.len())?;
+        out.fill(0.0);
+        for i in 0..self.n {
+            out[i * self.n + i] = 1.0;
+        }
+        Ok(())
+    }
+
+    fn dist(&self, x: &[f64], y: &[f64]) -> Result<f64, ManifoldError> {
+        self.point(Arg::Base, x)?;
+        self.point(Arg::Target, y)?;
+        Ok(x.iter()
+            .zip(y)
+            .map(|(a, b)| (b - a) * (b - a))
+            .sum::<f64>()
+            .sqrt())
+    }
+
+    /// Independent standard normal coordinates.
+    fn random_point(&self, rng: &mut dyn Rng, out: &mut [f64]) -> Result<(), ManifoldError> {
+        validate::length(self, Arg::Output, self.n, out.len())?;
+        for o in out.iter_mut() {
+            *o = rng.sample(StandardNormal);
+        }
+        Ok(())
+    }
+
+    /// Row by row, with one shape check and no per-row re-validation of lengths.
+    fn exp_batch(
+        &self,
+        x: Batch<'_>,
+        v: Batch<'_>,
+        mut out: BatchMut<'_>,
+    ) -> Result<(), ManifoldError> {
+        validate::batch_shapes(self, &x, Some(&v), None, &out, self.n)?;
+        for i in 0..x.len() {
+            let (xi, vi) = (x.row(i), v.row(i));
+            validate::finite(Arg::Base, xi)
+                .and_then(|()| validate::finite(Arg::Tangent, vi))
+                .and_then(|()| self.add(xi, vi, out.row_mut(i)))
+                .map_err(|e| e.in_batch(i))?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use riepbd_manifold_core::ManifoldExt;
+
+    #[test]
+    fn zero_dimension_is_refused() {
+        assert!(matches!(
+            Euclidean::new(0),
+            Err(ManifoldError::InvalidParameter { name: "n", .. })
+        ));
+        let json = r#"{"manifold":"euclidean","n":0}"#;
+        assert!(serde_json::from_str::<Euclidean>(json).is_err());
+    }
+
+    #[test]
+    fn exp_overflow_is_an_error() {
+        let r2 = Euclidean::new(2).unwrap();
+        let r = r2.exp(&[f64::MAX, 0.0], &[f64::MAX, 0.0]);
+        assert!(matches!(
+            r,
+            Err(ManifoldError::Overflow {
+                operation: "exp",
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn closed_forms() {
+        let r3 = Euclidean::new(3).unwrap();
+        let (x, y) = ([1.0, -2.0, 0.5], [4.0, 2.0, 0.5]);
+        assert_eq!(r3.dist(&x, &y).unwrap(), 5.0);
+        assert_eq!(r3.exp(&x, &[3.0, 4.0, 0.0]).unwrap(), y);
+        assert_eq!(
+            r3.transport(&x, &y, &[1.0, 2.0, 3.0]).unwrap(),
+            [1.0, 2.0, 3.0]
+        );
+        assert_eq!(
+            r3.transport_matrix(&x, &y).unwrap(),
+            [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+        );
+    }
+}

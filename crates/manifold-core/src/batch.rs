@@ -40,9 +40,9 @@ fn check_shape(
 }
 
 fn contiguous_len(buffer: usize, width: usize) -> Result<usize, ManifoldError> {
-    if width == 0 || buffer % width != 0 {
+    if width == 0 || !buffer.is_multiple_of(width) {
         return Err(ManifoldError::BatchShape {
-            len: if width == 0 { 0 } else { buffer / width },
+            len: buffer.checked_div(width).unwrap_or(0),
             width,
             stride: width,
             buffer,

@@ -213,6 +213,17 @@ pub enum ManifoldError {
         /// Why it is invalid.
         reason: &'static str,
     },
+    /// A point is too degenerate to be projected onto the manifold (the zero
+    /// vector onto a sphere, a matrix without positive eigenvalues onto SPD).
+    #[error("{arg} cannot be projected onto {manifold}: {reason}")]
+    CannotProject {
+        /// Label of the manifold.
+        manifold: String,
+        /// Which argument.
+        arg: Arg,
+        /// Why no nearest point exists.
+        reason: &'static str,
+    },
     /// A matrix is too degenerate for the requested decomposition.
     #[error("{arg} is degenerate: {reason} (singular values {singular_values:?})")]
     Degenerate {

@@ -145,7 +145,7 @@ pub struct LawViolation {
     /// What was observed.
     pub detail: String,
     /// The failing case, when there is one.
-    pub case: Option<Case>,
+    pub case: Option<Box<Case>>,
 }
 
 impl fmt::Display for LawViolation {
@@ -248,7 +248,7 @@ fn violation(
         law,
         manifold: m.label(),
         detail,
-        case: case.cloned(),
+        case: case.map(|c| Box::new(c.clone())),
     }
 }
 

@@ -36,10 +36,10 @@ pub fn length<M: Manifold + ?Sized>(
 pub fn finite(arg: Arg, x: &[f64]) -> Result<(), ManifoldError> {
     // `v * 0.0` is 0 for finite v and NaN otherwise, so the fold is NaN exactly
     // when some entry is not finite; the valid path stays branch-free.
-    if x.iter().fold(0.0, |acc, v| acc + v * 0.0).is_nan() {
-        if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(ManifoldError::NonFinite { arg, index, value });
-        }
+    if x.iter().fold(0.0, |acc, v| acc + v * 0.0).is_nan()
+        && let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite())
+    {
+        return Err(ManifoldError::NonFinite { arg, index, value });
     }
     Ok(())
 }
@@ -88,6 +88,28 @@ pub fn unit_norm<M: Manifold + ?Sized>(
             constraint: Constraint::UnitNorm,
             residual: (sq.sqrt() - 1.0).abs(),
             tol,
+        })
+    }
+}
+
+/// The Euclidean norm of a finite vector that is to be normalised.
+///
+/// # Errors
+/// [`ManifoldError::CannotProject`] for the zero vector.
+#[inline]
+pub fn nonzero_norm<M: Manifold + ?Sized>(
+    m: &M,
+    arg: Arg,
+    x: &[f64],
+) -> Result<f64, ManifoldError> {
+    let n = crate::numeric::norm(x);
+    if n > 0.0 && n.is_finite() {
+        Ok(n)
+    } else {
+        Err(ManifoldError::CannotProject {
+            manifold: m.label(),
+            arg,
+            reason: "the zero vector has no direction to normalise",
         })
     }
 }

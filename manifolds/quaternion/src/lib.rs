@@ -1,1 +1,373 @@
-//! placeholder
+//! # riepbd-quaternion: unit quaternions as orientations
+//!
+//! Orientations as unit quaternions q = (w, x, y, z) on S³ with q ≡ −q (wire name
+//! `quaternion`), following thesis §2.2.2 and Table 2.1 (third column):
+//!
+//! | operation | formula | thesis |
+//! |---|---|---|
+//! | point | (w, x, y, z), ‖q‖ = 1, Hamilton product ∗ | §2.2.2 |
+//! | tangent basis at g | body frame: u ∈ R³ ↦ g ∗ (0, u) ∈ T_gS³ | (2.9) |
+//! | Exp_g(u) | g ∗ Exp_e(u), Exp_e(u) = (cos‖u‖, sin‖u‖ u/‖u‖) | (2.9), Table 2.1 |
+//! | Log_g(h) | Log_e(g⁻¹ ∗ h), Log_e(q) = arccos*(w) q_v/‖q_v‖ | (2.10), Table 2.1, footnote 2 |
+//! | tangent ↔ angular velocity | u = β = ω/2, ω the body-frame rotation vector | (2.24) |
+//! | transport g → h = g ∗ Exp_e(ξ) | u ↦ r u r⁻¹, r = Exp_e(−ξ/2) | Table 2.1, last row |
+//! | dist(g, h) | ‖Log_g h‖ = half the rotation angle of g⁻¹h, ≤ π/2 | |
+//! | origin | the identity (1, 0, 0, 0) | |
+//! | injectivity radius | π/2 (rotations by π relative to the base) | |
+//!
+//! The modified arccosine makes q and −q the same orientation: Log_g(h) =
+//! Log_g(−h), so data with sign flips (as delivered by most sensors and IK
+//! solvers) needs no preprocessing, and every minimising geodesic is at most
+//! π/2 long. A Gaussian on this manifold therefore sees orientation distances
+//! halved (variances quartered) with respect to SO(3) (thesis §2.5.1).
+//!
+//! The transport is the Levi-Civita transport of S³ restricted to the
+//! hemisphere of g, written in body coordinates; it is *not* the identity (the
+//! identity is the left-invariant connection, which the law suite's ladder test
+//! rejects). It is computed without trigonometry: with d = g⁻¹h on the
+//! hemisphere d_w ≥ 0, Exp_e(ξ/2) = √d = (1 + d)/‖1 + d‖.
+//!
+//! ```
+//! use riepbd_quaternion::{Quaternion, quat_from_rotation_vector};
+//! use riepbd_manifold_core::ManifoldExt;
+//!
+//! let g = [1.0, 0.0, 0.0, 0.0];
+//! let h = quat_from_rotation_vector(&[0.0, 0.0, 1.0]); // 1 rad about z
+//! let beta = Quaternion.log(&g, &h).unwrap();
+//! assert!((beta[2] - 0.5).abs() < 1e-15); // β = ω / 2
+//! let minus_h: Vec<f64> = h.iter().map(|c| -c).collect();
+//! assert_eq!(Quaternion.log(&g, &minus_h).unwrap(), beta); // q ≡ −q
+//! ```
+#![warn(missing_docs)]
+
+use rand::{Rng, RngExt};
+use rand_distr::StandardNormal;
+use riepbd_manifold_core::rotation::{
+    QUAT_IDENTITY, Quat, quat_conj_mul, quat_exp, quat_log, quat_mul, quat_rotate, quat_to_matrix,
+};
+use riepbd_manifold_core::{Arg, Manifold, ManifoldError, tol, validate};
+use serde::{Deserialize, Serialize};
+
+pub use riepbd_manifold_core::rotation::{
+    closest_quaternion, quat_conj, quat_from_matrix, quat_from_rotation_vector,
+    quat_to_rotation_vector,
+};
+
+/// The unit quaternions as orientations (S³ with q ≡ −q).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Quaternion;
+
+/// The body-frame angular velocity (rotation vector) ω = 2β of a tangent
+/// vector β (thesis eq. 2.24).
+#[must_use]
+pub fn angular_velocity_from_tangent(beta: &[f64; 3]) -> [f64; 3] {
+    beta.map(|b| 2.0 * b)
+}
+
+/// The tangent vector β = ω/2 of a body-frame angular velocity ω (eq. 2.24).
+#[must_use]
+pub fn tangent_from_angular_velocity(omega: &[f64; 3]) -> [f64; 3] {
+    omega.map(|w| 0.5 * w)
+}
+
+fn quat(x: &[f64]) -> Quat {
+    [x[0], x[1], x[2], x[3]]
+}
+
+fn normalised(q: Quat) -> Quat {
+    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+    q.map(|c| c / n)
+}
+
+impl Quaternion {
+    fn point(&self, arg: Arg, x: &[f64]) -> Result<Quat, ManifoldError> {
+        validate::coordinates(self, arg, x)?;
+        validate::unit_norm(self, arg, x, tol::POINT)?;
+        Ok(quat(x))
+    }
+
+    fn vector(&self, v: &[f64]) -> Result<[f64; 3], ManifoldError> {
+        validate::tangent(self, v)?;
+        Ok([v[0], v[1], v[2]])
+    }
+
+    /// The relative rotation d = g⁻¹ h on the hemisphere d_w ≥ 0, refusing
+    /// targets within [`tol::CUT_LOCUS`] of the cut locus (d_w = 0).
+    fn relative(&self, g: &Quat, h: &Quat) -> Result<Quat, ManifoldError> {
+        let mut d = quat_conj_mul(g, h);
+        if d[0] < 0.0 {
+            d = d.map(|c| -c);
+        }
+        let n = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
+        // π/2 − ‖Log‖ = atan2(d_w, ‖d_v‖): the geodesic distance to the cut locus.
+        if d[0].atan2(n) < tol::CUT_LOCUS {
+            return Err(ManifoldError::CutLocus {
+                manifold: self.label(),
+                distance: n.atan2(d[0]),
+                limit: std::f64::consts::FRAC_PI_2,
+                tol: tol::CUT_LOCUS,
+            });
+        }
+        Ok(d)
+    }
+
+    /// r = Exp_e(−ξ/2) = conj(√d) for the relative rotation d = Exp_e(ξ), d_w ≥ 0.
+    fn half_way_back(d: &Quat) -> Quat {
+        normalised([1.0 + d[0], -d[1], -d[2], -d[3]])
+    }
+}
+
+#[typetag::serde(name = "quaternion")]
+impl Manifold for Quaternion {
+    fn dim(&self) -> usize {
+        3
+    }
+
+    fn ambient_dim(&self) -> usize {
+        4
+    }
+
+    fn label(&self) -> String {
+        "Quat".into()
+    }
+
+    fn origin(&self) -> Vec<f64> {
+        QUAT_IDENTITY.to_vec()
+    }
+
+    fn injectivity_radius(&self) -> f64 {
+        std::f64::consts::FRAC_PI_2
+    }
+
+    /// Finite, four numbers, | ‖q‖ − 1 | ≤ [`tol::POINT`].
+    fn check(&self, x: &[f64]) -> Result<(), ManifoldError> {
+        self.point(Arg::Point, x).map(|_| ())
+    }
+
+    /// Normalisation q / ‖q‖.
+    ///
+    /// # Errors
+    /// [`ManifoldError::CannotProject`] for the zero quaternion.
+    fn project(&self, x: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
+        validate::coordinates(self, Arg::Point, x)?;
+        validate::length(self, Arg::Output, 4, out.len())?;
+        let n = validate::nonzero_norm(self, Arg::Point, x)?;
+        for (o, c) in out.iter_mut().zip(x) {
+            *o = c / n;
+        }
+        Ok(())
+    }
+
+    /// Exp_g(u) = g ∗ Exp_e(u) (eq. 2.9), renormalised.
+    fn exp_into(&self, x: &[f64], v: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
+        let g = self.point(Arg::Base, x)?;
+        let u = self.vector(v)?;
+        validate::length(self, Arg::Output, 4, out.len())?;
+        out.copy_from_slice(&normalised(quat_mul(&g, &quat_exp(&u))));
+        Ok(())
+    }
+
+    /// Log_g(h) = Log_e(g⁻¹ ∗ h) with arccos* (eq. 2.10, Table 2.1).
+    ///
+    /// # Errors
+    /// [`ManifoldError::CutLocus`] when g⁻¹h is a rotation by π (to within
+    /// [`tol::CUT_LOCUS`]): the two shortest arcs to h and −h are then equally long.
+    fn log_into(&self, x: &[f64], y: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
+        let g = self.point(Arg::Base, x)?;
+        let h = self.point(Arg::Target, y)?;
+        validate::length(self, Arg::Output, 3, out.len())?;
+        let d = self.relative(&g, &h)?;
+        out.copy_from_slice(&quat_log(&d));
+        Ok(())
+    }
+
+    /// u ↦ r u r⁻¹ with r = Exp_e(−ξ/2), ξ = Log_g(h): the Levi-Civita transport
+    /// of S³ in body coordinates (Table 2.1, last row, written without the
+    /// ambient rotation matrices).
+    fn transport_into(
+        &self,
+        x: &[f64],
+        y: &[f64],
+        v: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ManifoldError> {
+        let g = self.point(Arg::Base, x)?;
+        let h = self.point(Arg::Target, y)?;
+        let u = self.vector(v)?;
+        validate::length(self, Arg::Output, 3, out.len())?;
+        let r = Self::half_way_back(&self.relative(&g, &h)?);
+        out.copy_from_slice(&quat_rotate(&r, &u));
+        Ok(())
+    }
+
+    /// The rotation matrix of r = Exp_e(−ξ/2).
+    fn transport_matrix_into(
+        &self,
+        x: &[f64],
+        y: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ManifoldError> {
+        let g = self.point(Arg::Base, x)?;
+        let h = self.point(Arg::Target, y)?;
+        validate::length(self, Arg::Output, 9, out.len())?;
+        let r = Self::half_way_back(&self.relative(&g, &h)?);
+        out.copy_from_slice(&quat_to_matrix(&r));
+        Ok(())
+    }
+
+    /// atan2(‖d_v‖, |d_w|) for d = g⁻¹h: half the rotation angle between the
+    /// orientations, defined on the cut locus too (where it is π/2).
+    fn dist(&self, x: &[f64], y: &[f64]) -> Result<f64, ManifoldError> {
+        let g = self.point(Arg::Base, x)?;
+        let h = self.point(Arg::Target, y)?;
+        let d = quat_conj_mul(&g, &h);
+        Ok((d[1] * d[1] + d[2] * d[2] + d[3] * d[3])
+            .sqrt()
+            .atan2(d[0].abs()))
+    }
+
+    /// Uniform on S³ (a normalised standard normal 4-vector), hence uniform
+    /// over orientations.
+    fn random_point(&self, rng: &mut dyn Rng, out: &mut [f64]) -> Result<(), ManifoldError> {
+        validate::length(self, Arg::Output, 4, out.len())?;
+        loop {
+            let q: Quat = std::array::from_fn(|_| rng.sample(StandardNormal));
+            let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+            if n > 1e-6 {
+                out.copy_from_slice(&q.map(|c| c / n));
+                return Ok(());
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use riepbd_manifold_core::ManifoldExt;
+    use riepbd_manifold_core::rotation::{mat3_vec, quat_conj};
+    use std::f64::consts::{FRAC_PI_2, PI};
+
+    fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn log_is_half_the_body_rotation_vector() {
+        let g = quat_from_rotation_vector(&[0.3, -0.2, 1.0]);
+        let omega = [0.4, 0.1, -0.7];
+        // h = g ∗ Exp(ω/2): a body-frame rotation ω after g.
+        let h = quat_mul(&g, &quat_from_rotation_vector(&omega));
+        let beta = Quaternion.log(&g, &h).unwrap();
+        let back = angular_velocity_from_tangent(&[beta[0], beta[1], beta[2]]);
+        assert!(max_abs_diff(&back, &omega) < 1e-14);
+        assert!(max_abs_diff(&tangent_from_angular_velocity(&omega), &beta) < 1e-14);
+        // dist is half the rotation angle.
+        let angle = (omega[0] * omega[0] + omega[1] * omega[1] + omega[2] * omega[2]).sqrt();
+        assert!((Quaternion.dist(&g, &h).unwrap() - 0.5 * angle).abs() < 1e-14);
+    }
+
+    #[test]
+    fn exp_at_identity_matches_table_2_1() {
+        let u = [0.0, 0.6, 0.8];
+        let q = Quaternion.exp(&QUAT_IDENTITY, &u).unwrap();
+        let expected = [1f64.cos(), 0.0, 0.6 * 1f64.sin(), 0.8 * 1f64.sin()];
+        assert!(max_abs_diff(&q, &expected) < 1e-15);
+    }
+
+    #[test]
+    fn sign_flips_change_nothing() {
+        let g = quat_from_rotation_vector(&[1.0, 2.0, -0.5]);
+        let h = quat_from_rotation_vector(&[-0.3, 0.2, 0.9]);
+        let neg = |q: &[f64; 4]| q.map(|c| -c);
+        let v = [0.1, -0.4, 0.25];
+        for (a, b) in [(g, h), (neg(&g), h), (g, neg(&h)), (neg(&g), neg(&h))] {
+            assert!(
+                max_abs_diff(
+                    &Quaternion.log(&a, &b).unwrap(),
+                    &Quaternion.log(&g, &h).unwrap()
+                ) < 1e-15
+            );
+            assert!(
+                max_abs_diff(
+                    &Quaternion.transport(&a, &b, &v).unwrap(),
+                    &Quaternion.transport(&g, &h, &v).unwrap()
+                ) < 1e-15
+            );
+            assert!(
+                (Quaternion.dist(&a, &b).unwrap() - Quaternion.dist(&g, &h).unwrap()).abs() < 1e-15
+            );
+        }
+        // Antipodal quaternions are the same orientation.
+        assert!(Quaternion.dist(&g, &neg(&g)).unwrap() < 1e-15);
+        assert!(max_abs_diff(&Quaternion.log(&g, &neg(&g)).unwrap(), &[0.0; 3]) < 1e-15);
+    }
+
+    #[test]
+    fn transport_matches_the_ambient_sphere_formula() {
+        // On S³ ⊂ R⁴ the Levi-Civita transport of an ambient tangent u from g to h
+        // is u − ⟨h, u⟩/(1 + ⟨g, h⟩) (g + h); in body coordinates u = g ∗ (0, v).
+        let g = quat_from_rotation_vector(&[0.2, -1.0, 0.4]);
+        let h = quat_from_rotation_vector(&[1.1, 0.3, -0.2]);
+        let h = if g.iter().zip(&h).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
+            h.map(|c| -c)
+        } else {
+            h
+        };
+        let v = [0.3, 0.5, -0.2];
+        let u = quat_mul(&g, &[0.0, v[0], v[1], v[2]]);
+        let gh: f64 = g.iter().zip(&h).map(|(a, b)| a * b).sum();
+        let hu: f64 = h.iter().zip(&u).map(|(a, b)| a * b).sum();
+        let moved: Vec<f64> = (0..4)
+            .map(|i| u[i] - hu / (1.0 + gh) * (g[i] + h[i]))
+            .collect();
+        let body = quat_mul(&quat_conj(&h), &[moved[0], moved[1], moved[2], moved[3]]);
+        assert!(body[0].abs() < 1e-15, "transported vector is tangent at h");
+        let ours = Quaternion.transport(&g, &h, &v).unwrap();
+        assert!(max_abs_diff(&ours, &body[1..]) < 1e-15);
+        // And the matrix form is the rotation that does it.
+        let m = Quaternion.transport_matrix(&g, &h).unwrap();
+        let m: [f64; 9] = m.try_into().unwrap();
+        assert!(max_abs_diff(&mat3_vec(&m, &v), &ours) < 1e-15);
+    }
+
+    #[test]
+    fn rotations_by_pi_are_the_cut_locus() {
+        let g = QUAT_IDENTITY;
+        let half_turn = [0.0, 0.0, 0.0, 1.0];
+        let e = Quaternion.log(&g, &half_turn).unwrap_err();
+        assert!(matches!(e, ManifoldError::CutLocus { limit, .. } if limit == FRAC_PI_2));
+        assert!(
+            Quaternion
+                .transport(&g, &half_turn, &[1.0, 0.0, 0.0])
+                .is_err()
+        );
+        assert_eq!(Quaternion.dist(&g, &half_turn).unwrap(), FRAC_PI_2);
+        // Within 1e-6 of π the log is still defined and exact.
+        let near = quat_from_rotation_vector(&[0.0, 0.0, PI - 1e-6]);
+        let beta = Quaternion.log(&g, &near).unwrap();
+        assert!(max_abs_diff(&beta, &[0.0, 0.0, 0.5 * (PI - 1e-6)]) < 1e-15);
+    }
+
+    #[test]
+    fn bad_points_are_named() {
+        let e = Quaternion.check(&[1.1, 0.0, 0.0, 0.0]).unwrap_err();
+        match e {
+            ManifoldError::NotOnManifold { residual, tol, .. } => {
+                assert!((residual - 0.1).abs() < 1e-12);
+                assert_eq!(tol, tol::POINT);
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+        assert!(Quaternion.check(&[1.0 + 1e-9, 0.0, 0.0, 0.0]).is_ok());
+        assert!(matches!(
+            Quaternion.projected(&[0.0; 4]),
+            Err(ManifoldError::CannotProject { .. })
+        ));
+        let p = Quaternion.projected(&[2.0, 0.0, 0.0, 0.0]).unwrap();
+        assert_eq!(p, [1.0, 0.0, 0.0, 0.0]);
+    }
+}

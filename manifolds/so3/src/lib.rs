@@ -1,1 +1,345 @@
-//! placeholder
+//! # riepbd-so3: rotation matrices
+//!
+//! The rotation group SO(3) = {R ∈ R³ˣ³ | RᵀR = I, det R = 1} (eq. 2.14) with its
+//! bi-invariant metric (wire name `so3`):
+//!
+//! | operation | formula | thesis |
+//! |---|---|---|
+//! | point | R, 9 numbers in row-major order | (2.14) |
+//! | tangent basis at R | body frame: ω ∈ R³ ↦ R ω̃ (ω̃ the skew matrix of eq. 2.15) | (2.15) |
+//! | metric | ⟨R ω̃₁, R ω̃₂⟩ = ω₁ · ω₂ = ½ tr(ω̃₁ᵀ ω̃₂), so dist is the rotation angle | |
+//! | Exp_R(ω) | R Exp(ω̃), Rodrigues: I + sin θ/θ ω̃ + (1 − cos θ)/θ² ω̃² | (2.16) |
+//! | Log_R(S) | log(RᵀS): θ = atan2(‖a‖, (tr − 1)/2), a = vee(M − Mᵀ)/2 | (2.17)–(2.18) |
+//! | transport R → S = R Exp(ξ) | ω ↦ Exp(−ξ/2) ω | |
+//! | origin | I | |
+//! | injectivity radius | π | |
+//!
+//! Log uses three branches of the inverse Rodrigues formula: a Taylor series of
+//! θ/sin θ below 1e-4 rad, the antisymmetric part elsewhere, and the symmetric
+//! part (R + Rᵀ)/2 − cos θ I = (1 − cos θ) n nᵀ near π, where the antisymmetric
+//! part vanishes (see [`rotation_matrix_log`]).
+//!
+//! The transport is the Levi-Civita transport of the bi-invariant metric in body
+//! coordinates: along γ(t) = R Exp(tξ) a vector field is parallel when its body
+//! coordinates rotate as Exp(−tξ/2). It is computed from the quaternion of RᵀS,
+//! without trigonometry.
+//!
+//! ```
+//! use riepbd_so3::{So3, rotation_matrix_exp};
+//! use riepbd_manifold_core::{Manifold, ManifoldExt};
+//!
+//! let r = rotation_matrix_exp(&[0.0, 0.0, 0.5]);
+//! let s = rotation_matrix_exp(&[0.0, 0.0, 1.25]);
+//! let w = So3.log(&r, &s).unwrap();
+//! assert!((w[2] - 0.75).abs() < 1e-15);
+//! assert!((So3.dist(&r, &s).unwrap() - 0.75).abs() < 1e-15);
+//! ```
+#![warn(missing_docs)]
+
+use rand::{Rng, RngExt};
+use rand_distr::StandardNormal;
+use riepbd_manifold_core::rotation::{
+    MAT3_IDENTITY, Mat3, closest_rotation, mat3_mul, mat3_transpose_mul, quat_from_matrix,
+    quat_rotate, quat_to_matrix,
+};
+use riepbd_manifold_core::{Arg, Constraint, Manifold, ManifoldError, tol, validate};
+use serde::{Deserialize, Serialize};
+
+pub use riepbd_manifold_core::rotation::{hat, rotation_matrix_exp, rotation_matrix_log};
+
+/// The rotation group SO(3) as 3×3 rotation matrices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct So3;
+
+fn mat(x: &[f64]) -> Mat3 {
+    std::array::from_fn(|i| x[i])
+}
+
+fn det3(r: &Mat3) -> f64 {
+    r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6])
+        + r[2] * (r[3] * r[7] - r[4] * r[6])
+}
+
+impl So3 {
+    fn point(&self, arg: Arg, x: &[f64]) -> Result<Mat3, ManifoldError> {
+        validate::coordinates(self, arg, x)?;
+        let r = mat(x);
+        let rtr = mat3_transpose_mul(&r, &r);
+        let off: f64 = rtr
+            .iter()
+            .zip(&MAT3_IDENTITY)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
+        let not_on = |constraint, residual| ManifoldError::NotOnManifold {
+            manifold: self.label(),
+            arg,
+            constraint,
+            residual,
+            tol: tol::POINT,
+        };
+        if off > tol::POINT {
+            return Err(not_on(Constraint::Orthogonality, off));
+        }
+        let det_err = (det3(&r) - 1.0).abs();
+        if det_err > tol::POINT {
+            return Err(not_on(Constraint::Determinant, det_err));
+        }
+        Ok(r)
+    }
+
+    fn vector(&self, v: &[f64]) -> Result<[f64; 3], ManifoldError> {
+        validate::tangent(self, v)?;
+        Ok([v[0], v[1], v[2]])
+    }
+
+    /// The relative rotation RᵀS as a unit quaternion d (d_w ≥ 0), refusing
+    /// relative angles within [`tol::CUT_LOCUS`] of π.
+    fn relative_quat(&self, r: &Mat3, s: &Mat3) -> Result<[f64; 4], ManifoldError> {
+        let d = quat_from_matrix(&mat3_transpose_mul(r, s));
+        let n = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
+        // θ = 2 atan2(‖d_v‖, d_w), so π − θ = 2 atan2(d_w, ‖d_v‖).
+        let to_cut = 2.0 * d[0].atan2(n);
+        if to_cut < tol::CUT_LOCUS {
+            return Err(self.cut_locus(std::f64::consts::PI - to_cut));
+        }
+        Ok(d)
+    }
+
+    fn cut_locus(&self, distance: f64) -> ManifoldError {
+        ManifoldError::CutLocus {
+            manifold: self.label(),
+            distance,
+            limit: std::f64::consts::PI,
+            tol: tol::CUT_LOCUS,
+        }
+    }
+
+    /// r = Exp(−ξ/2) as a quaternion, for the relative rotation d = Exp(ξ).
+    fn half_way_back(d: &[f64; 4]) -> [f64; 4] {
+        let q = [1.0 + d[0], -d[1], -d[2], -d[3]];
+        let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+        q.map(|c| c / n)
+    }
+}
+
+#[typetag::serde(name = "so3")]
+impl Manifold for So3 {
+    fn dim(&self) -> usize {
+        3
+    }
+
+    fn ambient_dim(&self) -> usize {
+        9
+    }
+
+    fn label(&self) -> String {
+        "SO(3)".into()
+    }
+
+    fn origin(&self) -> Vec<f64> {
+        MAT3_IDENTITY.to_vec()
+    }
+
+    fn injectivity_radius(&self) -> f64 {
+        std::f64::consts::PI
+    }
+
+    /// Finite, nine numbers, ‖RᵀR − I‖_F ≤ [`tol::POINT`] and |det R − 1| ≤
+    /// [`tol::POINT`] (a reflection has det −1 and is refused).
+    fn check(&self, x: &[f64]) -> Result<(), ManifoldError> {
+        self.point(Arg::Point, x).map(|_| ())
+    }
+
+    /// The closest rotation Ψ(x) in the Frobenius norm (thesis eq. 4.3), by SVD,
+    /// reflections included.
+    ///
+    /// # Errors
+    /// [`ManifoldError::Degenerate`] when the closest rotation is not unique.
+    fn project(&self, x: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
+        validate::coordinates(self, Arg::Point, x)?;
+        validate::length(self, Arg::Output, 9, out.len())?;
+        out.copy_from_slice(&closest_rotation(&mat(x))?);
+        Ok(())
+    }
+
+    /// Exp_R(ω) = R Exp(ω̃) (Rodrigues, eq. 2.16).
+    fn exp_into(&self, x: &[f64], v: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
+        let r = self.point(Arg::Base, x)?;
+        let w = self.vector(v)?;
+        validate::length(self, Arg::Output, 9, out.len())?;
+        out.copy_from_slice(&mat3_mul(&r, &rotation_matrix_exp(&w)));
+        Ok(())
+    }
+
+    /// Log_R(S) = log(RᵀS) (eqs. 2.17–2.18).
+    ///
+    /// # Errors
+    /// [`ManifoldError::CutLocus`] when RᵀS is a rotation by π (to within
+    /// [`tol::CUT_LOCUS`]), whose axis has no sign.
+    fn log_into(&self, x: &[f64], y: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
+        let r = self.point(Arg::Base, x)?;
+        let s = self.point(Arg::Target, y)?;
+        validate::length(self, Arg::Output, 3, out.len())?;
+        let w = rotation_matrix_log(&mat3_transpose_mul(&r, &s));
+        let theta = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+        if std::f64::consts::PI - theta < tol::CUT_LOCUS {
+            return Err(self.cut_locus(theta));
+        }
+        out.copy_from_slice(&w);
+        Ok(())
+    }
+
+    /// ω ↦ Exp(−ξ/2) ω with ξ = Log_R(S).
+    fn transport_into(
+        &self,
+        x: &[f64],
+        y: &[f64],
+        v: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ManifoldError> {
+        let r = self.point(Arg::Base, x)?;
+        let s = self.point(Arg::Target, y)?;
+        let w = self.vector(v)?;
+        validate::length(self, Arg::Output, 3, out.len())?;
+        let half = Self::half_way_back(&self.relative_quat(&r, &s)?);
+        out.copy_from_slice(&quat_rotate(&half, &w));
+        Ok(())
+    }
+
+    /// The rotation matrix Exp(−ξ/2).
+    fn transport_matrix_into(
+        &self,
+        x: &[f64],
+        y: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ManifoldError> {
+        let r = self.point(Arg::Base, x)?;
+        let s = self.point(Arg::Target, y)?;
+        validate::length(self, Arg::Output, 9, out.len())?;
+        let half = Self::half_way_back(&self.relative_quat(&r, &s)?);
+        out.copy_from_slice(&quat_to_matrix(&half));
+        Ok(())
+    }
+
+    /// The rotation angle θ ∈ [0, π] of RᵀS, defined at π too.
+    fn dist(&self, x: &[f64], y: &[f64]) -> Result<f64, ManifoldError> {
+        let r = self.point(Arg::Base, x)?;
+        let s = self.point(Arg::Target, y)?;
+        let m = mat3_transpose_mul(&r, &s);
+        let c = (0.5 * (m[0] + m[4] + m[8] - 1.0)).clamp(-1.0, 1.0);
+        let a = [m[7] - m[5], m[2] - m[6], m[3] - m[1]];
+        let sin = 0.5 * (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        Ok(sin.atan2(c))
+    }
+
+    /// Uniform (Haar) on SO(3): the rotation of a uniform unit quaternion.
+    fn random_point(&self, rng: &mut dyn Rng, out: &mut [f64]) -> Result<(), ManifoldError> {
+        validate::length(self, Arg::Output, 9, out.len())?;
+        loop {
+            let q: [f64; 4] = std::array::from_fn(|_| rng.sample(StandardNormal));
+            let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+            if n > 1e-6 {
+                out.copy_from_slice(&quat_to_matrix(&q.map(|c| c / n)));
+                return Ok(());
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use riepbd_manifold_core::ManifoldExt;
+    use riepbd_manifold_core::rotation::{mat3_vec, quat_from_rotation_vector};
+    use std::f64::consts::PI;
+
+    fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn log_is_the_body_rotation_vector() {
+        let r = rotation_matrix_exp(&[0.3, -0.2, 1.0]);
+        let omega = [0.4, 0.1, -0.7];
+        let s = mat3_mul(&r, &rotation_matrix_exp(&omega));
+        assert!(max_abs_diff(&So3.log(&r, &s).unwrap(), &omega) < 1e-14);
+        let angle = (0.16f64 + 0.01 + 0.49).sqrt();
+        assert!((So3.dist(&r, &s).unwrap() - angle).abs() < 1e-14);
+    }
+
+    #[test]
+    fn agrees_with_the_quaternion_manifold_up_to_the_factor_two() {
+        // Log on SO(3) is ω; on the quaternions it is β = ω/2 (eq. 2.24). The
+        // transports act on ω and β by the same rotation.
+        let wr = [0.9, -0.4, 0.3];
+        let ws = [-0.2, 1.3, 0.5];
+        let (r, s) = (rotation_matrix_exp(&wr), rotation_matrix_exp(&ws));
+        let (qr, qs) = (
+            quat_from_rotation_vector(&wr),
+            quat_from_rotation_vector(&ws),
+        );
+        let omega = So3.log(&r, &s).unwrap();
+        let d = riepbd_manifold_core::rotation::quat_conj_mul(&qr, &qs);
+        let beta = riepbd_manifold_core::rotation::quat_log(&d);
+        assert!(max_abs_diff(&omega, &beta.map(|b| 2.0 * b)) < 1e-14);
+        let v = [0.3, 0.1, -0.6];
+        let moved = So3.transport(&r, &s, &v).unwrap();
+        let m: [f64; 9] = So3.transport_matrix(&r, &s).unwrap().try_into().unwrap();
+        assert!(max_abs_diff(&mat3_vec(&m, &v), &moved) < 1e-15);
+    }
+
+    #[test]
+    fn near_pi_is_accurate_and_pi_is_the_cut_locus() {
+        let axis = [0.48, 0.6, -0.64];
+        for gap in [1e-3, 1e-6, 1e-8] {
+            let w = axis.map(|a| a * (PI - gap));
+            let r = rotation_matrix_exp(&w);
+            let back = So3.log(&MAT3_IDENTITY, &r).unwrap();
+            assert!(max_abs_diff(&back, &w) < 1e-12, "gap {gap}: {back:?}");
+        }
+        let half_turn = rotation_matrix_exp(&axis.map(|a| a * PI));
+        assert!(matches!(
+            So3.log(&MAT3_IDENTITY, &half_turn),
+            Err(ManifoldError::CutLocus { .. })
+        ));
+        assert!(
+            So3.transport(&MAT3_IDENTITY, &half_turn, &[1.0, 0.0, 0.0])
+                .is_err()
+        );
+        assert!((So3.dist(&MAT3_IDENTITY, &half_turn).unwrap() - PI).abs() < 1e-12);
+    }
+
+    #[test]
+    fn reflections_and_skewed_matrices_are_named() {
+        let reflection = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0];
+        assert!(matches!(
+            So3.check(&reflection),
+            Err(ManifoldError::NotOnManifold { constraint: Constraint::Determinant, residual, .. }) if (residual - 2.0).abs() < 1e-15
+        ));
+        let mut skewed = MAT3_IDENTITY;
+        skewed[1] = 0.01;
+        assert!(matches!(
+            So3.check(&skewed),
+            Err(ManifoldError::NotOnManifold {
+                constraint: Constraint::Orthogonality,
+                ..
+            })
+        ));
+        // project is the explicit repair: the closest rotation.
+        let fixed = So3.projected(&skewed).unwrap();
+        assert!(So3.check(&fixed).is_ok());
+        // A pure reflection has many closest rotations (all half-turns about axes
+        // in its mirror plane): refused rather than picked arbitrarily.
+        assert!(matches!(
+            So3.projected(&reflection),
+            Err(ManifoldError::Degenerate { .. })
+        ));
+        let scaled_reflection = [2.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -0.5];
+        let mirrored = So3.projected(&scaled_reflection).unwrap();
+        assert!(max_abs_diff(&mirrored, &MAT3_IDENTITY) < 1e-14);
+    }
+}

@@ -1,1 +1,91 @@
-//! facade
+//! # riepbd
+//!
+//! Programming by demonstration on Riemannian manifolds: a robot learns a skill
+//! from a few demonstrations of positions (R³), orientations (unit quaternions,
+//! SO(3)), directions (S²), stiffness (SPD) or any product of these, with
+//! statistics that respect the curvature of each space.
+//!
+//! This facade re-exports the workspace crates behind cargo features, so a
+//! downstream crate takes only what it needs:
+//!
+//! | feature | crate | what |
+//! |---|---|---|
+//! | (always) | [`manifold`] | the `Manifold` trait, products, rotation helpers |
+//! | `euclidean` | [`euclidean`] | R^n |
+//! | `sphere` | [`sphere`] | S^n |
+//! | `quaternion` | [`quaternion`] | unit quaternions as orientations |
+//! | `so3` | [`so3`] | rotation matrices |
+//! | `spd` | [`spd`] | SPD(n) with the affine-invariant metric |
+//!
+//! Naming a plugin crate here is also what links it, so every binary, test and
+//! example that uses this facade knows the wire names of the enabled plugins.
+//!
+//! ```
+//! # #[cfg(all(feature = "euclidean", feature = "quaternion"))] {
+//! use riepbd::prelude::*;
+//!
+//! let pose = Product::new(vec![Euclidean::new(3)?.shared(), Quaternion.shared()])?;
+//! assert_eq!((pose.ambient_dim(), pose.dim()), (7, 6));
+//! let json = serde_json::to_string(&pose as &dyn Manifold)?;
+//! let back: Box<dyn Manifold> = serde_json::from_str(&json)?;
+//! assert_eq!(back.label(), "R^3 × Quat");
+//! # }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+#![warn(missing_docs)]
+
+pub use riepbd_manifold_core as manifold;
+
+#[cfg(feature = "euclidean")]
+pub use riepbd_euclidean as euclidean;
+#[cfg(feature = "quaternion")]
+pub use riepbd_quaternion as quaternion;
+#[cfg(feature = "so3")]
+pub use riepbd_so3 as so3;
+#[cfg(feature = "spd")]
+pub use riepbd_spd as spd;
+#[cfg(feature = "sphere")]
+pub use riepbd_sphere as sphere;
+
+/// The wire names of the manifolds this build registers, each with an example
+/// of its serialised form (the product example is built from the enabled plugins).
+#[must_use]
+pub fn builtin_manifolds() -> Vec<(&'static str, String)> {
+    let mut plugins: Vec<(&'static str, &'static str)> = Vec::new();
+    #[cfg(feature = "euclidean")]
+    plugins.push(("euclidean", r#"{"manifold":"euclidean","n":3}"#));
+    #[cfg(feature = "sphere")]
+    plugins.push(("sphere", r#"{"manifold":"sphere","n":2}"#));
+    #[cfg(feature = "quaternion")]
+    plugins.push(("quaternion", r#"{"manifold":"quaternion"}"#));
+    #[cfg(feature = "so3")]
+    plugins.push(("so3", r#"{"manifold":"so3"}"#));
+    #[cfg(feature = "spd")]
+    plugins.push(("spd", r#"{"manifold":"spd","n":3}"#));
+    let parts: Vec<&str> = plugins.iter().take(2).map(|(_, json)| *json).collect();
+    let product = format!(r#"{{"manifold":"product","parts":[{}]}}"#, parts.join(","));
+    let mut all: Vec<(&'static str, String)> = plugins
+        .into_iter()
+        .map(|(name, json)| (name, json.to_string()))
+        .collect();
+    if !parts.is_empty() {
+        all.push(("product", product));
+    }
+    all
+}
+
+/// The types most programs use.
+pub mod prelude {
+    pub use riepbd_manifold_core::prelude::*;
+
+    #[cfg(feature = "euclidean")]
+    pub use riepbd_euclidean::Euclidean;
+    #[cfg(feature = "quaternion")]
+    pub use riepbd_quaternion::Quaternion;
+    #[cfg(feature = "so3")]
+    pub use riepbd_so3::So3;
+    #[cfg(feature = "spd")]
+    pub use riepbd_spd::Spd;
+    #[cfg(feature = "sphere")]
+    pub use riepbd_sphere::Sphere;
+}

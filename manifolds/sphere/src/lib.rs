@@ -29,7 +29,8 @@
 //! of T_e parallel-transported to T_x. Hence E(e) = B, the coordinates at e are
 //! those of Table 2.1, and transport from e leaves coordinates unchanged. The
 //! inverse, for an ambient u ∈ T_x, is c = ū − ((u_{n+1} + ⟨x, u⟩) / σ) x̄, which
-//! also drops any component of u along x.
+//! also drops any component of u along x. [`Sphere::tangent_to_ambient`] and
+//! [`Sphere::tangent_from_ambient`] apply E(x) and E(x)ᵀ.
 //!
 //! No continuous frame exists on all of S^2 (the hairy-ball theorem), and this
 //! one is singular at the antipode of the pole: E(−e) := B, and near −e the

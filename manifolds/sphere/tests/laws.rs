@@ -106,3 +106,20 @@ fn spheres_pass_the_laws() {
         assert_eq!(report.edge_cases, 13);
     }
 }
+
+/// The formulas are accurate to rounding everywhere, edge cases included, so
+/// the laws also hold a thousand times tighter than the default: a guard
+/// against numerical regressions (near −e, near the cut locus, tiny steps).
+#[test]
+fn spheres_pass_the_laws_at_1e_minus_12() {
+    for n in [1, 2, 3, 5] {
+        let m = Sphere::new(n).unwrap();
+        let cfg = LawConfig {
+            edge_cases: edge_cases(&m),
+            tol: 1e-12,
+            seed: 0x0005_9ee2,
+            ..LawConfig::default()
+        };
+        check_all(&m, &cfg).unwrap_or_else(|v| panic!("{v}"));
+    }
+}

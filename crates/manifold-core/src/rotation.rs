@@ -16,7 +16,7 @@
 
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
 
-use crate::numeric::{inv_sinc, one_minus_cos_over_sq, sinc};
+use crate::numeric::{one_minus_cos_over_sq, sinc};
 use crate::{Arg, ManifoldError};
 
 /// A quaternion as `[w, x, y, z]`.
@@ -91,19 +91,20 @@ pub fn quat_exp(u: &[f64; 3]) -> Quat {
 /// modified arccosine of thesis Table 2.1 (footnote 2): Log_e(q) = Log_e(−q),
 /// taken on the hemisphere w ≥ 0, so ‖Log_e(q)‖ ≤ π/2.
 ///
-/// Computed as atan2(‖q_v‖, |w|) · sign(w) q_v / ‖q_v‖, which is accurate at
-/// every angle (unlike arccos near 0 and π/2). A slightly non-unit `q` gives
-/// the log of `q / ‖q‖`. At w = 0 (a rotation by exactly π) the sign is
-/// taken as positive: q and −q are then both minimisers.
+/// Computed as θ/‖q_v‖ · sign(w) q_v with θ = atan2(‖q_v‖, |w|), which is
+/// accurate at every angle (unlike arccos near 0 and π/2) and needs one
+/// transcendental call. A slightly non-unit `q` gives the log of `q / ‖q‖`. At
+/// w = 0 (a rotation by exactly π) the sign is taken as positive: q and −q are
+/// then both minimisers.
 #[inline]
 #[must_use]
 pub fn quat_log(q: &Quat) -> [f64; 3] {
     let sign = if q[0] < 0.0 { -1.0 } else { 1.0 };
     let n = (q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
     let w = sign * q[0];
-    let theta = n.atan2(w);
-    // θ / n = (θ / sin θ) / ‖q‖, which stays finite as n → 0.
-    let f = sign * inv_sinc(theta) / (n * n + w * w).sqrt();
+    // For q = ρ(cos θ, sin θ u) the log is θ u = θ q_v / n with n = ρ sin θ;
+    // atan2 keeps θ / n exact down to the smallest n, and n = 0 is the identity.
+    let f = if n > 0.0 { sign * n.atan2(w) / n } else { 0.0 };
     [f * q[1], f * q[2], f * q[3]]
 }
 
@@ -206,8 +207,7 @@ const NEAR_PI_COS: f64 = -0.9;
 /// ‖ω‖ = θ ∈ [0, π] and Exp(ω) = R.
 ///
 /// θ = atan2(‖a‖, (tr R − 1)/2) with a = vee(R − Rᵀ)/2 = sin θ · n, which is
-/// accurate at every angle. Away from π, ω = a · θ / sin θ (Taylor series near
-/// 0). Near π, where a vanishes, the axis n comes from the symmetric part
+/// accurate at every angle. Away from π, ω = a · θ / ‖a‖. Near π, where a vanishes, the axis n comes from the symmetric part
 /// (R + Rᵀ)/2 − cos θ I = (1 − cos θ) n nᵀ and its sign from a. At exactly π the
 /// sign is arbitrary: ω and −ω are then both rotation vectors of R.
 #[must_use]
@@ -221,7 +221,8 @@ pub fn rotation_matrix_log(r: &Mat3) -> [f64; 3] {
     let s = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
     let theta = s.atan2(c);
     if c > NEAR_PI_COS {
-        let f = inv_sinc(theta);
+        // ω = θ a / ‖a‖ with ‖a‖ = sin θ; atan2 keeps θ / ‖a‖ exact as ‖a‖ → 0.
+        let f = if s > 0.0 { theta / s } else { 0.0 };
         return a.map(|ai| f * ai);
     }
     // B = (R + Rᵀ)/2 − c I = (1 − c) n nᵀ: its largest column is the best-

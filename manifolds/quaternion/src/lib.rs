@@ -99,8 +99,9 @@ impl Quaternion {
             d = d.map(|c| -c);
         }
         let n = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
-        // π/2 − ‖Log‖ = atan2(d_w, ‖d_v‖): the geodesic distance to the cut locus.
-        if d[0].atan2(n) < tol::CUT_LOCUS {
+        // π/2 − ‖Log‖ = atan2(d_w, ‖d_v‖) is the geodesic distance to the cut
+        // locus; below 1e-9 it equals d_w / ‖d_v‖ to 1e-18, so no atan2 is needed.
+        if d[0] < tol::CUT_LOCUS * n {
             return Err(ManifoldError::CutLocus {
                 manifold: self.label(),
                 distance: n.atan2(d[0]),

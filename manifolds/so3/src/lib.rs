@@ -14,10 +14,13 @@
 //! | origin | I | |
 //! | injectivity radius | π | |
 //!
-//! Log uses three branches of the inverse Rodrigues formula: a Taylor series of
-//! θ/sin θ below 1e-4 rad, the antisymmetric part elsewhere, and the symmetric
-//! part (R + Rᵀ)/2 − cos θ I = (1 − cos θ) n nᵀ near π, where the antisymmetric
-//! part vanishes (see [`rotation_matrix_log`]).
+//! Exp switches to the Taylor series of sin θ/θ and (1 − cos θ)/θ² below
+//! θ = 1e-4. Log has two branches of the inverse Rodrigues formula: away from
+//! π the axis comes from the antisymmetric part a = vee(R − Rᵀ)/2 = sin θ n and
+//! ω = θ a/‖a‖, with θ from atan2(‖a‖, cos θ) so θ/‖a‖ keeps full precision down
+//! to the smallest angles (no series needed); near π, where a vanishes, the axis
+//! comes from the symmetric part (R + Rᵀ)/2 − cos θ I = (1 − cos θ) n nᵀ and
+//! only its sign from a (see [`rotation_matrix_log`]).
 //!
 //! The transport is the Levi-Civita transport of the bi-invariant metric in body
 //! coordinates: along γ(t) = R Exp(tξ) a vector field is parallel when its body
@@ -98,10 +101,10 @@ impl So3 {
     fn relative_quat(&self, r: &Mat3, s: &Mat3) -> Result<[f64; 4], ManifoldError> {
         let d = quat_from_matrix(&mat3_transpose_mul(r, s));
         let n = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
-        // θ = 2 atan2(‖d_v‖, d_w), so π − θ = 2 atan2(d_w, ‖d_v‖).
-        let to_cut = 2.0 * d[0].atan2(n);
-        if to_cut < tol::CUT_LOCUS {
-            return Err(self.cut_locus(std::f64::consts::PI - to_cut));
+        // θ = 2 atan2(‖d_v‖, d_w), so π − θ = 2 atan2(d_w, ‖d_v‖), which below
+        // 1e-9 equals 2 d_w / ‖d_v‖ to 1e-18: no atan2 on the valid path.
+        if 2.0 * d[0] < tol::CUT_LOCUS * n {
+            return Err(self.cut_locus(std::f64::consts::PI - 2.0 * d[0].atan2(n)));
         }
         Ok(d)
     }

@@ -311,6 +311,11 @@ pub fn random_case(m: &dyn Manifold, cfg: &LawConfig, seed: u64) -> Result<Case,
     })
 }
 
+/// Pairs closer than this to the injectivity radius skip the laws that need a
+/// unique geodesic: ten times [`tol::CUT_LOCUS`](crate::tol::CUT_LOCUS), inside
+/// which `log` is allowed to refuse.
+const INSIDE_MARGIN: f64 = 10.0 * crate::tol::CUT_LOCUS;
+
 fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
     let diff: f64 = a
         .iter()
@@ -362,7 +367,7 @@ pub fn check_case(m: &dyn Manifold, case: &Case, cfg: &LawConfig) -> Result<(), 
 
     // dist
     let d = m.dist(x, y).map_err(op("dist"))?;
-    let inside = d < inj * (1.0 - 1e-6);
+    let inside = d < inj - INSIDE_MARGIN;
     if inside {
         let log_xy = m.log(x, y).map_err(op("exp_log"))?;
         let log_yx = m.log(y, x).map_err(op("dist"))?;
@@ -464,7 +469,7 @@ pub fn check_case(m: &dyn Manifold, case: &Case, cfg: &LawConfig) -> Result<(), 
 
     // log_exp
     let nv = norm(v);
-    if nv < inj * (1.0 - 1e-6) {
+    if nv < inj - INSIDE_MARGIN {
         let back = m.log(x, &exp_v).map_err(op("log_exp"))?;
         if !close(&back, v, tol) {
             return Err(fail(

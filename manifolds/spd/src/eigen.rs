@@ -265,8 +265,11 @@ fn begin(a: &mut [f64], n: usize, vectors: Option<&mut [f64]>) -> Option<f64> {
             v[i * n + i] = 1.0;
         }
     }
-    let amax = a.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-    if !amax.is_finite() {
+    // `f64::max` ignores NaN, so finiteness is tracked on its own.
+    let (amax, finite) = a.iter().fold((0.0_f64, true), |(m, f), x| {
+        (m.max(x.abs()), f && x.is_finite())
+    });
+    if !finite {
         return None;
     }
     let mut unscale = 1.0;
@@ -670,6 +673,51 @@ mod tests {
         let mut vals = [0.0; 3];
         eigenvalues_into(&mut a.clone(), 3, &mut vals);
         assert_eq!(&full.values[..], &vals[..]);
+    }
+
+    #[test]
+    fn paired_decompositions_equal_single_ones_bit_for_bit() {
+        let mut rng = StdRng::seed_from_u64(19);
+        for n in 1..=6 {
+            for k in 0..10 {
+                let mut mats = [0, 1].map(|_| {
+                    let mut a: Vec<f64> = (0..n * n).map(|_| rng.sample(StandardNormal)).collect();
+                    for i in 0..n {
+                        for j in 0..i {
+                            a[i * n + j] = a[j * n + i];
+                        }
+                    }
+                    a
+                });
+                if k == 0 {
+                    // One side already diagonal: it must not be disturbed by the
+                    // extra sweeps its partner needs.
+                    mats[0] = (0..n * n)
+                        .map(|i| if i % (n + 1) == 0 { i as f64 } else { 0.0 })
+                        .collect();
+                }
+                let singles = mats.clone().map(|a| SymEig::new(&a, n));
+                let (mut ea, mut eb) = (SymEig::zeros(n), SymEig::zeros(n));
+                let [mut a, mut b] = mats;
+                jacobi_pair(&mut a, &mut ea, &mut b, &mut eb);
+                for (pair, single) in [(&ea, &singles[0]), (&eb, &singles[1])] {
+                    assert_eq!(&pair.values[..], &single.values[..], "n = {n}");
+                    assert_eq!(&pair.vectors[..], &single.vectors[..], "n = {n}");
+                }
+            }
+        }
+        // A non-finite partner does not spoil the finite one, and a NaN
+        // anywhere (here off the diagonal) gives NaN eigenvalues.
+        let (mut ea, mut eb) = (SymEig::zeros(2), SymEig::zeros(2));
+        let mut good = [2.0, 1.0, 1.0, 2.0];
+        jacobi_pair(
+            &mut [1.0, f64::NAN, f64::NAN, 1.0],
+            &mut ea,
+            &mut good,
+            &mut eb,
+        );
+        assert!(ea.values.iter().all(|v| v.is_nan()));
+        assert!((eb.values[0] - 1.0).abs() < 1e-15 && (eb.values[1] - 3.0).abs() < 1e-15);
     }
 
     #[test]

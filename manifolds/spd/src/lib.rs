@@ -418,6 +418,31 @@ impl Spd {
         self.exp_finish(n, half, ln_condition, &we, out)
     }
 
+    /// Two rows of a broadcast Exp at once, their W decomposed side by side.
+    /// Writes both outputs and returns true, or returns false (having written
+    /// anything) if either row fails: the caller then redoes the rows one by
+    /// one, which reports the error of the right row.
+    #[inline(always)]
+    fn exp_pair(
+        &self,
+        n: usize,
+        half: &[f64],
+        ln_condition: f64,
+        v: (&[f64], &[f64]),
+        out: (&mut [f64], &mut [f64]),
+    ) -> bool {
+        if validate::tangent(self, v.0).is_err() || validate::tangent(self, v.1).is_err() {
+            return false;
+        }
+        let (mut w0, mut w1) = (Buf::zeros(n * n), Buf::zeros(n * n));
+        from_mandel(v.0, n, &mut w0);
+        from_mandel(v.1, n, &mut w1);
+        let (mut e0, mut e1) = (SymEig::zeros(n), SymEig::zeros(n));
+        eigen::jacobi_pair(&mut w0, &mut e0, &mut w1, &mut e1);
+        self.exp_finish(n, half, ln_condition, &e0, out.0).is_ok()
+            && self.exp_finish(n, half, ln_condition, &e1, out.1).is_ok()
+    }
+
     /// Exp_S(c): S and W are decomposed side by side.
     #[inline(always)]
     fn exp_impl(
@@ -466,6 +491,42 @@ impl Spd {
         self.resolved(&e.values, "log")?;
         spectral_mandel(&e.vectors, &e.values, n, f64::ln, out);
         Ok(())
+    }
+
+    /// Two rows of a broadcast Log at once, their whitened targets decomposed
+    /// side by side. Writes both outputs and returns true, or returns false if
+    /// either row fails (the caller then redoes the rows one by one).
+    #[inline(always)]
+    fn log_pair(
+        &self,
+        n: usize,
+        inv_half: &[f64],
+        y: (&[f64], &[f64]),
+        out: (&mut [f64], &mut [f64]),
+    ) -> bool {
+        let (mut t0, mut t1) = (Buf::zeros(n * n), Buf::zeros(n * n));
+        if self.validated(n, Arg::Target, y.0, &mut t0).is_err()
+            || self.validated(n, Arg::Target, y.1, &mut t1).is_err()
+        {
+            return false;
+        }
+        let (mut p0, mut p1) = (Buf::zeros(n * n), Buf::zeros(n * n));
+        sandwich(inv_half, &t0, n, &mut p0);
+        sandwich(inv_half, &t1, n, &mut p1);
+        if validate::finite(Arg::Output, &p0).is_err()
+            || validate::finite(Arg::Output, &p1).is_err()
+        {
+            return false;
+        }
+        let (mut e0, mut e1) = (SymEig::zeros(n), SymEig::zeros(n));
+        eigen::jacobi_pair(&mut p0, &mut e0, &mut p1, &mut e1);
+        let resolved = |e: &SymEig| e.min() > 0.0 && e.max().is_finite();
+        if !(resolved(&e0) && resolved(&e1)) {
+            return false;
+        }
+        spectral_mandel(&e0.vectors, &e0.values, n, f64::ln, out.0);
+        spectral_mandel(&e1.vectors, &e1.values, n, f64::ln, out.1);
+        true
     }
 
     /// Log_S(T).
@@ -830,7 +891,9 @@ impl Manifold for Spd {
     }
 
     /// A broadcast base (stride 0) is validated and square-rooted once for the
-    /// whole batch; other batches go row by row.
+    /// whole batch, and the rows are computed two at a time (their
+    /// eigendecompositions side by side, with the same results as one by one);
+    /// other batches go row by row.
     fn exp_batch(
         &self,
         x: Batch<'_>,
@@ -845,9 +908,20 @@ impl Manifold for Spd {
                     .map_err(|e| e.in_batch(0))?;
                 s.eig.apply_into(f64::sqrt, &mut s.a);
                 let ln_condition = s.ln_condition();
-                for i in 0..x.len() {
+                let mut i = 0;
+                while i < x.len() {
+                    if i + 1 < x.len() {
+                        let mut second = Buf::zeros(n * n);
+                        let rows = (v.row(i), v.row(i + 1));
+                        if self.exp_pair(n, &s.a, ln_condition, rows, (out.row_mut(i), &mut second)) {
+                            out.row_mut(i + 1).copy_from_slice(&second);
+                            i += 2;
+                            continue;
+                        }
+                    }
                     self.exp_row(n, &s.a, ln_condition, v.row(i), out.row_mut(i))
                         .map_err(|e| e.in_batch(i))?;
+                    i += 1;
                 }
             } else {
                 for i in 0..x.len() {
@@ -860,7 +934,9 @@ impl Manifold for Spd {
     }
 
     /// A broadcast base (stride 0: Log_μ(x_i) for one mean, the E-step of EM) is
-    /// eigendecomposed once for the whole batch; other batches go row by row.
+    /// eigendecomposed once for the whole batch, and the rows are computed two
+    /// at a time (their eigendecompositions side by side, with the same results
+    /// as one by one); other batches go row by row.
     fn log_batch(
         &self,
         x: Batch<'_>,
@@ -874,9 +950,20 @@ impl Manifold for Spd {
                 self.factor(n, Arg::Base, x.row(0), &mut s)
                     .map_err(|e| e.in_batch(0))?;
                 s.eig.apply_into(|l| 1.0 / l.sqrt(), &mut s.a);
-                for i in 0..x.len() {
+                let mut i = 0;
+                while i < x.len() {
+                    if i + 1 < x.len() {
+                        let mut second = Buf::zeros(self.dim());
+                        let rows = (y.row(i), y.row(i + 1));
+                        if self.log_pair(n, &s.a, rows, (out.row_mut(i), &mut second)) {
+                            out.row_mut(i + 1).copy_from_slice(&second);
+                            i += 2;
+                            continue;
+                        }
+                    }
                     self.log_row(n, &s.a, y.row(i), out.row_mut(i))
                         .map_err(|e| e.in_batch(i))?;
+                    i += 1;
                 }
             } else {
                 for i in 0..x.len() {
@@ -1695,6 +1782,50 @@ mod tests {
                 matches!(r, Err(ManifoldError::InBatch { index: 0, .. })),
                 "{r:?}"
             );
+        }
+    }
+
+    #[test]
+    fn ill_conditioned_bases_take_the_eigen_route_with_the_same_results() {
+        // cond(S) = 1e11 and 1e12: the LDLᵀ shortcut declines (det(A/τ) < 1e-10),
+        // so log and dist whiten by S^-½ instead of the Cholesky factor.
+        let mut rng = StdRng::seed_from_u64(8);
+        for n in [2, 3, 4] {
+            let m = Spd::new(n).unwrap();
+            for cond in [1e11_f64, 1e12] {
+                let q = SymmetricEigen::new({
+                    let g = DMatrix::from_fn(n, n, |_, _| rng.sample::<f64, _>(StandardNormal));
+                    &g + g.transpose()
+                })
+                .eigenvectors;
+                let l: Vec<f64> = (0..n)
+                    .map(|i| cond.powf(-(i as f64) / (n - 1) as f64))
+                    .collect();
+                let s = from_na(&(&q * DMatrix::from_diagonal(&l.into()) * q.transpose()));
+                let mut a = vec![0.0; n * n];
+                symmetrize(&s, n, &mut a);
+                assert!(!certainly_well_conditioned(&a, n));
+                m.check(&s).unwrap();
+                // A short step keeps cond(T) within the accepted 1e13.
+                let u = m.sample_tangent(&s, &mut rng).unwrap();
+                let u: Vec<f64> = u
+                    .iter()
+                    .map(|c| 0.3 * c / riepbd_manifold_core::numeric::norm(&u))
+                    .collect();
+                let t = m.exp(&s, &u).unwrap();
+                // Log_S(Exp_S u) = u to ~ε·cond(S) (see tests/laws.rs).
+                let back = m.log(&s, &t).unwrap();
+                let tol = 10.0 * cond * f64::EPSILON;
+                assert!(
+                    max_diff(&back, &u) < tol,
+                    "n = {n}, cond {cond:e}: {back:?} vs {u:?}"
+                );
+                let d = m.dist(&s, &t).unwrap();
+                let want = na_dist(&s, &t, n);
+                assert!((d - want).abs() < tol, "n = {n}: {d} vs {want}");
+                let nu = riepbd_manifold_core::numeric::norm(&u);
+                assert!((d - nu).abs() < tol, "n = {n}: {d} vs |u| = {nu}");
+            }
         }
     }
 

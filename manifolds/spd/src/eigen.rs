@@ -4,27 +4,40 @@
 //! # The method
 //!
 //! For a symmetric n×n matrix A, each Jacobi rotation J(p, q, φ) annihilates
-//! the off-diagonal pair (p, q): with
+//! the off-diagonal pair (p, q). With h = a_qq − a_pp, g = 2a_pq and
+//! r = √(h² + g²), the angle has tan 2φ = g/h and
 //!
 //! ```text
-//! θ = (a_qq − a_pp) / (2 a_pq) = cot 2φ,   t = tan φ = sgn θ / (|θ| + √(θ² + 1)),
-//! c = 1 / √(t² + 1),   s = t·c,   τ = s / (1 + c),
+//! t = tan φ = sgn(h)·g / (|h| + r),   c = cos φ = (|h| + r) / w,   s = sin φ = sgn(h)·g / w,
+//! w = √(2r(|h| + r))
 //! ```
 //!
-//! the update is a_pp ← a_pp − t·a_pq, a_qq ← a_qq + t·a_pq, a_pq ← 0, and for
-//! every other row r (and the eigenvector matrix V alike)
+//! (c and s follow from 1 + t² = 2r / (|h| + r), which leaves one division on
+//! the critical path). The update is a_pp ← a_pp − t·a_pq, a_qq ← a_qq + t·a_pq,
+//! a_pq ← 0, and for every other row r (and the eigenvector matrix V alike)
 //!
 //! ```text
-//! a_rp ← a_rp − s·(a_rq + τ·a_rp),    a_rq ← a_rq + s·(a_rp − τ·a_rq).
+//! a_rp ← c·a_rp − s·a_rq,    a_rq ← s·a_rp + c·a_rq.
 //! ```
 //!
-//! t is the smaller root of t² + 2θt − 1 = 0, so |φ| ≤ π/4: the rotation is
-//! close to the identity when a_pq is small, which is what makes Jacobi robust
-//! for clustered eigenvalues (a near-identity matrix is diagonalised by small,
-//! well-determined rotations; exactly repeated eigenvalues need no rotation at
-//! all). A sweep visits every pair (p < q) in row order; sweeps repeat until a
-//! whole sweep finds nothing to rotate. Convergence is quadratic once the
-//! off-diagonal part is small; n ≤ 5 takes 3–6 sweeps.
+//! A tiny angle (g² < ε·h²) takes r = |h|, c = 1 and s = t = g / (2h), exact to
+//! rounding. t is the smaller root of t² + 2(h/g)t − 1 = 0, so |φ| ≤ π/4: the
+//! rotation is close to the identity when a_pq is small, which is what makes
+//! Jacobi robust for clustered eigenvalues (a near-identity matrix is
+//! diagonalised by small, well-determined rotations; exactly repeated
+//! eigenvalues need no rotation at all). A sweep visits every pair (p < q) in
+//! row order; sweeps repeat until a whole sweep finds nothing to rotate.
+//! Convergence is quadratic once the off-diagonal part is small: a 3×3 matrix
+//! takes 3–4 sweeps with rotations (about 9 rotations), a 5×5 one 5–6.
+//!
+//! # Two at once
+//!
+//! A rotation is a chain of dependent square roots and a division, so one
+//! small matrix leaves the floating-point units mostly idle. [`jacobi_pair`]
+//! interleaves the sweeps of two independent matrices pair by pair; the two
+//! chains overlap and two 3×3 decompositions cost about 1.5× less than one
+//! after the other. Each matrix sees exactly the rotations it would see alone,
+//! so the results are identical bit for bit.
 //!
 //! # Stopping criterion and accuracy
 //!
@@ -226,12 +239,8 @@ pub(crate) fn jacobi(
 
 /// Decomposes two independent symmetric matrices of the same order at once
 /// (`a` into `ea`, `b` into `eb`; both matrices are destroyed), with the same
-/// results as two calls of [`SymEig::compute`].
-///
-/// The two sweeps are interleaved pair by pair. A rotation is a chain of
-/// dependent square roots and divisions, so one matrix alone leaves the
-/// floating-point units mostly idle; two independent chains side by side run in
-/// little more than the time of one (about 1.5× faster than two calls for 3×3).
+/// results, bit for bit, as two calls of [`SymEig::compute`] (see "Two at
+/// once" in the module docs).
 #[inline]
 pub(crate) fn jacobi_pair(a: &mut [f64], ea: &mut SymEig, b: &mut [f64], eb: &mut SymEig) {
     debug_assert_eq!(ea.n, eb.n);
@@ -367,12 +376,7 @@ fn pair_core(a: &mut [f64], b: &mut [f64], n: usize, ea: &mut SymEig, eb: &mut S
     finish(b, n, &mut eb.values, Some(&mut eb.vectors), ub);
 }
 
-/// One Jacobi rotation annihilating a_pq (see the module docs).
-///
-/// With h = a_qq − a_pp, g = 2a_pq and r = √(h² + g²), the formulas of the
-/// module docs become t = sgn(h)·g / (|h| + r) and, since 1 + t² = 2r / (|h| + r),
-/// c = (|h| + r) / w and s = sgn(h)·g / w with w = √(2r(|h| + r)): one division
-/// on the critical path instead of three.
+/// One Jacobi rotation annihilating a_pq (formulas in the module docs).
 #[inline(always)]
 fn rotate(a: &mut [f64], n: usize, p: usize, q: usize, vectors: Option<&mut [f64]>) {
     let apq = a[p * n + q];

@@ -24,9 +24,9 @@
 //! | injectivity radius | ∞ |
 //!
 //! S^½ is the symmetric square root and expm, logm the matrix exponential and
-//! logarithm, all computed from one symmetric eigendecomposition each (a cyclic
-//! Jacobi solver, see the `eigen` module: robust for clustered eigenvalues such
-//! as near-identity matrices, and allocation-free for n ≤ 4).
+//! logarithm, all computed from symmetric eigendecompositions (a cyclic Jacobi
+//! solver, robust for clustered eigenvalues such as near-identity matrices; see
+//! "Implementation" below).
 //!
 //! # Tangent coordinates
 //!
@@ -77,6 +77,33 @@
 //! (e.g. a tangent of norm 1000 at the identity); so does a `log`, `dist` or
 //! `transport` between two valid points whose relative position S^-½ T S^-½ is
 //! beyond double precision (a condition number of ~1e16).
+//!
+//! # Implementation
+//!
+//! - **One eigendecomposition per point.** The symmetric part of a base point
+//!   is eigendecomposed once; the same decomposition gives the
+//!   positive-definiteness test and S^±½. A point whose eigenvectors are not
+//!   needed (the target of `log` and `dist`, the argument of `check`) is first
+//!   offered to an LDLᵀ certificate, det(A/tr A) > 1e3·ratio ⇒
+//!   λ_min/λ_max > ratio, and eigendecomposed only if the certificate declines:
+//!   the verdict and the errors are those of the eigenvalue test.
+//! - **Independent decompositions side by side.** A 3×3 Jacobi rotation is a
+//!   latency-bound chain of square roots and a division, so two independent
+//!   decompositions are interleaved (bit-identical results, ~1.5× faster):
+//!   Exp decomposes S and W together; a transport row decomposes T and
+//!   P = S^-½ T S^-½ together; Log and dist, for a base that passes the LDLᵀ
+//!   certificate, use its Cholesky factor S = LLᵀ and C = L⁻¹ T L⁻ᵀ = O P Oᵀ
+//!   (O = L⁻¹ S^½ orthogonal), so that C is decomposed together with S (Log:
+//!   logm P = B diag(ln μ) Bᵀ with B = S^½ L⁻ᵀ Q for C = Q diag(μ) Qᵀ) or alone
+//!   and without eigenvectors (dist: μ are the eigenvalues of S⁻¹T). Other bases
+//!   whiten by S^-½ directly.
+//! - **Broadcast batches.** `log_batch`, `exp_batch` and `transport_batch` with
+//!   a broadcast base (stride 0, e.g. Log_μ(x_i) in the E-step of EM) validate
+//!   and decompose the base once; the rows of Log and Exp are then computed two
+//!   at a time.
+//! - **No heap for n ≤ 4.** Scratch matrices live in fixed 16-number stack
+//!   buffers, and each operation is compiled for a constant n ≤ 4, so its
+//!   loops unroll; larger n fall back to `Vec` scratch.
 //!
 //! ```
 //! use riepbd_manifold_core::{Manifold, ManifoldExt};
@@ -419,9 +446,9 @@ impl Spd {
     }
 
     /// Two rows of a broadcast Exp at once, their W decomposed side by side.
-    /// Writes both outputs and returns true, or returns false (having written
-    /// anything) if either row fails: the caller then redoes the rows one by
-    /// one, which reports the error of the right row.
+    /// Writes both outputs and returns true, or returns false (perhaps after
+    /// writing part of the outputs) if either row fails: the caller then redoes
+    /// the rows one by one, which reports the error of the right row.
     #[inline(always)]
     fn exp_pair(
         &self,

@@ -51,17 +51,29 @@ pub use riepbd_sphere as sphere;
 /// of its serialised form (the product example is built from the enabled plugins).
 #[must_use]
 pub fn builtin_manifolds() -> Vec<(&'static str, String)> {
-    let mut plugins: Vec<(&'static str, &'static str)> = Vec::new();
-    #[cfg(feature = "euclidean")]
-    plugins.push(("euclidean", r#"{"manifold":"euclidean","n":3}"#));
-    #[cfg(feature = "sphere")]
-    plugins.push(("sphere", r#"{"manifold":"sphere","n":2}"#));
-    #[cfg(feature = "quaternion")]
-    plugins.push(("quaternion", r#"{"manifold":"quaternion"}"#));
-    #[cfg(feature = "so3")]
-    plugins.push(("so3", r#"{"manifold":"so3"}"#));
-    #[cfg(feature = "spd")]
-    plugins.push(("spd", r#"{"manifold":"spd","n":3}"#));
+    let plugins: Vec<(&'static str, &'static str)> = [
+        (
+            cfg!(feature = "euclidean"),
+            "euclidean",
+            r#"{"manifold":"euclidean","n":3}"#,
+        ),
+        (
+            cfg!(feature = "sphere"),
+            "sphere",
+            r#"{"manifold":"sphere","n":2}"#,
+        ),
+        (
+            cfg!(feature = "quaternion"),
+            "quaternion",
+            r#"{"manifold":"quaternion"}"#,
+        ),
+        (cfg!(feature = "so3"), "so3", r#"{"manifold":"so3"}"#),
+        (cfg!(feature = "spd"), "spd", r#"{"manifold":"spd","n":3}"#),
+    ]
+    .into_iter()
+    .filter(|(enabled, ..)| *enabled)
+    .map(|(_, name, json)| (name, json))
+    .collect();
     let parts: Vec<&str> = plugins.iter().take(2).map(|(_, json)| *json).collect();
     let product = format!(r#"{{"manifold":"product","parts":[{}]}}"#, parts.join(","));
     let mut all: Vec<(&'static str, String)> = plugins

@@ -3,8 +3,12 @@
 //!
 //! A plugin author runs the whole suite on a new manifold in one call:
 //!
-//! ```ignore
-//! riepbd_manifold_core::laws::check_all(&MyManifold::new(), &LawConfig::default()).unwrap();
+//! ```
+//! use riepbd_manifold_core::laws::{LawConfig, check_all};
+//!
+//! let r3 = riepbd_euclidean::Euclidean::new(3).unwrap();
+//! let report = check_all(&r3, &LawConfig::default()).unwrap();
+//! assert!(report.random_cases >= 256);
 //! ```
 //!
 //! # The laws

@@ -16,7 +16,7 @@
 
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
 
-use crate::numeric::{one_minus_cos_over_sq, sinc};
+use crate::numeric::{atan2_upper, one_minus_cos_over_sq, sinc};
 use crate::{Arg, ManifoldError};
 
 /// A quaternion as `[w, x, y, z]`.
@@ -104,7 +104,11 @@ pub fn quat_log(q: &Quat) -> [f64; 3] {
     let w = sign * q[0];
     // For q = ρ(cos θ, sin θ u) the log is θ u = θ q_v / n with n = ρ sin θ;
     // atan2 keeps θ / n exact down to the smallest n, and n = 0 is the identity.
-    let f = if n > 0.0 { sign * n.atan2(w) / n } else { 0.0 };
+    let f = if n > 0.0 {
+        sign * atan2_upper(n, w) / n
+    } else {
+        0.0
+    };
     [f * q[1], f * q[2], f * q[3]]
 }
 
@@ -219,7 +223,7 @@ pub fn rotation_matrix_log(r: &Mat3) -> [f64; 3] {
         0.5 * (r[3] - r[1]),
     ];
     let s = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-    let theta = s.atan2(c);
+    let theta = atan2_upper(s, c);
     if c > NEAR_PI_COS {
         // ω = θ a / ‖a‖ with ‖a‖ = sin θ; atan2 keeps θ / ‖a‖ exact as ‖a‖ → 0.
         let f = if s > 0.0 { theta / s } else { 0.0 };

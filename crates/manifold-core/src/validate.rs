@@ -1,15 +1,32 @@
 //! Input validation shared by the manifold implementations.
 //!
-//! Each helper builds the manifold's label only on the error path, so the
-//! checks cost a few comparisons per call.
+//! The valid path of every helper is a few comparisons and is inlined into the
+//! caller; the errors (which build the manifold's label) are constructed in
+//! separate cold functions, so validation stays cheap inside hot loops.
 
 use crate::{Arg, Batch, BatchMut, Constraint, Manifold, ManifoldError};
+
+#[cold]
+#[inline(never)]
+fn length_error<M: Manifold + ?Sized>(
+    m: &M,
+    arg: Arg,
+    expected: usize,
+    got: usize,
+) -> ManifoldError {
+    ManifoldError::WrongLength {
+        manifold: m.label(),
+        arg,
+        expected,
+        got,
+    }
+}
 
 /// Checks that a slice given as `arg` has `expected` numbers.
 ///
 /// # Errors
 /// [`ManifoldError::WrongLength`].
-#[inline]
+#[inline(always)]
 pub fn length<M: Manifold + ?Sized>(
     m: &M,
     arg: Arg,
@@ -19,12 +36,16 @@ pub fn length<M: Manifold + ?Sized>(
     if expected == got {
         Ok(())
     } else {
-        Err(ManifoldError::WrongLength {
-            manifold: m.label(),
-            arg,
-            expected,
-            got,
-        })
+        Err(length_error(m, arg, expected, got))
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn first_non_finite(arg: Arg, x: &[f64]) -> Result<(), ManifoldError> {
+    match x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        Some((index, &value)) => Err(ManifoldError::NonFinite { arg, index, value }),
+        None => Ok(()),
     }
 }
 
@@ -32,23 +53,22 @@ pub fn length<M: Manifold + ?Sized>(
 ///
 /// # Errors
 /// [`ManifoldError::NonFinite`] with the first offending index.
-#[inline]
+#[inline(always)]
 pub fn finite(arg: Arg, x: &[f64]) -> Result<(), ManifoldError> {
-    // `v * 0.0` is 0 for finite v and NaN otherwise, so the fold is NaN exactly
+    // `v * 0.0` is 0 for finite v and NaN otherwise, so the sum is NaN exactly
     // when some entry is not finite; the valid path stays branch-free.
-    if x.iter().fold(0.0, |acc, v| acc + v * 0.0).is_nan()
-        && let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite())
-    {
-        return Err(ManifoldError::NonFinite { arg, index, value });
+    if x.iter().map(|v| v * 0.0).sum::<f64>().is_nan() {
+        first_non_finite(arg, x)
+    } else {
+        Ok(())
     }
-    Ok(())
 }
 
 /// Checks the length and finiteness of a tangent vector.
 ///
 /// # Errors
 /// [`ManifoldError::WrongLength`] or [`ManifoldError::NonFinite`].
-#[inline]
+#[inline(always)]
 pub fn tangent<M: Manifold + ?Sized>(m: &M, v: &[f64]) -> Result<(), ManifoldError> {
     length(m, Arg::Tangent, m.dim(), v.len())?;
     finite(Arg::Tangent, v)
@@ -59,17 +79,35 @@ pub fn tangent<M: Manifold + ?Sized>(m: &M, v: &[f64]) -> Result<(), ManifoldErr
 ///
 /// # Errors
 /// [`ManifoldError::WrongLength`] or [`ManifoldError::NonFinite`].
-#[inline]
+#[inline(always)]
 pub fn coordinates<M: Manifold + ?Sized>(m: &M, arg: Arg, x: &[f64]) -> Result<(), ManifoldError> {
     length(m, arg, m.ambient_dim(), x.len())?;
     finite(arg, x)
 }
 
-/// Checks that a finite vector has unit norm within `tol`.
+#[cold]
+#[inline(never)]
+fn unit_norm_error<M: Manifold + ?Sized>(m: &M, arg: Arg, x: &[f64], tol: f64) -> ManifoldError {
+    match first_non_finite(arg, x) {
+        Err(e) => e,
+        Ok(()) => ManifoldError::NotOnManifold {
+            manifold: m.label(),
+            arg,
+            constraint: Constraint::UnitNorm,
+            residual: (x.iter().map(|v| v * v).sum::<f64>().sqrt() - 1.0).abs(),
+            tol,
+        },
+    }
+}
+
+/// Checks that a vector has unit norm within `tol` (and, in the same pass, that
+/// it is finite: NaN or infinity fails the norm test and is then reported as
+/// such).
 ///
 /// # Errors
-/// [`ManifoldError::NotOnManifold`] with the residual `| ‖x‖ − 1 |`.
-#[inline]
+/// [`ManifoldError::NonFinite`], or [`ManifoldError::NotOnManifold`] with the
+/// residual `| ‖x‖ − 1 |`.
+#[inline(always)]
 pub fn unit_norm<M: Manifold + ?Sized>(
     m: &M,
     arg: Arg,
@@ -77,18 +115,38 @@ pub fn unit_norm<M: Manifold + ?Sized>(
     tol: f64,
 ) -> Result<(), ManifoldError> {
     let sq: f64 = x.iter().map(|v| v * v).sum();
-    // |‖x‖² − 1| ≤ tol·(2 + tol) ⇔ |‖x‖ − 1| ≤ tol; the square avoids a sqrt
-    // on the valid path.
+    // |‖x‖² − 1| ≤ tol·(2 + tol) ⇔ |‖x‖ − 1| ≤ tol; the square avoids a sqrt,
+    // and a NaN makes the comparison false.
     if (sq - 1.0).abs() <= tol * (2.0 + tol) {
         Ok(())
     } else {
-        Err(ManifoldError::NotOnManifold {
-            manifold: m.label(),
-            arg,
-            constraint: Constraint::UnitNorm,
-            residual: (sq.sqrt() - 1.0).abs(),
-            tol,
-        })
+        Err(unit_norm_error(m, arg, x, tol))
+    }
+}
+
+/// Checks the length of a unit vector given as `arg` and its norm within
+/// `tol`, in one pass.
+///
+/// # Errors
+/// As [`length`] and [`unit_norm`].
+#[inline(always)]
+pub fn unit_vector<M: Manifold + ?Sized>(
+    m: &M,
+    arg: Arg,
+    x: &[f64],
+    tol: f64,
+) -> Result<(), ManifoldError> {
+    length(m, arg, m.ambient_dim(), x.len())?;
+    unit_norm(m, arg, x, tol)
+}
+
+#[cold]
+#[inline(never)]
+fn zero_norm_error<M: Manifold + ?Sized>(m: &M, arg: Arg) -> ManifoldError {
+    ManifoldError::CannotProject {
+        manifold: m.label(),
+        arg,
+        reason: "the zero vector has no direction to normalise",
     }
 }
 
@@ -106,11 +164,7 @@ pub fn nonzero_norm<M: Manifold + ?Sized>(
     if n > 0.0 && n.is_finite() {
         Ok(n)
     } else {
-        Err(ManifoldError::CannotProject {
-            manifold: m.label(),
-            arg,
-            reason: "the zero vector has no direction to normalise",
-        })
+        Err(zero_norm_error(m, arg))
     }
 }
 

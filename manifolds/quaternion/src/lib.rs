@@ -42,6 +42,7 @@
 
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
+use riepbd_manifold_core::numeric::atan2_upper;
 use riepbd_manifold_core::rotation::{
     QUAT_IDENTITY, Quat, quat_conj_mul, quat_exp, quat_log, quat_mul, quat_rotate, quat_to_matrix,
 };
@@ -80,12 +81,13 @@ fn normalised(q: Quat) -> Quat {
 }
 
 impl Quaternion {
+    #[inline(always)]
     fn point(&self, arg: Arg, x: &[f64]) -> Result<Quat, ManifoldError> {
-        validate::coordinates(self, arg, x)?;
-        validate::unit_norm(self, arg, x, tol::POINT)?;
+        validate::unit_vector(self, arg, x, tol::POINT)?;
         Ok(quat(x))
     }
 
+    #[inline(always)]
     fn vector(&self, v: &[f64]) -> Result<[f64; 3], ManifoldError> {
         validate::tangent(self, v)?;
         Ok([v[0], v[1], v[2]])
@@ -93,6 +95,7 @@ impl Quaternion {
 
     /// The relative rotation d = g⁻¹ h on the hemisphere d_w ≥ 0, refusing
     /// targets within [`tol::CUT_LOCUS`] of the cut locus (d_w = 0).
+    #[inline(always)]
     fn relative(&self, g: &Quat, h: &Quat) -> Result<Quat, ManifoldError> {
         let mut d = quat_conj_mul(g, h);
         if d[0] < 0.0 {
@@ -102,14 +105,20 @@ impl Quaternion {
         // π/2 − ‖Log‖ = atan2(d_w, ‖d_v‖) is the geodesic distance to the cut
         // locus; below 1e-9 it equals d_w / ‖d_v‖ to 1e-18, so no atan2 is needed.
         if d[0] < tol::CUT_LOCUS * n {
-            return Err(ManifoldError::CutLocus {
-                manifold: self.label(),
-                distance: n.atan2(d[0]),
-                limit: std::f64::consts::FRAC_PI_2,
-                tol: tol::CUT_LOCUS,
-            });
+            return Err(self.cut_locus(&d, n));
         }
         Ok(d)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn cut_locus(&self, d: &Quat, n: f64) -> ManifoldError {
+        ManifoldError::CutLocus {
+            manifold: self.label(),
+            distance: atan2_upper(n, d[0]),
+            limit: std::f64::consts::FRAC_PI_2,
+            tol: tol::CUT_LOCUS,
+        }
     }
 
     /// r = Exp_e(−ξ/2) = conj(√d) for the relative rotation d = Exp_e(ξ), d_w ≥ 0.
@@ -222,9 +231,8 @@ impl Manifold for Quaternion {
         let g = self.point(Arg::Base, x)?;
         let h = self.point(Arg::Target, y)?;
         let d = quat_conj_mul(&g, &h);
-        Ok((d[1] * d[1] + d[2] * d[2] + d[3] * d[3])
-            .sqrt()
-            .atan2(d[0].abs()))
+        let n = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
+        Ok(atan2_upper(n, d[0].abs()))
     }
 
     /// Uniform on S³ (a normalised standard normal 4-vector), hence uniform

@@ -41,6 +41,7 @@
 
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
+use riepbd_manifold_core::numeric::atan2_upper;
 use riepbd_manifold_core::rotation::{
     MAT3_IDENTITY, Mat3, closest_rotation, mat3_mul, mat3_transpose_mul, quat_from_matrix,
     quat_rotate, quat_to_matrix,
@@ -64,33 +65,47 @@ fn det3(r: &Mat3) -> f64 {
 }
 
 impl So3 {
+    /// Validates a rotation matrix: ‖RᵀR − I‖_F and |det R − 1| within
+    /// [`tol::POINT`]. NaN and infinities fail the comparisons and are then
+    /// reported as [`ManifoldError::NonFinite`].
+    #[inline(always)]
     fn point(&self, arg: Arg, x: &[f64]) -> Result<Mat3, ManifoldError> {
-        validate::coordinates(self, arg, x)?;
+        validate::length(self, arg, 9, x.len())?;
         let r = mat(x);
-        let rtr = mat3_transpose_mul(&r, &r);
-        let off: f64 = rtr
-            .iter()
-            .zip(&MAT3_IDENTITY)
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum::<f64>()
-            .sqrt();
-        let not_on = |constraint, residual| ManifoldError::NotOnManifold {
+        // RᵀR is symmetric: its upper triangle (columns' dot products) suffices.
+        let col = |i: usize, j: usize| r[i] * r[j] + r[3 + i] * r[3 + j] + r[6 + i] * r[6 + j];
+        let (d0, d1, d2) = (col(0, 0) - 1.0, col(1, 1) - 1.0, col(2, 2) - 1.0);
+        let (o01, o02, o12) = (col(0, 1), col(0, 2), col(1, 2));
+        let off_sq = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * (o01 * o01 + o02 * o02 + o12 * o12);
+        let det_err = (det3(&r) - 1.0).abs();
+        if off_sq <= tol::POINT * tol::POINT && det_err <= tol::POINT {
+            Ok(r)
+        } else {
+            Err(self.not_a_rotation(arg, x, off_sq.sqrt(), det_err))
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn not_a_rotation(&self, arg: Arg, x: &[f64], off: f64, det_err: f64) -> ManifoldError {
+        if let Err(e) = validate::finite(arg, x) {
+            return e;
+        }
+        let (constraint, residual) = if off > tol::POINT {
+            (Constraint::Orthogonality, off)
+        } else {
+            (Constraint::Determinant, det_err)
+        };
+        ManifoldError::NotOnManifold {
             manifold: self.label(),
             arg,
             constraint,
             residual,
             tol: tol::POINT,
-        };
-        if off > tol::POINT {
-            return Err(not_on(Constraint::Orthogonality, off));
         }
-        let det_err = (det3(&r) - 1.0).abs();
-        if det_err > tol::POINT {
-            return Err(not_on(Constraint::Determinant, det_err));
-        }
-        Ok(r)
     }
 
+    #[inline(always)]
     fn vector(&self, v: &[f64]) -> Result<[f64; 3], ManifoldError> {
         validate::tangent(self, v)?;
         Ok([v[0], v[1], v[2]])
@@ -98,17 +113,20 @@ impl So3 {
 
     /// The relative rotation RᵀS as a unit quaternion d (d_w ≥ 0), refusing
     /// relative angles within [`tol::CUT_LOCUS`] of π.
+    #[inline(always)]
     fn relative_quat(&self, r: &Mat3, s: &Mat3) -> Result<[f64; 4], ManifoldError> {
         let d = quat_from_matrix(&mat3_transpose_mul(r, s));
         let n = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
         // θ = 2 atan2(‖d_v‖, d_w), so π − θ = 2 atan2(d_w, ‖d_v‖), which below
         // 1e-9 equals 2 d_w / ‖d_v‖ to 1e-18: no atan2 on the valid path.
         if 2.0 * d[0] < tol::CUT_LOCUS * n {
-            return Err(self.cut_locus(std::f64::consts::PI - 2.0 * d[0].atan2(n)));
+            return Err(self.cut_locus(std::f64::consts::PI - 2.0 * atan2_upper(d[0], n)));
         }
         Ok(d)
     }
 
+    #[cold]
+    #[inline(never)]
     fn cut_locus(&self, distance: f64) -> ManifoldError {
         ManifoldError::CutLocus {
             manifold: self.label(),
@@ -119,6 +137,7 @@ impl So3 {
     }
 
     /// r = Exp(−ξ/2) as a quaternion, for the relative rotation d = Exp(ξ).
+    #[inline(always)]
     fn half_way_back(d: &[f64; 4]) -> [f64; 4] {
         let q = [1.0 + d[0], -d[1], -d[2], -d[3]];
         let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
@@ -233,7 +252,7 @@ impl Manifold for So3 {
         let c = (0.5 * (m[0] + m[4] + m[8] - 1.0)).clamp(-1.0, 1.0);
         let a = [m[7] - m[5], m[2] - m[6], m[3] - m[1]];
         let sin = 0.5 * (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-        Ok(sin.atan2(c))
+        Ok(atan2_upper(sin, c))
     }
 
     /// Uniform (Haar) on SO(3): the rotation of a uniform unit quaternion.

@@ -69,7 +69,7 @@ use std::f64::consts::PI;
 
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
-use riepbd_manifold_core::numeric::{dot, norm, sinc};
+use riepbd_manifold_core::numeric::{atan2_upper, dot, norm, sinc};
 use riepbd_manifold_core::{Arg, Manifold, ManifoldError, tol, validate};
 use serde::{Deserialize, Serialize};
 
@@ -248,7 +248,7 @@ impl Geodesic {
 
     #[inline(always)]
     fn theta(&self) -> f64 {
-        (self.wn * self.nx).atan2(self.b)
+        atan2_upper(self.wn * self.nx, self.b)
     }
 
     /// π − θ < `tol::CUT_LOCUS`, as tan(π − θ) = ‖w‖ ‖x‖ / (−⟨x, y⟩) < tol

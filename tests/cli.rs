@@ -28,8 +28,14 @@ fn the_binary_registers_every_enabled_manifold() {
 fn the_demo_runs_on_the_embedded_data() {
     let (ok, stdout, stderr) = riepbd(&["demo"]);
     assert!(ok, "{stderr}");
-    assert!(stdout.contains("3 demonstrations of 50 samples on R^1 × R^3 × Quat"), "{stdout}");
-    assert!(stdout.contains("geodesic vs Euclidean midpoint"), "{stdout}");
+    assert!(
+        stdout.contains("3 demonstrations of 50 samples on R^1 × R^3 × Quat"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("geodesic vs Euclidean midpoint"),
+        "{stdout}"
+    );
 }
 
 #[test]

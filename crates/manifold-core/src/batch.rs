@@ -138,9 +138,17 @@ impl<'a> Batch<'a> {
         &self.data[start..start + self.width]
     }
 
-    /// The rows one after the other.
-    pub fn rows(&self) -> impl ExactSizeIterator<Item = &'a [f64]> + '_ {
-        (0..self.len).map(move |i| self.row(i))
+    /// The rows one after the other, without per-row index arithmetic: the
+    /// form the batched kernels loop over.
+    #[inline]
+    #[must_use]
+    pub fn rows(&self) -> Rows<'a> {
+        Rows {
+            data: self.data,
+            width: self.width,
+            stride: self.stride,
+            remaining: self.len,
+        }
     }
 
     /// The view of columns `offset .. offset + width` of every row.
@@ -258,6 +266,17 @@ impl<'a> BatchMut<'a> {
         &self.data[start..start + self.width]
     }
 
+    /// The rows one after the other, writable.
+    #[inline]
+    pub fn rows_mut(&mut self) -> RowsMut<'_> {
+        RowsMut {
+            data: &mut *self.data,
+            width: self.width,
+            stride: self.stride,
+            remaining: self.len,
+        }
+    }
+
     /// A shorter-lived view of the same rows.
     pub fn reborrow(&mut self) -> BatchMut<'_> {
         BatchMut {
@@ -305,6 +324,77 @@ impl<'a> BatchMut<'a> {
     }
 }
 
+/// Iterator over the rows of a [`Batch`].
+#[derive(Debug, Clone)]
+pub struct Rows<'a> {
+    data: &'a [f64],
+    width: usize,
+    stride: usize,
+    remaining: usize,
+}
+
+impl<'a> Iterator for Rows<'a> {
+    type Item = &'a [f64];
+
+    #[inline(always)]
+    fn next(&mut self) -> Option<&'a [f64]> {
+        if self.remaining == 0 {
+            return None;
+        }
+        self.remaining -= 1;
+        let row = &self.data[..self.width];
+        if self.remaining > 0 {
+            self.data = &self.data[self.stride..];
+        }
+        Some(row)
+    }
+
+    #[inline]
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        (self.remaining, Some(self.remaining))
+    }
+}
+
+impl ExactSizeIterator for Rows<'_> {}
+
+/// Iterator over the rows of a [`BatchMut`].
+#[derive(Debug)]
+pub struct RowsMut<'a> {
+    data: &'a mut [f64],
+    width: usize,
+    stride: usize,
+    remaining: usize,
+}
+
+impl<'a> Iterator for RowsMut<'a> {
+    type Item = &'a mut [f64];
+
+    #[inline(always)]
+    fn next(&mut self) -> Option<&'a mut [f64]> {
+        if self.remaining == 0 {
+            return None;
+        }
+        self.remaining -= 1;
+        let data = std::mem::take(&mut self.data);
+        // Rows do not overlap (stride ≥ width, checked at construction), so the
+        // row and the rest of the buffer are disjoint.
+        let (row, rest) = if self.remaining > 0 {
+            data.split_at_mut(self.stride)
+        } else {
+            data.split_at_mut(self.width)
+        };
+        self.data = rest;
+        Some(&mut row[..self.width])
+    }
+
+    #[inline]
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        (self.remaining, Some(self.remaining))
+    }
+}
+
+impl ExactSizeIterator for RowsMut<'_> {}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -322,6 +412,26 @@ mod tests {
         assert!(b.columns(3, 2).is_err());
         assert!(Batch::new(&data, 5).is_err());
         assert!(Batch::new(&data, 0).is_err());
+    }
+
+    #[test]
+    fn row_iterators_visit_every_row() {
+        let data: Vec<f64> = (0..12).map(f64::from).collect();
+        let cols = Batch::new(&data, 4).unwrap().columns(1, 2).unwrap();
+        let rows: Vec<&[f64]> = cols.rows().collect();
+        assert_eq!(rows, [&[1.0, 2.0][..], &[5.0, 6.0], &[9.0, 10.0]]);
+        assert_eq!(cols.rows().len(), 3);
+        let mut buf = data.clone();
+        let mut b = BatchMut::new(&mut buf, 4).unwrap();
+        let mut c = b.columns_mut(2, 2).unwrap();
+        for (i, row) in c.rows_mut().enumerate() {
+            row[0] = -(i as f64);
+        }
+        assert_eq!(buf[2], 0.0);
+        assert_eq!(buf[6], -1.0);
+        assert_eq!(buf[10], -2.0);
+        assert_eq!(buf[11], 11.0);
+        assert_eq!(Batch::broadcast(&[3.0], 4).unwrap().rows().count(), 4);
     }
 
     #[test]

@@ -195,9 +195,12 @@ pub trait Manifold: Send + Sync + fmt::Debug {
         mut out: BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         validate::batch_shapes(self, &x, Some(&v), None, &out, self.ambient_dim())?;
+        let (mut xs, mut vs, mut os) = (x.rows(), v.rows(), out.rows_mut());
         for i in 0..x.len() {
-            self.exp_into(x.row(i), v.row(i), out.row_mut(i))
-                .map_err(|e| e.in_batch(i))?;
+            let (Some(xi), Some(vi), Some(oi)) = (xs.next(), vs.next(), os.next()) else {
+                break;
+            };
+            self.exp_into(xi, vi, oi).map_err(|e| e.in_batch(i))?;
         }
         Ok(())
     }
@@ -213,9 +216,12 @@ pub trait Manifold: Send + Sync + fmt::Debug {
         mut out: BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         validate::batch_shapes(self, &x, None, Some(&y), &out, self.dim())?;
+        let (mut xs, mut ys, mut os) = (x.rows(), y.rows(), out.rows_mut());
         for i in 0..x.len() {
-            self.log_into(x.row(i), y.row(i), out.row_mut(i))
-                .map_err(|e| e.in_batch(i))?;
+            let (Some(xi), Some(yi), Some(oi)) = (xs.next(), ys.next(), os.next()) else {
+                break;
+            };
+            self.log_into(xi, yi, oi).map_err(|e| e.in_batch(i))?;
         }
         Ok(())
     }
@@ -232,8 +238,14 @@ pub trait Manifold: Send + Sync + fmt::Debug {
         mut out: BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         validate::batch_shapes(self, &x, Some(&v), Some(&y), &out, self.dim())?;
+        let (mut xs, mut ys, mut vs, mut os) = (x.rows(), y.rows(), v.rows(), out.rows_mut());
         for i in 0..x.len() {
-            self.transport_into(x.row(i), y.row(i), v.row(i), out.row_mut(i))
+            let (Some(xi), Some(yi), Some(vi), Some(oi)) =
+                (xs.next(), ys.next(), vs.next(), os.next())
+            else {
+                break;
+            };
+            self.transport_into(xi, yi, vi, oi)
                 .map_err(|e| e.in_batch(i))?;
         }
         Ok(())

@@ -83,8 +83,14 @@ pub fn quat_rotate(q: &Quat, v: &[f64; 3]) -> [f64; 3] {
 #[must_use]
 pub fn quat_exp(u: &[f64; 3]) -> Quat {
     let theta = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
-    let s = sinc(theta);
-    [theta.cos(), s * u[0], s * u[1], s * u[2]]
+    let (sin, cos) = theta.sin_cos();
+    // sin θ / θ, by its series below the small-angle switch (and at θ = 0).
+    let s = if theta < crate::tol::SMALL_ANGLE {
+        sinc(theta)
+    } else {
+        sin / theta
+    };
+    [cos, s * u[0], s * u[1], s * u[2]]
 }
 
 /// The logarithmic map of the unit quaternions at the identity with the

@@ -27,7 +27,7 @@
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use riepbd_manifold_core::validate;
-use riepbd_manifold_core::{Arg, Batch, BatchMut, Manifold, ManifoldError};
+use riepbd_manifold_core::{Arg, Manifold, ManifoldError};
 use serde::{Deserialize, Serialize};
 
 /// R^n with the standard inner product.
@@ -72,20 +72,54 @@ impl Euclidean {
         self.n
     }
 
+    #[inline(always)]
     fn point(&self, arg: Arg, x: &[f64]) -> Result<(), ManifoldError> {
         validate::coordinates(self, arg, x)
     }
 
-    /// Exp_x(v) = x + v, refusing an overflow to infinity.
-    #[inline]
-    fn add(&self, x: &[f64], v: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
-        for ((o, a), b) in out.iter_mut().zip(x).zip(v) {
-            *o = a + b;
+    /// out = b + sign·a (sign = ±1, so the result is exactly b ± a) in one pass.
+    /// The result is finite exactly when both inputs are finite and nothing
+    /// overflowed, so one test of the output validates everything; the cold path
+    /// then says which.
+    #[inline(always)]
+    fn combine(
+        &self,
+        operation: &'static str,
+        (arg_a, a): (Arg, &[f64]),
+        (arg_b, b): (Arg, &[f64]),
+        sign: f64,
+        out: &mut [f64],
+    ) -> Result<(), ManifoldError> {
+        let n = self.n;
+        validate::length(self, arg_a, n, a.len())?;
+        validate::length(self, arg_b, n, b.len())?;
+        validate::length(self, Arg::Output, n, out.len())?;
+        let mut probe = 0.0;
+        for ((o, x), y) in out.iter_mut().zip(a).zip(b) {
+            *o = y + sign * x;
+            probe += *o * 0.0;
         }
-        validate::finite(Arg::Output, out).map_err(|_| ManifoldError::Overflow {
-            manifold: self.label(),
-            operation: "exp",
-        })
+        if probe.is_nan() {
+            return Err(self.combine_error(operation, (arg_a, a), (arg_b, b)));
+        }
+        Ok(())
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn combine_error(
+        &self,
+        operation: &'static str,
+        (arg_a, a): (Arg, &[f64]),
+        (arg_b, b): (Arg, &[f64]),
+    ) -> ManifoldError {
+        match validate::finite(arg_a, a).and_then(|()| validate::finite(arg_b, b)) {
+            Err(e) => e,
+            Ok(()) => ManifoldError::Overflow {
+                manifold: self.label(),
+                operation,
+            },
+        }
     }
 }
 
@@ -124,24 +158,14 @@ impl Manifold for Euclidean {
         Ok(())
     }
 
+    /// x + v.
     fn exp_into(&self, x: &[f64], v: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
-        self.point(Arg::Base, x)?;
-        validate::tangent(self, v)?;
-        validate::length(self, Arg::Output, self.n, out.len())?;
-        self.add(x, v, out)
+        self.combine("exp", (Arg::Tangent, v), (Arg::Base, x), 1.0, out)
     }
 
+    /// y − x.
     fn log_into(&self, x: &[f64], y: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
-        self.point(Arg::Base, x)?;
-        self.point(Arg::Target, y)?;
-        validate::length(self, Arg::Output, self.n, out.len())?;
-        for ((o, a), b) in out.iter_mut().zip(x).zip(y) {
-            *o = b - a;
-        }
-        validate::finite(Arg::Output, out).map_err(|_| ManifoldError::Overflow {
-            manifold: self.label(),
-            operation: "log",
-        })
+        self.combine("log", (Arg::Base, x), (Arg::Target, y), -1.0, out)
     }
 
     /// The identity: R^n is flat.
@@ -191,24 +215,6 @@ impl Manifold for Euclidean {
         validate::length(self, Arg::Output, self.n, out.len())?;
         for o in out.iter_mut() {
             *o = rng.sample(StandardNormal);
-        }
-        Ok(())
-    }
-
-    /// Row by row, with one shape check and no per-row re-validation of lengths.
-    fn exp_batch(
-        &self,
-        x: Batch<'_>,
-        v: Batch<'_>,
-        mut out: BatchMut<'_>,
-    ) -> Result<(), ManifoldError> {
-        validate::batch_shapes(self, &x, Some(&v), None, &out, self.n)?;
-        for i in 0..x.len() {
-            let (xi, vi) = (x.row(i), v.row(i));
-            validate::finite(Arg::Base, xi)
-                .and_then(|()| validate::finite(Arg::Tangent, vi))
-                .and_then(|()| self.add(xi, vi, out.row_mut(i)))
-                .map_err(|e| e.in_batch(i))?;
         }
         Ok(())
     }

@@ -46,7 +46,7 @@ use riepbd_manifold_core::numeric::atan2_upper;
 use riepbd_manifold_core::rotation::{
     QUAT_IDENTITY, Quat, quat_conj_mul, quat_exp, quat_log, quat_mul, quat_rotate, quat_to_matrix,
 };
-use riepbd_manifold_core::{Arg, Manifold, ManifoldError, tol, validate};
+use riepbd_manifold_core::{Arg, Batch, BatchMut, Manifold, ManifoldError, tol, validate};
 use serde::{Deserialize, Serialize};
 
 pub use riepbd_manifold_core::rotation::{
@@ -71,59 +71,149 @@ pub fn tangent_from_angular_velocity(omega: &[f64; 3]) -> [f64; 3] {
     omega.map(|w| 0.5 * w)
 }
 
-fn quat(x: &[f64]) -> Quat {
-    [x[0], x[1], x[2], x[3]]
+/// `| ‖q‖² − 1 |` bound equivalent to `| ‖q‖ − 1 | ≤ tol::POINT`.
+const UNIT_SQ_TOL: f64 = tol::POINT * (2.0 + tol::POINT);
+
+/// What made an operation fail, found on the hot path; the full
+/// [`ManifoldError`] is built afterwards by [`Quaternion::explain`].
+#[derive(Debug, Clone, Copy)]
+enum Fault {
+    Base,
+    Target,
+    Tangent,
+    CutLocus,
 }
 
+/// The first `N` numbers of a slice whose length has been checked.
+#[inline(always)]
+fn array<const N: usize>(x: &[f64], fault: Fault) -> Result<&[f64; N], Fault> {
+    x.first_chunk::<N>().ok_or(fault)
+}
+
+/// A unit quaternion within [`tol::POINT`] (NaN and infinities fail the test).
+#[inline(always)]
+fn unit(x: &[f64], fault: Fault) -> Result<Quat, Fault> {
+    let q = *array::<4>(x, fault)?;
+    let sq = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+    if (sq - 1.0).abs() <= UNIT_SQ_TOL {
+        Ok(q)
+    } else {
+        Err(fault)
+    }
+}
+
+/// A finite tangent vector.
+#[inline(always)]
+fn tangent(v: &[f64]) -> Result<[f64; 3], Fault> {
+    let u = *array::<3>(v, Fault::Tangent)?;
+    if (u[0] * 0.0 + u[1] * 0.0 + u[2] * 0.0).is_nan() {
+        Err(Fault::Tangent)
+    } else {
+        Ok(u)
+    }
+}
+
+#[inline(always)]
 fn normalised(q: Quat) -> Quat {
-    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-    q.map(|c| c / n)
+    let r = 1.0 / (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+    q.map(|c| c * r)
+}
+
+/// The relative rotation d = g⁻¹ h on the hemisphere d_w ≥ 0, refusing targets
+/// within [`tol::CUT_LOCUS`] of the cut locus (d_w = 0).
+#[inline(always)]
+fn relative(g: &Quat, h: &Quat) -> Result<Quat, Fault> {
+    let mut d = quat_conj_mul(g, h);
+    if d[0] < 0.0 {
+        d = d.map(|c| -c);
+    }
+    let n = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
+    // π/2 − ‖Log‖ = atan2(d_w, ‖d_v‖) is the geodesic distance to the cut
+    // locus; below 1e-9 it equals d_w / ‖d_v‖ to 1e-18, so no atan2 is needed.
+    if d[0] < tol::CUT_LOCUS * n {
+        Err(Fault::CutLocus)
+    } else {
+        Ok(d)
+    }
+}
+
+/// r = Exp_e(−ξ/2) = conj(√d) for the relative rotation d = Exp_e(ξ), d_w ≥ 0.
+#[inline(always)]
+fn half_way_back(d: &Quat) -> Quat {
+    normalised([1.0 + d[0], -d[1], -d[2], -d[3]])
+}
+
+/// Exp_g(u) = g ∗ Exp_e(u), renormalised.
+#[inline(always)]
+fn exp_kernel(x: &[f64], v: &[f64]) -> Result<Quat, Fault> {
+    let g = unit(x, Fault::Base)?;
+    let u = tangent(v)?;
+    Ok(normalised(quat_mul(&g, &quat_exp(&u))))
+}
+
+/// Log_g(h) = Log_e(g⁻¹ ∗ h) with arccos*.
+#[inline(always)]
+fn log_kernel(x: &[f64], y: &[f64]) -> Result<[f64; 3], Fault> {
+    let g = unit(x, Fault::Base)?;
+    let h = unit(y, Fault::Target)?;
+    Ok(quat_log(&relative(&g, &h)?))
+}
+
+/// The transport rotation r = Exp_e(−ξ/2), ξ = Log_g(h).
+#[inline(always)]
+fn transport_rotation(x: &[f64], y: &[f64]) -> Result<Quat, Fault> {
+    let g = unit(x, Fault::Base)?;
+    let h = unit(y, Fault::Target)?;
+    Ok(half_way_back(&relative(&g, &h)?))
+}
+
+#[inline(always)]
+fn transport_kernel(x: &[f64], y: &[f64], v: &[f64]) -> Result<[f64; 3], Fault> {
+    let r = transport_rotation(x, y)?;
+    Ok(quat_rotate(&r, &tangent(v)?))
 }
 
 impl Quaternion {
     #[inline(always)]
-    fn point(&self, arg: Arg, x: &[f64]) -> Result<Quat, ManifoldError> {
-        validate::unit_vector(self, arg, x, tol::POINT)?;
-        Ok(quat(x))
-    }
-
-    #[inline(always)]
-    fn vector(&self, v: &[f64]) -> Result<[f64; 3], ManifoldError> {
-        validate::tangent(self, v)?;
-        Ok([v[0], v[1], v[2]])
-    }
-
-    /// The relative rotation d = g⁻¹ h on the hemisphere d_w ≥ 0, refusing
-    /// targets within [`tol::CUT_LOCUS`] of the cut locus (d_w = 0).
-    #[inline(always)]
-    fn relative(&self, g: &Quat, h: &Quat) -> Result<Quat, ManifoldError> {
-        let mut d = quat_conj_mul(g, h);
-        if d[0] < 0.0 {
-            d = d.map(|c| -c);
+    fn lengths(
+        &self,
+        points: &[(Arg, &[f64])],
+        v: Option<&[f64]>,
+        out: usize,
+        out_len: usize,
+    ) -> Result<(), ManifoldError> {
+        for (arg, p) in points {
+            validate::length(self, *arg, 4, p.len())?;
         }
-        let n = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
-        // π/2 − ‖Log‖ = atan2(d_w, ‖d_v‖) is the geodesic distance to the cut
-        // locus; below 1e-9 it equals d_w / ‖d_v‖ to 1e-18, so no atan2 is needed.
-        if d[0] < tol::CUT_LOCUS * n {
-            return Err(self.cut_locus(&d, n));
+        if let Some(v) = v {
+            validate::length(self, Arg::Tangent, 3, v.len())?;
         }
-        Ok(d)
+        validate::length(self, Arg::Output, out, out_len)
     }
 
+    /// The full error of a fault found on the hot path: re-validates the
+    /// arguments with the shared helpers, which name the value and the residual.
     #[cold]
     #[inline(never)]
-    fn cut_locus(&self, d: &Quat, n: f64) -> ManifoldError {
-        ManifoldError::CutLocus {
-            manifold: self.label(),
-            distance: atan2_upper(n, d[0]),
-            limit: std::f64::consts::FRAC_PI_2,
-            tol: tol::CUT_LOCUS,
-        }
-    }
-
-    /// r = Exp_e(−ξ/2) = conj(√d) for the relative rotation d = Exp_e(ξ), d_w ≥ 0.
-    fn half_way_back(d: &Quat) -> Quat {
-        normalised([1.0 + d[0], -d[1], -d[2], -d[3]])
+    fn explain(&self, fault: Fault, x: &[f64], y: &[f64], v: &[f64]) -> ManifoldError {
+        let found = match fault {
+            Fault::Base => validate::unit_vector(self, Arg::Base, x, tol::POINT),
+            Fault::Target => validate::unit_vector(self, Arg::Target, y, tol::POINT),
+            Fault::Tangent => validate::tangent(self, v),
+            Fault::CutLocus => Ok(()),
+        };
+        found.err().unwrap_or_else(|| {
+            // Both points are valid here: only the cut locus is left.
+            let quat = |p: &[f64]| p.first_chunk::<4>().copied().unwrap_or_default();
+            let d = quat_conj_mul(&quat(x), &quat(y));
+            let n = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
+            ManifoldError::CutLocus {
+                manifold: self.label(),
+                distance: atan2_upper(n, d[0].abs()),
+                limit: std::f64::consts::FRAC_PI_2,
+                tol: tol::CUT_LOCUS,
+            }
+        })
     }
 }
 
@@ -151,7 +241,7 @@ impl Manifold for Quaternion {
 
     /// Finite, four numbers, | ‖q‖ − 1 | ≤ [`tol::POINT`].
     fn check(&self, x: &[f64]) -> Result<(), ManifoldError> {
-        self.point(Arg::Point, x).map(|_| ())
+        validate::unit_vector(self, Arg::Point, x, tol::POINT)
     }
 
     /// Normalisation q / ‖q‖.
@@ -170,10 +260,9 @@ impl Manifold for Quaternion {
 
     /// Exp_g(u) = g ∗ Exp_e(u) (eq. 2.9), renormalised.
     fn exp_into(&self, x: &[f64], v: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
-        let g = self.point(Arg::Base, x)?;
-        let u = self.vector(v)?;
-        validate::length(self, Arg::Output, 4, out.len())?;
-        out.copy_from_slice(&normalised(quat_mul(&g, &quat_exp(&u))));
+        self.lengths(&[(Arg::Base, x)], Some(v), 4, out.len())?;
+        let q = exp_kernel(x, v).map_err(|f| self.explain(f, x, x, v))?;
+        out.copy_from_slice(&q);
         Ok(())
     }
 
@@ -183,11 +272,9 @@ impl Manifold for Quaternion {
     /// [`ManifoldError::CutLocus`] when g⁻¹h is a rotation by π (to within
     /// [`tol::CUT_LOCUS`]): the two shortest arcs to h and −h are then equally long.
     fn log_into(&self, x: &[f64], y: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
-        let g = self.point(Arg::Base, x)?;
-        let h = self.point(Arg::Target, y)?;
-        validate::length(self, Arg::Output, 3, out.len())?;
-        let d = self.relative(&g, &h)?;
-        out.copy_from_slice(&quat_log(&d));
+        self.lengths(&[(Arg::Base, x), (Arg::Target, y)], None, 3, out.len())?;
+        let u = log_kernel(x, y).map_err(|f| self.explain(f, x, y, &[]))?;
+        out.copy_from_slice(&u);
         Ok(())
     }
 
@@ -201,12 +288,9 @@ impl Manifold for Quaternion {
         v: &[f64],
         out: &mut [f64],
     ) -> Result<(), ManifoldError> {
-        let g = self.point(Arg::Base, x)?;
-        let h = self.point(Arg::Target, y)?;
-        let u = self.vector(v)?;
-        validate::length(self, Arg::Output, 3, out.len())?;
-        let r = Self::half_way_back(&self.relative(&g, &h)?);
-        out.copy_from_slice(&quat_rotate(&r, &u));
+        self.lengths(&[(Arg::Base, x), (Arg::Target, y)], Some(v), 3, out.len())?;
+        let u = transport_kernel(x, y, v).map_err(|f| self.explain(f, x, y, v))?;
+        out.copy_from_slice(&u);
         Ok(())
     }
 
@@ -217,10 +301,8 @@ impl Manifold for Quaternion {
         y: &[f64],
         out: &mut [f64],
     ) -> Result<(), ManifoldError> {
-        let g = self.point(Arg::Base, x)?;
-        let h = self.point(Arg::Target, y)?;
-        validate::length(self, Arg::Output, 9, out.len())?;
-        let r = Self::half_way_back(&self.relative(&g, &h)?);
+        self.lengths(&[(Arg::Base, x), (Arg::Target, y)], None, 9, out.len())?;
+        let r = transport_rotation(x, y).map_err(|f| self.explain(f, x, y, &[]))?;
         out.copy_from_slice(&quat_to_matrix(&r));
         Ok(())
     }
@@ -228,11 +310,75 @@ impl Manifold for Quaternion {
     /// atan2(‖d_v‖, |d_w|) for d = g⁻¹h: half the rotation angle between the
     /// orientations, defined on the cut locus too (where it is π/2).
     fn dist(&self, x: &[f64], y: &[f64]) -> Result<f64, ManifoldError> {
-        let g = self.point(Arg::Base, x)?;
-        let h = self.point(Arg::Target, y)?;
+        validate::length(self, Arg::Base, 4, x.len())?;
+        validate::length(self, Arg::Target, 4, y.len())?;
+        let (g, h) = unit(x, Fault::Base)
+            .and_then(|g| Ok((g, unit(y, Fault::Target)?)))
+            .map_err(|f| self.explain(f, x, y, &[]))?;
         let d = quat_conj_mul(&g, &h);
         let n = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
         Ok(atan2_upper(n, d[0].abs()))
+    }
+
+    /// One pass over the rows with the typed kernels (shapes checked once).
+    fn exp_batch(
+        &self,
+        x: Batch<'_>,
+        v: Batch<'_>,
+        mut out: BatchMut<'_>,
+    ) -> Result<(), ManifoldError> {
+        validate::batch_shapes(self, &x, Some(&v), None, &out, 4)?;
+        let (mut xs, mut vs, mut os) = (x.rows(), v.rows(), out.rows_mut());
+        for i in 0..x.len() {
+            let (Some(xi), Some(vi), Some(oi)) = (xs.next(), vs.next(), os.next()) else {
+                break;
+            };
+            let q = exp_kernel(xi, vi).map_err(|f| self.explain(f, xi, xi, vi).in_batch(i))?;
+            oi.copy_from_slice(&q);
+        }
+        Ok(())
+    }
+
+    /// One pass over the rows with the typed kernels (shapes checked once).
+    fn log_batch(
+        &self,
+        x: Batch<'_>,
+        y: Batch<'_>,
+        mut out: BatchMut<'_>,
+    ) -> Result<(), ManifoldError> {
+        validate::batch_shapes(self, &x, None, Some(&y), &out, 3)?;
+        let (mut xs, mut ys, mut os) = (x.rows(), y.rows(), out.rows_mut());
+        for i in 0..x.len() {
+            let (Some(xi), Some(yi), Some(oi)) = (xs.next(), ys.next(), os.next()) else {
+                break;
+            };
+            let u = log_kernel(xi, yi).map_err(|f| self.explain(f, xi, yi, &[]).in_batch(i))?;
+            oi.copy_from_slice(&u);
+        }
+        Ok(())
+    }
+
+    /// One pass over the rows with the typed kernels (shapes checked once).
+    fn transport_batch(
+        &self,
+        x: Batch<'_>,
+        y: Batch<'_>,
+        v: Batch<'_>,
+        mut out: BatchMut<'_>,
+    ) -> Result<(), ManifoldError> {
+        validate::batch_shapes(self, &x, Some(&v), Some(&y), &out, 3)?;
+        let (mut xs, mut ys, mut vs, mut os) = (x.rows(), y.rows(), v.rows(), out.rows_mut());
+        for i in 0..x.len() {
+            let (Some(xi), Some(yi), Some(vi), Some(oi)) =
+                (xs.next(), ys.next(), vs.next(), os.next())
+            else {
+                break;
+            };
+            let u = transport_kernel(xi, yi, vi)
+                .map_err(|f| self.explain(f, xi, yi, vi).in_batch(i))?;
+            oi.copy_from_slice(&u);
+        }
+        Ok(())
     }
 
     /// Uniform on S³ (a normalised standard normal 4-vector), hence uniform

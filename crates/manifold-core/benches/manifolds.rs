@@ -116,5 +116,21 @@ fn singles(c: &mut Criterion) {
     single(c, "SPD3", &Spd::new(3).unwrap());
 }
 
-criterion_group!(benches, batched, singles);
+/// The speed of this machine at the moment of the run: libm's atan2 and sqrt,
+/// for scaling the figures above (the development machine is a shared VM whose
+/// speed varies between runs).
+fn calibration(c: &mut Criterion) {
+    let xs: Vec<f64> = (0..1000).map(|i| 0.001 + f64::from(i) * 0.0009).collect();
+    let mut g = c.benchmark_group("calibration_1000_calls");
+    g.throughput(Throughput::Elements(1000));
+    g.bench_function("libm_atan2", |b| {
+        b.iter(|| black_box(&xs).iter().map(|x| x.atan2(0.7)).sum::<f64>());
+    });
+    g.bench_function("sqrt", |b| {
+        b.iter(|| black_box(&xs).iter().map(|x| x.sqrt()).sum::<f64>())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, calibration, batched, singles);
 criterion_main!(benches);

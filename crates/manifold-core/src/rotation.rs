@@ -105,9 +105,23 @@ pub fn quat_exp(u: &[f64; 3]) -> Quat {
 #[inline]
 #[must_use]
 pub fn quat_log(q: &Quat) -> [f64; 3] {
+    quat_log_off_cut_locus(q, 0.0).unwrap_or_default()
+}
+
+/// [`quat_log`], or `None` when q is within `margin` (radians of geodesic
+/// distance) of the cut locus w = 0, where the sign of the log is arbitrary.
+/// With `margin = 0` it always answers.
+#[inline]
+#[must_use]
+pub fn quat_log_off_cut_locus(q: &Quat, margin: f64) -> Option<[f64; 3]> {
     let sign = if q[0] < 0.0 { -1.0 } else { 1.0 };
     let n = (q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
     let w = sign * q[0];
+    // π/2 − ‖Log‖ = atan2(w, n) is the distance to the cut locus; for a small
+    // margin it equals w / n to a relative margin², so no atan2 is needed.
+    if w < margin * n {
+        return None;
+    }
     // For q = ρ(cos θ, sin θ u) the log is θ u = θ q_v / n with n = ρ sin θ;
     // atan2 keeps θ / n exact down to the smallest n, and n = 0 is the identity.
     let f = if n > 0.0 {
@@ -115,7 +129,7 @@ pub fn quat_log(q: &Quat) -> [f64; 3] {
     } else {
         0.0
     };
-    [f * q[1], f * q[2], f * q[3]]
+    Some([f * q[1], f * q[2], f * q[3]])
 }
 
 /// The unit quaternion of the rotation vector ω (axis × angle): Exp_e(ω / 2).

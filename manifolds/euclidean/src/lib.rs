@@ -27,7 +27,7 @@
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use riepbd_manifold_core::validate;
-use riepbd_manifold_core::{Arg, Manifold, ManifoldError};
+use riepbd_manifold_core::{Arg, Batch, BatchMut, Manifold, ManifoldError};
 use serde::{Deserialize, Serialize};
 
 /// R^n with the standard inner product.
@@ -101,6 +101,38 @@ impl Euclidean {
         }
         if probe.is_nan() {
             return Err(self.combine_error(operation, (arg_a, a), (arg_b, b)));
+        }
+        Ok(())
+    }
+
+    /// [`combine`](Self::combine) over batches whose shapes are checked: one
+    /// tight loop over the rows and one finiteness test at the end; only if it
+    /// fails are the rows re-run one by one to name the first bad one.
+    fn combine_rows(
+        &self,
+        operation: &'static str,
+        (arg_a, a): (Arg, &Batch<'_>),
+        (arg_b, b): (Arg, &Batch<'_>),
+        sign: f64,
+        out: &mut BatchMut<'_>,
+    ) -> Result<(), ManifoldError> {
+        let mut probe = 0.0;
+        let (mut ra, mut rb, mut ro) = (a.rows(), b.rows(), out.rows_mut());
+        for _ in 0..a.len() {
+            let (Some(xa), Some(xb), Some(o)) = (ra.next(), rb.next(), ro.next()) else {
+                break;
+            };
+            for ((o, x), y) in o.iter_mut().zip(xa).zip(xb) {
+                *o = y + sign * x;
+                probe += *o * 0.0;
+            }
+        }
+        if probe.is_nan() {
+            let mut scratch = vec![0.0; self.n];
+            for (i, (xa, xb)) in a.rows().zip(b.rows()).enumerate() {
+                self.combine(operation, (arg_a, xa), (arg_b, xb), sign, &mut scratch)
+                    .map_err(|e| e.in_batch(i))?;
+            }
         }
         Ok(())
     }
@@ -208,6 +240,28 @@ impl Manifold for Euclidean {
             .map(|(a, b)| (b - a) * (b - a))
             .sum::<f64>()
             .sqrt())
+    }
+
+    /// y − x row by row in one tight loop.
+    fn log_batch(
+        &self,
+        x: Batch<'_>,
+        y: Batch<'_>,
+        mut out: BatchMut<'_>,
+    ) -> Result<(), ManifoldError> {
+        validate::batch_shapes(self, &x, None, Some(&y), &out, self.n)?;
+        self.combine_rows("log", (Arg::Base, &x), (Arg::Target, &y), -1.0, &mut out)
+    }
+
+    /// x + v row by row in one tight loop.
+    fn exp_batch(
+        &self,
+        x: Batch<'_>,
+        v: Batch<'_>,
+        mut out: BatchMut<'_>,
+    ) -> Result<(), ManifoldError> {
+        validate::batch_shapes(self, &x, Some(&v), None, &out, self.n)?;
+        self.combine_rows("exp", (Arg::Tangent, &v), (Arg::Base, &x), 1.0, &mut out)
     }
 
     /// Independent standard normal coordinates.

@@ -44,7 +44,8 @@ use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use riepbd_manifold_core::numeric::atan2_upper;
 use riepbd_manifold_core::rotation::{
-    QUAT_IDENTITY, Quat, quat_conj_mul, quat_exp, quat_log, quat_mul, quat_rotate, quat_to_matrix,
+    QUAT_IDENTITY, Quat, quat_conj_mul, quat_exp, quat_log_off_cut_locus, quat_mul, quat_rotate,
+    quat_to_matrix,
 };
 use riepbd_manifold_core::{Arg, Batch, BatchMut, Manifold, ManifoldError, tol, validate};
 use serde::{Deserialize, Serialize};
@@ -156,7 +157,7 @@ fn exp_kernel(x: &[f64], v: &[f64]) -> Result<Quat, Fault> {
 fn log_kernel(x: &[f64], y: &[f64]) -> Result<[f64; 3], Fault> {
     let g = unit(x, Fault::Base)?;
     let h = unit(y, Fault::Target)?;
-    Ok(quat_log(&relative(&g, &h)?))
+    quat_log_off_cut_locus(&quat_conj_mul(&g, &h), tol::CUT_LOCUS).ok_or(Fault::CutLocus)
 }
 
 /// The transport rotation r = Exp_e(−ξ/2), ξ = Log_g(h).

@@ -591,8 +591,8 @@ impl Manifold for Sphere {
     /// x / ‖x‖ (rescaled first if ‖x‖² would overflow or underflow).
     ///
     /// # Errors
-    /// [`ManifoldError::Degenerate`] for the zero vector (its one singular
-    /// value, ‖x‖ = 0, is reported); length and finiteness errors.
+    /// [`ManifoldError::CannotProject`] for the zero vector; length and
+    /// finiteness errors.
     fn project(&self, x: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
         validate::coordinates(self, Arg::Point, x)?;
         validate::length(self, Arg::Output, self.n + 1, out.len())?;
@@ -602,10 +602,10 @@ impl Manifold for Sphere {
         } else {
             let m = x.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
             if m == 0.0 {
-                return Err(ManifoldError::Degenerate {
+                return Err(ManifoldError::CannotProject {
+                    manifold: self.label(),
                     arg: Arg::Point,
                     reason: "the zero vector has no direction to normalise",
-                    singular_values: vec![0.0],
                 });
             }
             (m, x.iter().map(|v| (v / m) * (v / m)).sum())
@@ -1032,7 +1032,7 @@ mod tests {
         assert_eq!(m.projected(&[0.0, 1e-320, 0.0]).unwrap(), [0.0, 1.0, 0.0]);
         assert!(matches!(
             m.projected(&[0.0; 3]),
-            Err(ManifoldError::Degenerate {
+            Err(ManifoldError::CannotProject {
                 arg: Arg::Point,
                 ..
             })

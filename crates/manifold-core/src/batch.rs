@@ -51,6 +51,79 @@ fn contiguous_len(buffer: usize, width: usize) -> Result<usize, ManifoldError> {
     Ok(buffer / width)
 }
 
+/// Where the column view `offset .. offset + width` of a batch starts in its
+/// buffer (0 for an empty batch, whose buffer may be empty).
+fn column_start(
+    len: usize,
+    row_width: usize,
+    stride: usize,
+    offset: usize,
+    width: usize,
+) -> Result<usize, ManifoldError> {
+    if width == 0 || offset + width > row_width {
+        return Err(ManifoldError::BatchShape {
+            len,
+            width,
+            stride,
+            buffer: row_width.saturating_sub(offset),
+        });
+    }
+    Ok(if len == 0 { 0 } else { offset })
+}
+
+/// Runs `f` on row i of `a`, `b` and `out` for every row, wrapping the first
+/// error in [`ManifoldError::InBatch`] with its index: the loop of every
+/// two-argument batched operation. The batches must have equally many rows
+/// (as [`validate::batch_shapes`](crate::validate::batch_shapes) checks).
+///
+/// # Errors
+/// The first error of `f`.
+#[inline]
+pub fn for_each_row<F>(
+    a: &Batch<'_>,
+    b: &Batch<'_>,
+    out: &mut BatchMut<'_>,
+    mut f: F,
+) -> Result<(), ManifoldError>
+where
+    F: FnMut(&[f64], &[f64], &mut [f64]) -> Result<(), ManifoldError>,
+{
+    let (mut ra, mut rb, mut ro) = (a.rows(), b.rows(), out.rows_mut());
+    for i in 0..a.len() {
+        let (Some(xa), Some(xb), Some(o)) = (ra.next(), rb.next(), ro.next()) else {
+            break;
+        };
+        f(xa, xb, o).map_err(|e| e.in_batch(i))?;
+    }
+    Ok(())
+}
+
+/// [`for_each_row`] for three-argument operations (transport).
+///
+/// # Errors
+/// The first error of `f`.
+#[inline]
+pub fn for_each_row3<F>(
+    a: &Batch<'_>,
+    b: &Batch<'_>,
+    c: &Batch<'_>,
+    out: &mut BatchMut<'_>,
+    mut f: F,
+) -> Result<(), ManifoldError>
+where
+    F: FnMut(&[f64], &[f64], &[f64], &mut [f64]) -> Result<(), ManifoldError>,
+{
+    let (mut ra, mut rb, mut rc, mut ro) = (a.rows(), b.rows(), c.rows(), out.rows_mut());
+    for i in 0..a.len() {
+        let (Some(xa), Some(xb), Some(xc), Some(o)) = (ra.next(), rb.next(), rc.next(), ro.next())
+        else {
+            break;
+        };
+        f(xa, xb, xc, o).map_err(|e| e.in_batch(i))?;
+    }
+    Ok(())
+}
+
 /// A read-only batch of N rows (points or tangent vectors).
 #[derive(Debug, Clone, Copy)]
 pub struct Batch<'a> {
@@ -156,19 +229,8 @@ impl<'a> Batch<'a> {
     /// # Errors
     /// [`ManifoldError::BatchShape`] if the columns do not fit in a row.
     pub fn columns(&self, offset: usize, width: usize) -> Result<Batch<'a>, ManifoldError> {
-        if width == 0 || offset + width > self.width {
-            return Err(ManifoldError::BatchShape {
-                len: self.len,
-                width,
-                stride: self.stride,
-                buffer: self.width.saturating_sub(offset),
-            });
-        }
-        let data = if self.len == 0 {
-            &self.data[..0]
-        } else {
-            &self.data[offset..]
-        };
+        let start = column_start(self.len, self.width, self.stride, offset, width)?;
+        let data = &self.data[start..];
         Batch::with_stride(data, self.len, width, self.stride)
     }
 }
@@ -296,19 +358,8 @@ impl<'a> BatchMut<'a> {
         offset: usize,
         width: usize,
     ) -> Result<BatchMut<'_>, ManifoldError> {
-        if width == 0 || offset + width > self.width {
-            return Err(ManifoldError::BatchShape {
-                len: self.len,
-                width,
-                stride: self.stride,
-                buffer: self.width.saturating_sub(offset),
-            });
-        }
-        let data = if self.len == 0 {
-            &mut self.data[..0]
-        } else {
-            &mut self.data[offset..]
-        };
+        let start = column_start(self.len, self.width, self.stride, offset, width)?;
+        let data = &mut self.data[start..];
         BatchMut::with_stride(data, self.len, width, self.stride)
     }
 

@@ -33,7 +33,7 @@ pub mod validate;
 #[cfg(feature = "laws")]
 pub mod laws;
 
-pub use batch::{Batch, BatchMut, Rows, RowsMut};
+pub use batch::{Batch, BatchMut, Rows, RowsMut, for_each_row, for_each_row3};
 pub use error::{Arg, Constraint, ManifoldError};
 pub use manifold::{Manifold, ManifoldExt};
 pub use product::{Product, Selection, SharedManifold};

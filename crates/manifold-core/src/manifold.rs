@@ -5,7 +5,7 @@ use std::fmt;
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 
-use crate::{Arg, Batch, BatchMut, ManifoldError, Product, validate};
+use crate::{Arg, Batch, BatchMut, ManifoldError, Product, for_each_row, for_each_row3, validate};
 
 /// A Riemannian manifold with its exponential and logarithmic maps and its
 /// parallel transport, behind one object-safe, `f64`-only interface.
@@ -195,14 +195,7 @@ pub trait Manifold: Send + Sync + fmt::Debug {
         mut out: BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         validate::batch_shapes(self, &x, Some(&v), None, &out, self.ambient_dim())?;
-        let (mut xs, mut vs, mut os) = (x.rows(), v.rows(), out.rows_mut());
-        for i in 0..x.len() {
-            let (Some(xi), Some(vi), Some(oi)) = (xs.next(), vs.next(), os.next()) else {
-                break;
-            };
-            self.exp_into(xi, vi, oi).map_err(|e| e.in_batch(i))?;
-        }
-        Ok(())
+        for_each_row(&x, &v, &mut out, |xi, vi, oi| self.exp_into(xi, vi, oi))
     }
 
     /// Log over a batch: row i of `out` is Log_{x_i}(y_i).
@@ -216,14 +209,7 @@ pub trait Manifold: Send + Sync + fmt::Debug {
         mut out: BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         validate::batch_shapes(self, &x, None, Some(&y), &out, self.dim())?;
-        let (mut xs, mut ys, mut os) = (x.rows(), y.rows(), out.rows_mut());
-        for i in 0..x.len() {
-            let (Some(xi), Some(yi), Some(oi)) = (xs.next(), ys.next(), os.next()) else {
-                break;
-            };
-            self.log_into(xi, yi, oi).map_err(|e| e.in_batch(i))?;
-        }
-        Ok(())
+        for_each_row(&x, &y, &mut out, |xi, yi, oi| self.log_into(xi, yi, oi))
     }
 
     /// Transport over a batch: row i of `out` is v_i transported from x_i to y_i.
@@ -238,17 +224,9 @@ pub trait Manifold: Send + Sync + fmt::Debug {
         mut out: BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         validate::batch_shapes(self, &x, Some(&v), Some(&y), &out, self.dim())?;
-        let (mut xs, mut ys, mut vs, mut os) = (x.rows(), y.rows(), v.rows(), out.rows_mut());
-        for i in 0..x.len() {
-            let (Some(xi), Some(yi), Some(vi), Some(oi)) =
-                (xs.next(), ys.next(), vs.next(), os.next())
-            else {
-                break;
-            };
+        for_each_row3(&x, &y, &v, &mut out, |xi, yi, vi, oi| {
             self.transport_into(xi, yi, vi, oi)
-                .map_err(|e| e.in_batch(i))?;
-        }
-        Ok(())
+        })
     }
 
     /// This manifold as a [`Product`], if it is one. Products use it to flatten

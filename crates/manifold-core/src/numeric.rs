@@ -70,6 +70,17 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+/// The largest absolute difference between two equally long slices (the
+/// max-norm of a − b), for comparisons in tests.
+#[inline]
+#[must_use]
+pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
 /// Euclidean norm of a slice.
 #[inline]
 #[must_use]

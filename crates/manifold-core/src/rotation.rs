@@ -401,6 +401,20 @@ fn degenerate(q: &Mat3, reason: &'static str) -> ManifoldError {
     }
 }
 
+/// A uniformly distributed unit quaternion: a standard normal 4-vector,
+/// normalised (redrawn in the probability-zero event that it is nearly 0). Its
+/// rotation is uniform (Haar) on SO(3).
+pub fn random_unit_quaternion(rng: &mut dyn rand::Rng) -> Quat {
+    use rand::RngExt;
+    loop {
+        let q: Quat = std::array::from_fn(|_| rng.sample(rand_distr::StandardNormal));
+        let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+        if n > 1e-6 {
+            return q.map(|c| c / n);
+        }
+    }
+}
+
 /// Our `[w, x, y, z]` as a nalgebra unit quaternion (normalising it).
 #[must_use]
 pub fn to_nalgebra(q: &Quat) -> UnitQuaternion<f64> {
@@ -417,12 +431,7 @@ pub fn from_nalgebra(q: &UnitQuaternion<f64>) -> Quat {
 mod tests {
     use super::*;
 
-    fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max)
-    }
+    use crate::numeric::max_abs_diff;
 
     fn is_rotation(r: &Mat3) -> bool {
         let rtr = mat3_transpose_mul(r, r);

@@ -168,6 +168,23 @@ pub fn nonzero_norm<M: Manifold + ?Sized>(
     }
 }
 
+/// Checks the dimension parameter `n` of a manifold family (R^n, S^n, SPD(n)...).
+///
+/// # Errors
+/// [`ManifoldError::InvalidParameter`] for n = 0.
+pub fn dimension(manifold: &'static str, n: usize) -> Result<usize, ManifoldError> {
+    if n == 0 {
+        Err(ManifoldError::InvalidParameter {
+            manifold,
+            name: "n",
+            value: n.to_string(),
+            reason: "the dimension must be at least 1",
+        })
+    } else {
+        Ok(n)
+    }
+}
+
 /// Checks the shapes of the batches of one batched call: every batch has the
 /// rows of `x`; `x` and `y` rows are points, `v` rows tangents, `out` rows have
 /// `out_width` numbers.

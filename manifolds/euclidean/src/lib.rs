@@ -55,15 +55,9 @@ impl Euclidean {
     /// # Errors
     /// [`ManifoldError::InvalidParameter`] for n = 0.
     pub fn new(n: usize) -> Result<Self, ManifoldError> {
-        if n == 0 {
-            return Err(ManifoldError::InvalidParameter {
-                manifold: "euclidean",
-                name: "n",
-                value: n.to_string(),
-                reason: "the dimension must be at least 1",
-            });
-        }
-        Ok(Self { n })
+        Ok(Self {
+            n: validate::dimension("euclidean", n)?,
+        })
     }
 
     /// The dimension n.

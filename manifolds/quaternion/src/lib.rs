@@ -40,14 +40,15 @@
 //! ```
 #![warn(missing_docs)]
 
-use rand::{Rng, RngExt};
-use rand_distr::StandardNormal;
+use rand::Rng;
 use riepbd_manifold_core::numeric::atan2_upper;
 use riepbd_manifold_core::rotation::{
     QUAT_IDENTITY, Quat, quat_conj_mul, quat_exp, quat_log_off_cut_locus, quat_mul, quat_rotate,
-    quat_to_matrix,
+    quat_to_matrix, random_unit_quaternion,
 };
-use riepbd_manifold_core::{Arg, Batch, BatchMut, Manifold, ManifoldError, tol, validate};
+use riepbd_manifold_core::{
+    Arg, Batch, BatchMut, Manifold, ManifoldError, for_each_row, for_each_row3, tol, validate,
+};
 use serde::{Deserialize, Serialize};
 
 pub use riepbd_manifold_core::rotation::{
@@ -329,15 +330,10 @@ impl Manifold for Quaternion {
         mut out: BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         validate::batch_shapes(self, &x, Some(&v), None, &out, 4)?;
-        let (mut xs, mut vs, mut os) = (x.rows(), v.rows(), out.rows_mut());
-        for i in 0..x.len() {
-            let (Some(xi), Some(vi), Some(oi)) = (xs.next(), vs.next(), os.next()) else {
-                break;
-            };
-            let q = exp_kernel(xi, vi).map_err(|f| self.explain(f, xi, xi, vi).in_batch(i))?;
-            oi.copy_from_slice(&q);
-        }
-        Ok(())
+        for_each_row(&x, &v, &mut out, |xi, vi, oi| {
+            oi.copy_from_slice(&exp_kernel(xi, vi).map_err(|f| self.explain(f, xi, xi, vi))?);
+            Ok(())
+        })
     }
 
     /// One pass over the rows with the typed kernels (shapes checked once).
@@ -348,15 +344,10 @@ impl Manifold for Quaternion {
         mut out: BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         validate::batch_shapes(self, &x, None, Some(&y), &out, 3)?;
-        let (mut xs, mut ys, mut os) = (x.rows(), y.rows(), out.rows_mut());
-        for i in 0..x.len() {
-            let (Some(xi), Some(yi), Some(oi)) = (xs.next(), ys.next(), os.next()) else {
-                break;
-            };
-            let u = log_kernel(xi, yi).map_err(|f| self.explain(f, xi, yi, &[]).in_batch(i))?;
-            oi.copy_from_slice(&u);
-        }
-        Ok(())
+        for_each_row(&x, &y, &mut out, |xi, yi, oi| {
+            oi.copy_from_slice(&log_kernel(xi, yi).map_err(|f| self.explain(f, xi, yi, &[]))?);
+            Ok(())
+        })
     }
 
     /// One pass over the rows with the typed kernels (shapes checked once).
@@ -368,32 +359,19 @@ impl Manifold for Quaternion {
         mut out: BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         validate::batch_shapes(self, &x, Some(&v), Some(&y), &out, 3)?;
-        let (mut xs, mut ys, mut vs, mut os) = (x.rows(), y.rows(), v.rows(), out.rows_mut());
-        for i in 0..x.len() {
-            let (Some(xi), Some(yi), Some(vi), Some(oi)) =
-                (xs.next(), ys.next(), vs.next(), os.next())
-            else {
-                break;
-            };
-            let u = transport_kernel(xi, yi, vi)
-                .map_err(|f| self.explain(f, xi, yi, vi).in_batch(i))?;
+        for_each_row3(&x, &y, &v, &mut out, |xi, yi, vi, oi| {
+            let u = transport_kernel(xi, yi, vi).map_err(|f| self.explain(f, xi, yi, vi))?;
             oi.copy_from_slice(&u);
-        }
-        Ok(())
+            Ok(())
+        })
     }
 
     /// Uniform on S³ (a normalised standard normal 4-vector), hence uniform
     /// over orientations.
     fn random_point(&self, rng: &mut dyn Rng, out: &mut [f64]) -> Result<(), ManifoldError> {
         validate::length(self, Arg::Output, 4, out.len())?;
-        loop {
-            let q: Quat = std::array::from_fn(|_| rng.sample(StandardNormal));
-            let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-            if n > 1e-6 {
-                out.copy_from_slice(&q.map(|c| c / n));
-                return Ok(());
-            }
-        }
+        out.copy_from_slice(&random_unit_quaternion(rng));
+        Ok(())
     }
 }
 
@@ -404,12 +382,7 @@ mod tests {
     use riepbd_manifold_core::rotation::{mat3_vec, quat_conj};
     use std::f64::consts::{FRAC_PI_2, PI};
 
-    fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max)
-    }
+    use riepbd_manifold_core::numeric::max_abs_diff;
 
     #[test]
     fn log_is_half_the_body_rotation_vector() {

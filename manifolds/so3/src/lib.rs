@@ -39,12 +39,11 @@
 //! ```
 #![warn(missing_docs)]
 
-use rand::{Rng, RngExt};
-use rand_distr::StandardNormal;
+use rand::Rng;
 use riepbd_manifold_core::numeric::atan2_upper;
 use riepbd_manifold_core::rotation::{
     MAT3_IDENTITY, Mat3, closest_rotation, mat3_mul, mat3_transpose_mul, quat_from_matrix,
-    quat_rotate, quat_to_matrix,
+    quat_rotate, quat_to_matrix, random_unit_quaternion,
 };
 use riepbd_manifold_core::{Arg, Constraint, Manifold, ManifoldError, tol, validate};
 use serde::{Deserialize, Serialize};
@@ -258,14 +257,8 @@ impl Manifold for So3 {
     /// Uniform (Haar) on SO(3): the rotation of a uniform unit quaternion.
     fn random_point(&self, rng: &mut dyn Rng, out: &mut [f64]) -> Result<(), ManifoldError> {
         validate::length(self, Arg::Output, 9, out.len())?;
-        loop {
-            let q: [f64; 4] = std::array::from_fn(|_| rng.sample(StandardNormal));
-            let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-            if n > 1e-6 {
-                out.copy_from_slice(&quat_to_matrix(&q.map(|c| c / n)));
-                return Ok(());
-            }
-        }
+        out.copy_from_slice(&quat_to_matrix(&random_unit_quaternion(rng)));
+        Ok(())
     }
 }
 
@@ -276,12 +269,7 @@ mod tests {
     use riepbd_manifold_core::rotation::{mat3_vec, quat_from_rotation_vector};
     use std::f64::consts::PI;
 
-    fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max)
-    }
+    use riepbd_manifold_core::numeric::max_abs_diff;
 
     #[test]
     fn log_is_the_body_rotation_vector() {

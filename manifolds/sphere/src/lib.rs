@@ -327,15 +327,9 @@ impl Sphere {
     /// # Errors
     /// [`ManifoldError::InvalidParameter`] for n = 0.
     pub fn new(n: usize) -> Result<Self, ManifoldError> {
-        if n == 0 {
-            return Err(ManifoldError::InvalidParameter {
-                manifold: "sphere",
-                name: "n",
-                value: n.to_string(),
-                reason: "the dimension must be at least 1",
-            });
-        }
-        Ok(Self { n })
+        Ok(Self {
+            n: validate::dimension("sphere", n)?,
+        })
     }
 
     /// The dimension n.

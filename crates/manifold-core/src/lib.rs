@@ -43,6 +43,49 @@ pub use nalgebra;
 /// The rand version of [`Manifold::random_point`]'s generator.
 pub use rand;
 
+/// Evaluates `$body` with `$n` bound to the value of `$size`, as a literal when
+/// it is 1, 2, 3 or 4 and as the run-time value otherwise.
+///
+/// `#[inline(always)]` kernels called from `$body` on slices re-cut to these
+/// lengths are then compiled for constant sizes: their loops unroll, their
+/// bounds checks fold away and fixed scratch buffers are known to suffice. The
+/// plugins use it for the small dimensions that dominate robotics data (S¹–S³,
+/// SPD(2)–SPD(4)).
+///
+/// ```
+/// fn sum_of_squares(x: &[f64]) -> f64 {
+///     riepbd_manifold_core::with_small_size!(x.len(), n => x[..n].iter().map(|v| v * v).sum())
+/// }
+/// assert_eq!(sum_of_squares(&[3.0, 4.0]), 25.0);
+/// ```
+#[macro_export]
+macro_rules! with_small_size {
+    ($size:expr, $n:ident => $body:expr) => {
+        match $size {
+            1 => {
+                let $n = 1;
+                $body
+            }
+            2 => {
+                let $n = 2;
+                $body
+            }
+            3 => {
+                let $n = 3;
+                $body
+            }
+            4 => {
+                let $n = 4;
+                $body
+            }
+            other => {
+                let $n = other;
+                $body
+            }
+        }
+    };
+}
+
 /// Everything a manifold user or implementer usually needs.
 pub mod prelude {
     pub use crate::{

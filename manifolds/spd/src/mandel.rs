@@ -31,6 +31,21 @@ pub(crate) fn from_mandel(c: &[f64], n: usize, w: &mut [f64]) {
     }
 }
 
+/// Mandel coordinates c of the symmetric n×n matrix whose upper-triangle
+/// entries (i ≤ j) are `entry(i, j)`: the diagonal, then √2 times the strict
+/// upper triangle row by row (the order of [`mandel_pairs`]).
+#[inline(always)]
+pub(crate) fn to_mandel(n: usize, entry: impl Fn(usize, usize) -> f64, c: &mut [f64]) {
+    let mut k = n;
+    for i in 0..n {
+        c[i] = entry(i, i);
+        for j in i + 1..n {
+            c[k] = SQRT_2 * entry(i, j);
+            k += 1;
+        }
+    }
+}
+
 /// Mandel coordinates of B diag(f(λ)) Bᵀ for an n×n `b` (the eigenvectors of a
 /// decomposition, or an orthogonal change of them) and eigenvalues λ.
 #[inline(always)]
@@ -53,12 +68,5 @@ pub(crate) fn spectral_mandel(
         }
         acc
     };
-    let mut k = n;
-    for i in 0..n {
-        c[i] = entry(i, i);
-        for j in i + 1..n {
-            c[k] = SQRT_2 * entry(i, j);
-            k += 1;
-        }
-    }
+    to_mandel(n, entry, c);
 }

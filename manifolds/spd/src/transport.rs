@@ -5,12 +5,14 @@
 
 use std::f64::consts::SQRT_2;
 
-use riepbd_manifold_core::{Arg, Batch, BatchMut, Manifold, ManifoldError, validate};
+use riepbd_manifold_core::{
+    Arg, Batch, BatchMut, Manifold, ManifoldError, for_each_row, for_each_row3, validate,
+};
 
 use crate::Spd;
 use crate::eigen::{self, Buf, SymEig};
 use crate::linalg::{matmul, newton_schulz, sandwich};
-use crate::mandel::{from_mandel, mandel_pairs};
+use crate::mandel::{from_mandel, mandel_pairs, to_mandel};
 use crate::validation::Factored;
 
 /// S^½ and S^-½ of a validated base point.
@@ -83,14 +85,7 @@ impl Spd {
             }
             acc
         };
-        let mut k = n;
-        for i in 0..n {
-            out[i] = entry(i, i);
-            for j in i + 1..n {
-                out[k] = SQRT_2 * entry(i, j);
-                k += 1;
-            }
-        }
+        to_mandel(n, entry, out);
     }
 
     /// Transport along one row given the base's roots.
@@ -178,16 +173,13 @@ impl Spd {
     ) -> Result<(), ManifoldError> {
         if x.stride() == 0 && !x.is_empty() {
             let roots = self.roots(n, x.row(0)).map_err(|e| e.in_batch(0))?;
-            for i in 0..x.len() {
-                self.transport_row(n, &roots, y.row(i), v.row(i), out.row_mut(i))
-                    .map_err(|e| e.in_batch(i))?;
-            }
+            for_each_row(&y, &v, &mut out, |yi, vi, oi| {
+                self.transport_row(n, &roots, yi, vi, oi)
+            })
         } else {
-            for i in 0..x.len() {
-                self.transport_into(x.row(i), y.row(i), v.row(i), out.row_mut(i))
-                    .map_err(|e| e.in_batch(i))?;
-            }
+            for_each_row3(&x, &y, &v, &mut out, |xi, yi, vi, oi| {
+                self.transport_impl(n, xi, yi, vi, oi)
+            })
         }
-        Ok(())
     }
 }

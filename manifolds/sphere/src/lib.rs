@@ -70,6 +70,7 @@ use std::f64::consts::PI;
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use riepbd_manifold_core::numeric::{atan2_upper, dot, norm, sinc};
+use riepbd_manifold_core::with_small_size;
 use riepbd_manifold_core::{Arg, Manifold, ManifoldError, tol, validate};
 use serde::{Deserialize, Serialize};
 
@@ -78,30 +79,6 @@ const UNIT_SQ_TOL: f64 = tol::POINT * (2.0 + tol::POINT);
 
 /// Below this σ = ‖e + x‖²/2 (x within about 1e-100 of −e) the frame is B.
 const FRAME_SINGULAR: f64 = 1e-200;
-
-/// Evaluates `$body` with `$k` bound to n, as a literal for S^1, S^2 and S^3:
-/// together with `#[inline(always)]` kernels on slices re-cut to `..k + 1`, the
-/// compiler then knows every length, unrolls the short loops and drops the
-/// bounds checks. Larger n runs the same code with loops.
-macro_rules! unrolled {
-    ($n:expr, $k:ident => $body:expr) => {
-        match $n {
-            1 => {
-                let $k = 1;
-                $body
-            }
-            2 => {
-                let $k = 2;
-                $body
-            }
-            3 => {
-                let $k = 3;
-                $body
-            }
-            $k => $body,
-        }
-    };
-}
 
 /// The unit sphere S^n in R^{n+1} with the metric induced by R^{n+1}.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -621,7 +598,7 @@ impl Manifold for Sphere {
         validate::length(self, Arg::Base, n + 1, x.len())?;
         validate::length(self, Arg::Tangent, n, v.len())?;
         validate::length(self, Arg::Output, n + 1, out.len())?;
-        unrolled!(n, k => self.exp_kernel(&x[..k + 1], &v[..k], &mut out[..k + 1]))
+        with_small_size!(n, k => self.exp_kernel(&x[..k + 1], &v[..k], &mut out[..k + 1]))
     }
 
     /// Log_x(y) = (θ/‖w‖) E(x)ᵀw, w = y − ⟨x, y⟩x, θ = atan2(‖w‖, ⟨x, y⟩)
@@ -635,7 +612,7 @@ impl Manifold for Sphere {
         validate::length(self, Arg::Base, n + 1, x.len())?;
         validate::length(self, Arg::Target, n + 1, y.len())?;
         validate::length(self, Arg::Output, n, out.len())?;
-        unrolled!(n, k => self.log_kernel(&x[..k + 1], &y[..k + 1], &mut out[..k]))
+        with_small_size!(n, k => self.log_kernel(&x[..k + 1], &y[..k + 1], &mut out[..k]))
     }
 
     /// Levi-Civita transport along the minimising great circle, the parallel
@@ -661,7 +638,7 @@ impl Manifold for Sphere {
         validate::length(self, Arg::Target, n + 1, y.len())?;
         validate::length(self, Arg::Tangent, n, v.len())?;
         validate::length(self, Arg::Output, n, out.len())?;
-        unrolled!(n, k => self.transport_kernel(&x[..k + 1], &y[..k + 1], &v[..k], &mut out[..k]))
+        with_small_size!(n, k => self.transport_kernel(&x[..k + 1], &y[..k + 1], &v[..k], &mut out[..k]))
     }
 
     /// Γ = I − x̄ αᵀ − β (ȳ − A α)ᵀ + ζ τᵀ built entry by entry in O(n²)
@@ -676,7 +653,7 @@ impl Manifold for Sphere {
         validate::length(self, Arg::Base, n + 1, x.len())?;
         validate::length(self, Arg::Target, n + 1, y.len())?;
         validate::length(self, Arg::Output, n * n, out.len())?;
-        unrolled!(n, k => self.matrix_kernel(&x[..k + 1], &y[..k + 1], &mut out[..k * k]))
+        with_small_size!(n, k => self.matrix_kernel(&x[..k + 1], &y[..k + 1], &mut out[..k * k]))
     }
 
     /// θ = atan2(‖y − ⟨x, y⟩x‖, ⟨x, y⟩), with no frame; π at the antipode.
@@ -684,7 +661,7 @@ impl Manifold for Sphere {
         let n = self.n;
         validate::length(self, Arg::Base, n + 1, x.len())?;
         validate::length(self, Arg::Target, n + 1, y.len())?;
-        unrolled!(n, k => self.dist_kernel(&x[..k + 1], &y[..k + 1]))
+        with_small_size!(n, k => self.dist_kernel(&x[..k + 1], &y[..k + 1]))
     }
 
     /// Uniform on S^n: a standard normal vector, normalised (redrawn in the

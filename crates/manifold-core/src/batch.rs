@@ -71,6 +71,25 @@ fn column_start(
     Ok(if len == 0 { 0 } else { offset })
 }
 
+/// Where the row view `start .. start + len` of a batch starts in its buffer.
+fn row_range_start(
+    rows: usize,
+    width: usize,
+    stride: usize,
+    start: usize,
+    len: usize,
+) -> Result<usize, ManifoldError> {
+    if start.checked_add(len).is_none_or(|end| end > rows) {
+        return Err(ManifoldError::BatchShape {
+            len,
+            width,
+            stride,
+            buffer: rows.saturating_sub(start),
+        });
+    }
+    Ok(if len == 0 { 0 } else { start * stride })
+}
+
 /// Runs `f` on row i of `a`, `b` and `out` for every row, wrapping the first
 /// error in [`ManifoldError::InBatch`] with its index: the loop of every
 /// two-argument batched operation. The batches must have equally many rows
@@ -224,6 +243,15 @@ impl<'a> Batch<'a> {
         }
     }
 
+    /// The view of rows `start .. start + len`.
+    ///
+    /// # Errors
+    /// [`ManifoldError::BatchShape`] if the rows are not all in the batch.
+    pub fn rows_range(&self, start: usize, len: usize) -> Result<Batch<'a>, ManifoldError> {
+        let first = row_range_start(self.len, self.width, self.stride, start, len)?;
+        Batch::with_stride(&self.data[first..], len, self.width, self.stride)
+    }
+
     /// The view of columns `offset .. offset + width` of every row.
     ///
     /// # Errors
@@ -347,6 +375,19 @@ impl<'a> BatchMut<'a> {
             width: self.width,
             stride: self.stride,
         }
+    }
+
+    /// The writable view of rows `start .. start + len`.
+    ///
+    /// # Errors
+    /// [`ManifoldError::BatchShape`] if the rows are not all in the batch.
+    pub fn rows_range_mut(
+        &mut self,
+        start: usize,
+        len: usize,
+    ) -> Result<BatchMut<'_>, ManifoldError> {
+        let first = row_range_start(self.len, self.width, self.stride, start, len)?;
+        BatchMut::with_stride(&mut self.data[first..], len, self.width, self.stride)
     }
 
     /// The writable view of columns `offset .. offset + width` of every row.
@@ -483,6 +524,27 @@ mod tests {
         assert_eq!(buf[10], -2.0);
         assert_eq!(buf[11], 11.0);
         assert_eq!(Batch::broadcast(&[3.0], 4).unwrap().rows().count(), 4);
+    }
+
+    #[test]
+    fn row_ranges_select_consecutive_rows() {
+        let data: Vec<f64> = (0..12).map(f64::from).collect();
+        let b = Batch::new(&data, 2).unwrap();
+        let r = b.rows_range(2, 3).unwrap();
+        assert_eq!(r.len(), 3);
+        assert_eq!(r.row(0), &[4.0, 5.0]);
+        assert_eq!(r.row(2), &[8.0, 9.0]);
+        assert!(b.rows_range(5, 2).is_err());
+        assert!(b.rows_range(6, 0).unwrap().is_empty());
+        let bc = Batch::broadcast(&data[..2], 10)
+            .unwrap()
+            .rows_range(7, 3)
+            .unwrap();
+        assert_eq!(bc.row(2), &[0.0, 1.0]);
+        let mut buf = data.clone();
+        let mut m = BatchMut::new(&mut buf, 3).unwrap();
+        m.rows_range_mut(1, 2).unwrap().row_mut(1).fill(-1.0);
+        assert_eq!(&buf[6..9], &[-1.0, -1.0, -1.0]);
     }
 
     #[test]

@@ -246,6 +246,28 @@ impl ManifoldError {
         }
     }
 
+    /// Adds `offset` to the row index of a batch error (through product-part
+    /// wrappers), for errors found in a sub-batch that starts at row `offset`.
+    #[must_use]
+    pub fn offset_row(self, offset: usize) -> Self {
+        match self {
+            ManifoldError::InBatch { index, source } => ManifoldError::InBatch {
+                index: index + offset,
+                source,
+            },
+            ManifoldError::InPart {
+                part,
+                manifold,
+                source,
+            } => ManifoldError::InPart {
+                part,
+                manifold,
+                source: Box::new(source.offset_row(offset)),
+            },
+            other => other,
+        }
+    }
+
     /// Wraps this error with a part of a product.
     #[must_use]
     pub fn in_part(self, part: usize, manifold: String) -> Self {

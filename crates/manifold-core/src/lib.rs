@@ -25,7 +25,7 @@ mod batch;
 mod error;
 mod manifold;
 pub mod numeric;
-mod product;
+pub mod product;
 pub mod rotation;
 pub mod tol;
 pub mod validate;

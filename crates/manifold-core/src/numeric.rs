@@ -53,14 +53,17 @@ pub fn one_minus_cos_over_sq(theta: f64) -> f64 {
 #[must_use]
 pub fn atan2_upper(y: f64, x: f64) -> f64 {
     use std::f64::consts::{FRAC_PI_2, PI};
-    if x >= y {
-        // x > 0 here unless x = y = 0, where the ratio is defined as 0.
-        if x > 0.0 { (y / x).atan() } else { 0.0 }
-    } else if -x < y {
-        FRAC_PI_2 - (x / y).atan()
-    } else {
-        PI + (y / x).atan()
-    }
+    // The angle a ∈ [0, π/2] of (|x|, y) from atan of min/max ≤ 1, then
+    // reflected for x < 0. Written as selects rather than branches: with
+    // random data (a batch of Logs) the branches would be mispredicted half
+    // the time.
+    let ax = x.abs();
+    let swap = y > ax;
+    let (num, den) = if swap { (ax, y) } else { (y, ax) };
+    let t = if den > 0.0 { num / den } else { 0.0 };
+    let a = t.atan();
+    let a = if swap { FRAC_PI_2 - a } else { a };
+    if x < 0.0 { PI - a } else { a }
 }
 
 /// Euclidean dot product of two equally long slices.

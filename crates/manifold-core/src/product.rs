@@ -10,7 +10,8 @@
 //! Products flatten: a part that is itself a product contributes its parts, so
 //! R¹ × (R³ × Quat) × (R³ × Quat) has the five parts R¹, R³, Quat, R³, Quat and
 //! parts are always numbered in this flat order. Batched calls hand each part one
-//! batched call on its columns, so a batch costs one virtual call per part.
+//! batched call on its columns per block of [`BLOCK_ROWS`] rows, so a batch
+//! costs a few virtual calls per part, never one per point.
 
 use std::ops::Range;
 use std::sync::Arc;
@@ -19,6 +20,19 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::{Arg, Batch, BatchMut, Manifold, ManifoldError, validate};
+
+/// Rows per block of a product's batched calls. Each part runs over one block
+/// while its rows are still in cache, instead of streaming the whole batch from
+/// memory once per part: with rows of up to ~64 numbers, the three views of a
+/// block stay within a few hundred kilobytes of L2.
+pub const BLOCK_ROWS: usize = 256;
+
+/// (start, len) of the blocks of `rows` rows.
+fn blocks(rows: usize) -> impl Iterator<Item = (usize, usize)> {
+    (0..rows)
+        .step_by(BLOCK_ROWS)
+        .map(move |start| (start, BLOCK_ROWS.min(rows - start)))
+}
 
 /// A shared, type-erased manifold: how products and models hold their spaces.
 pub type SharedManifold = Arc<dyn Manifold>;
@@ -491,6 +505,7 @@ impl Manifold for Product {
         Ok(())
     }
 
+    /// Block by block (see [`BLOCK_ROWS`]), one batched call per part.
     fn exp_batch(
         &self,
         x: Batch<'_>,
@@ -498,18 +513,23 @@ impl Manifold for Product {
         mut out: BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         validate::batch_shapes(self, &x, Some(&v), None, &out, self.ambient_dim())?;
-        for (p, part) in self.parts.iter().enumerate() {
-            let (r, t) = (self.point_range(p), self.tangent_range(p));
-            part.exp_batch(
-                x.columns(r.start, r.len())?,
-                v.columns(t.start, t.len())?,
-                out.columns_mut(r.start, r.len())?,
-            )
-            .map_err(self.wrap_err(p))?;
+        for (start, len) in blocks(x.len()) {
+            let (xb, vb) = (x.rows_range(start, len)?, v.rows_range(start, len)?);
+            let mut ob = out.rows_range_mut(start, len)?;
+            for (p, part) in self.parts.iter().enumerate() {
+                let (r, t) = (self.point_range(p), self.tangent_range(p));
+                part.exp_batch(
+                    xb.columns(r.start, r.len())?,
+                    vb.columns(t.start, t.len())?,
+                    ob.columns_mut(r.start, r.len())?,
+                )
+                .map_err(|e| self.wrap_err(p)(e.offset_row(start)))?;
+            }
         }
         Ok(())
     }
 
+    /// Block by block (see [`BLOCK_ROWS`]), one batched call per part.
     fn log_batch(
         &self,
         x: Batch<'_>,
@@ -517,18 +537,23 @@ impl Manifold for Product {
         mut out: BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         validate::batch_shapes(self, &x, None, Some(&y), &out, self.dim())?;
-        for (p, part) in self.parts.iter().enumerate() {
-            let (r, t) = (self.point_range(p), self.tangent_range(p));
-            part.log_batch(
-                x.columns(r.start, r.len())?,
-                y.columns(r.start, r.len())?,
-                out.columns_mut(t.start, t.len())?,
-            )
-            .map_err(self.wrap_err(p))?;
+        for (start, len) in blocks(x.len()) {
+            let (xb, yb) = (x.rows_range(start, len)?, y.rows_range(start, len)?);
+            let mut ob = out.rows_range_mut(start, len)?;
+            for (p, part) in self.parts.iter().enumerate() {
+                let (r, t) = (self.point_range(p), self.tangent_range(p));
+                part.log_batch(
+                    xb.columns(r.start, r.len())?,
+                    yb.columns(r.start, r.len())?,
+                    ob.columns_mut(t.start, t.len())?,
+                )
+                .map_err(|e| self.wrap_err(p)(e.offset_row(start)))?;
+            }
         }
         Ok(())
     }
 
+    /// Block by block (see [`BLOCK_ROWS`]), one batched call per part.
     fn transport_batch(
         &self,
         x: Batch<'_>,
@@ -537,15 +562,20 @@ impl Manifold for Product {
         mut out: BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         validate::batch_shapes(self, &x, Some(&v), Some(&y), &out, self.dim())?;
-        for (p, part) in self.parts.iter().enumerate() {
-            let (r, t) = (self.point_range(p), self.tangent_range(p));
-            part.transport_batch(
-                x.columns(r.start, r.len())?,
-                y.columns(r.start, r.len())?,
-                v.columns(t.start, t.len())?,
-                out.columns_mut(t.start, t.len())?,
-            )
-            .map_err(self.wrap_err(p))?;
+        for (start, len) in blocks(x.len()) {
+            let (xb, yb) = (x.rows_range(start, len)?, y.rows_range(start, len)?);
+            let vb = v.rows_range(start, len)?;
+            let mut ob = out.rows_range_mut(start, len)?;
+            for (p, part) in self.parts.iter().enumerate() {
+                let (r, t) = (self.point_range(p), self.tangent_range(p));
+                part.transport_batch(
+                    xb.columns(r.start, r.len())?,
+                    yb.columns(r.start, r.len())?,
+                    vb.columns(t.start, t.len())?,
+                    ob.columns_mut(t.start, t.len())?,
+                )
+                .map_err(|e| self.wrap_err(p)(e.offset_row(start)))?;
+            }
         }
         Ok(())
     }

@@ -114,6 +114,8 @@ pub fn quat_log(q: &Quat) -> [f64; 3] {
 #[inline]
 #[must_use]
 pub fn quat_log_off_cut_locus(q: &Quat, margin: f64) -> Option<[f64; 3]> {
+    // A select between constants, not a branch: random signs in a batch would
+    // be mispredicted half the time.
     let sign = if q[0] < 0.0 { -1.0 } else { 1.0 };
     let n = (q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
     let w = sign * q[0];

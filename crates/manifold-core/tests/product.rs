@@ -135,3 +135,57 @@ fn wrap_gives_a_product_view_of_any_manifold() {
     let b = bimanual();
     assert_eq!(Product::wrap(b.clone().shared()).len(), b.len());
 }
+
+#[test]
+fn batches_longer_than_a_block_match_the_points_and_name_the_bad_row() {
+    use rand::SeedableRng;
+    use riepbd_manifold_core::laws::batch_row;
+    use riepbd_manifold_core::product::BLOCK_ROWS;
+    use riepbd_manifold_core::{Batch, BatchMut};
+
+    let m = bimanual();
+    let (a, d) = (m.ambient_dim(), m.dim());
+    let n = 2 * BLOCK_ROWS + 17;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+    let mut xs = Vec::new();
+    let mut ys = Vec::new();
+    for _ in 0..n {
+        let x = m.sample_point(&mut rng).unwrap();
+        let v: Vec<f64> = m
+            .sample_tangent(&x, &mut rng)
+            .unwrap()
+            .iter()
+            .map(|c| 0.2 * c)
+            .collect();
+        ys.extend(m.exp(&x, &v).unwrap());
+        xs.extend(x);
+    }
+    let mut logs = vec![0.0; n * d];
+    m.log_batch(
+        Batch::new(&xs, a).unwrap(),
+        Batch::new(&ys, a).unwrap(),
+        BatchMut::new(&mut logs, d).unwrap(),
+    )
+    .unwrap();
+    for i in [0, BLOCK_ROWS - 1, BLOCK_ROWS, n - 1] {
+        let want = m
+            .log(&xs[i * a..(i + 1) * a], &ys[i * a..(i + 1) * a])
+            .unwrap();
+        assert_eq!(&logs[i * d..(i + 1) * d], want.as_slice(), "row {i}");
+    }
+    // A bad quaternion in the second block is reported with its own row index.
+    let bad = BLOCK_ROWS + 44;
+    ys[bad * a + 5] = 3.0;
+    let err = m
+        .log_batch(
+            Batch::new(&xs, a).unwrap(),
+            Batch::new(&ys, a).unwrap(),
+            BatchMut::new(&mut logs, d).unwrap(),
+        )
+        .unwrap_err();
+    assert_eq!(batch_row(&err), Some(bad), "{err}");
+    assert!(
+        matches!(err, ManifoldError::InPart { part: 2, .. }),
+        "{err}"
+    );
+}

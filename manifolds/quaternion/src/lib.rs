@@ -125,10 +125,11 @@ fn normalised(q: Quat) -> Quat {
 /// within [`tol::CUT_LOCUS`] of the cut locus (d_w = 0).
 #[inline(always)]
 fn relative(g: &Quat, h: &Quat) -> Result<Quat, Fault> {
-    let mut d = quat_conj_mul(g, h);
-    if d[0] < 0.0 {
-        d = d.map(|c| -c);
-    }
+    let d = quat_conj_mul(g, h);
+    // The hemisphere of g by a sign factor, not a branch (random signs in a
+    // batch would be mispredicted half the time).
+    let sign = if d[0] < 0.0 { -1.0 } else { 1.0 };
+    let d = d.map(|c| sign * c);
     let n = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
     // π/2 − ‖Log‖ = atan2(d_w, ‖d_v‖) is the geodesic distance to the cut
     // locus; below 1e-9 it equals d_w / ‖d_v‖ to 1e-18, so no atan2 is needed.

@@ -168,18 +168,22 @@ pub fn nonzero_norm<M: Manifold + ?Sized>(
     }
 }
 
-/// Checks the dimension parameter `n` of a manifold family (R^n, S^n, SPD(n)...).
+/// Checks the dimension parameter `n` of a manifold family (R^n, S^n, SPD(n)...):
+/// at least 1, and small enough that an n×n matrix is addressable.
 ///
 /// # Errors
-/// [`ManifoldError::InvalidParameter`] for n = 0.
+/// [`ManifoldError::InvalidParameter`] for n = 0 or an n whose square overflows.
 pub fn dimension(manifold: &'static str, n: usize) -> Result<usize, ManifoldError> {
+    let invalid = |reason| ManifoldError::InvalidParameter {
+        manifold,
+        name: "n",
+        value: n.to_string(),
+        reason,
+    };
     if n == 0 {
-        Err(ManifoldError::InvalidParameter {
-            manifold,
-            name: "n",
-            value: n.to_string(),
-            reason: "the dimension must be at least 1",
-        })
+        Err(invalid("the dimension must be at least 1"))
+    } else if n.checked_mul(n).is_none() {
+        Err(invalid("the dimension is too large"))
     } else {
         Ok(n)
     }

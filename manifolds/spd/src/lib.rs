@@ -171,21 +171,19 @@ impl Spd {
     /// [`ManifoldError::InvalidParameter`] for n = 0, or an n so large that the
     /// d×d transport matrix would not be addressable.
     pub fn new(n: usize) -> Result<Self, ManifoldError> {
-        let invalid = |reason| ManifoldError::InvalidParameter {
-            manifold: "spd",
-            name: "n",
-            value: n.to_string(),
-            reason,
-        };
-        if n == 0 {
-            return Err(invalid("the matrix size must be at least 1"));
-        }
+        let n = validate::dimension("spd", n)?;
+        // The d×d transport matrix, d = n(n+1)/2, must be addressable too.
         let d = n
             .checked_add(1)
             .and_then(|m| m.checked_mul(n))
             .map(|m| m / 2);
         if d.and_then(|d| d.checked_mul(d)).is_none() {
-            return Err(invalid("the matrix size is too large"));
+            return Err(ManifoldError::InvalidParameter {
+                manifold: "spd",
+                name: "n",
+                value: n.to_string(),
+                reason: "the matrix size is too large",
+            });
         }
         Ok(Self { n })
     }

@@ -41,7 +41,7 @@
 #![warn(missing_docs)]
 
 use rand::Rng;
-use riepbd_manifold_core::numeric::atan2_upper;
+use riepbd_manifold_core::numeric::{self, atan2_upper};
 use riepbd_manifold_core::rotation::{
     QUAT_IDENTITY, Quat, quat_conj_mul, quat_exp, quat_log_off_cut_locus, quat_mul, quat_rotate,
     quat_to_matrix, random_unit_quaternion,
@@ -174,6 +174,78 @@ fn transport_rotation(x: &[f64], y: &[f64]) -> Result<Quat, Fault> {
 fn transport_kernel(x: &[f64], y: &[f64], v: &[f64]) -> Result<[f64; 3], Fault> {
     let r = transport_rotation(x, y)?;
     Ok(quat_rotate(&r, &tangent(v)?))
+}
+
+/// Rows per block of the vectorised batch kernels.
+const LANES: usize = 16;
+
+/// Log over a block of at most [`LANES`] rows, computed stage by stage on
+/// structure-of-arrays buffers. Each stage is a short loop of independent
+/// iterations, so the processor overlaps the square roots, divisions and
+/// polynomials of different rows instead of waiting on one row's chain of them
+/// (and the compiler may vectorise the stages). Returns false, leaving `out`
+/// partly written, if some row is not a unit quaternion or is on the cut locus;
+/// the caller then names it with the scalar kernel.
+fn log_block(x: &Batch<'_>, y: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
+    use numeric::{ATAN_POLY, atan_poly_reduce};
+    // Relative rotations d = g⁻¹h; unused lanes hold the identity.
+    let mut d = [[0.0; LANES]; 4];
+    d[0] = [1.0; LANES];
+    let mut bad = 0u32;
+    for (i, (a, b)) in x.rows().zip(y.rows()).enumerate().take(LANES) {
+        let (Some(a), Some(b)) = (a.first_chunk::<4>(), b.first_chunk::<4>()) else {
+            return false;
+        };
+        let sa = a[0] * a[0] + a[1] * a[1] + a[2] * a[2] + a[3] * a[3];
+        let sb = b[0] * b[0] + b[1] * b[1] + b[2] * b[2] + b[3] * b[3];
+        bad += u32::from(!((sa - 1.0).abs() <= UNIT_SQ_TOL && (sb - 1.0).abs() <= UNIT_SQ_TOL));
+        let q = quat_conj_mul(a, b);
+        for c in 0..4 {
+            d[c][i] = q[c];
+        }
+    }
+    // Hemisphere, ‖d_v‖ and the cut locus.
+    let (mut w, mut n, mut sign) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    for i in 0..LANES {
+        sign[i] = if d[0][i] < 0.0 { -1.0 } else { 1.0 };
+        w[i] = sign[i] * d[0][i];
+        n[i] = (d[1][i] * d[1][i] + d[2][i] * d[2][i] + d[3][i] * d[3][i]).sqrt();
+        bad += u32::from(w[i] < tol::CUT_LOCUS * n[i]);
+    }
+    if bad > 0 {
+        return false;
+    }
+    // θ = atan2(n, w) ∈ [0, π/2]: the ratio min/max, its reduction, the polynomial.
+    let (mut u, mut base, mut swap) = ([0.0; LANES], [0.0; LANES], [false; LANES]);
+    for i in 0..LANES {
+        swap[i] = n[i] > w[i];
+        let (num, den) = if swap[i] { (w[i], n[i]) } else { (n[i], w[i]) };
+        (u[i], base[i]) = atan_poly_reduce(num / den);
+    }
+    let mut theta = [0.0; LANES];
+    for i in 0..LANES {
+        let z = u[i] * u[i];
+        let p = ATAN_POLY[1..]
+            .iter()
+            .fold(ATAN_POLY[0], |acc, &c| acc * z + c);
+        let a = base[i] + (u[i] + u[i] * z * p);
+        theta[i] = if swap[i] {
+            std::f64::consts::FRAC_PI_2 - a
+        } else {
+            a
+        };
+    }
+    for (i, o) in out.rows_mut().enumerate().take(LANES) {
+        let f = if n[i] > 0.0 {
+            sign[i] * theta[i] / n[i]
+        } else {
+            0.0
+        };
+        for c in 0..3 {
+            o[c] = f * d[c + 1][i];
+        }
+    }
+    true
 }
 
 impl Quaternion {
@@ -345,10 +417,24 @@ impl Manifold for Quaternion {
         mut out: BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         validate::batch_shapes(self, &x, None, Some(&y), &out, 3)?;
-        for_each_row(&x, &y, &mut out, |xi, yi, oi| {
-            oi.copy_from_slice(&log_kernel(xi, yi).map_err(|f| self.explain(f, xi, yi, &[]))?);
-            Ok(())
-        })
+        let mut start = 0;
+        while start < x.len() {
+            let len = LANES.min(x.len() - start);
+            let (xb, yb) = (x.rows_range(start, len)?, y.rows_range(start, len)?);
+            let mut ob = out.rows_range_mut(start, len)?;
+            if !log_block(&xb, &yb, &mut ob) {
+                // Some row is invalid or on the cut locus: redo the block row by
+                // row to name the first one.
+                for_each_row(&xb, &yb, &mut ob, |xi, yi, oi| {
+                    let u = log_kernel(xi, yi).map_err(|f| self.explain(f, xi, yi, &[]))?;
+                    oi.copy_from_slice(&u);
+                    Ok(())
+                })
+                .map_err(|e| e.offset_row(start))?;
+            }
+            start += len;
+        }
+        Ok(())
     }
 
     /// One pass over the rows with the typed kernels (shapes checked once).

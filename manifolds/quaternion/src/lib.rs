@@ -569,6 +569,58 @@ mod tests {
     }
 
     #[test]
+    fn blocked_batches_equal_the_points_and_name_a_cut_locus_row() {
+        use rand::SeedableRng;
+        use riepbd_manifold_core::laws::batch_row;
+        let mut rng = rand::rngs::StdRng::seed_from_u64(9);
+        let n = 3 * LANES + 5;
+        let xs: Vec<f64> = (0..n)
+            .flat_map(|_| random_unit_quaternion(&mut rng))
+            .collect();
+        let mut ys: Vec<f64> = (0..n)
+            .flat_map(|_| random_unit_quaternion(&mut rng))
+            .collect();
+        // Antipodal and tiny-angle rows exercise the hemisphere and the small-n branch.
+        for c in 0..4 {
+            ys[4 * 7 + c] = -xs[4 * 7 + c];
+            ys[4 * 8 + c] = xs[4 * 8 + c];
+        }
+        let mut logs = vec![0.0; 3 * n];
+        Quaternion
+            .log_batch(
+                Batch::new(&xs, 4).unwrap(),
+                Batch::new(&ys, 4).unwrap(),
+                BatchMut::new(&mut logs, 3).unwrap(),
+            )
+            .unwrap();
+        for i in 0..n {
+            let want = Quaternion
+                .log(&xs[4 * i..4 * i + 4], &ys[4 * i..4 * i + 4])
+                .unwrap();
+            assert!(
+                max_abs_diff(&logs[3 * i..3 * i + 3], &want) < 1e-15,
+                "row {i}"
+            );
+        }
+        // Row LANES + 3 becomes a half-turn away from its base: the cut locus.
+        let bad = LANES + 3;
+        let g: [f64; 4] = xs[4 * bad..4 * bad + 4].try_into().unwrap();
+        ys[4 * bad..4 * bad + 4].copy_from_slice(&quat_mul(&g, &[0.0, 0.0, 1.0, 0.0]));
+        let err = Quaternion
+            .log_batch(
+                Batch::new(&xs, 4).unwrap(),
+                Batch::new(&ys, 4).unwrap(),
+                BatchMut::new(&mut logs, 3).unwrap(),
+            )
+            .unwrap_err();
+        assert_eq!(batch_row(&err), Some(bad));
+        assert!(
+            matches!(err.root(), ManifoldError::CutLocus { .. }),
+            "{err}"
+        );
+    }
+
+    #[test]
     fn bad_points_are_named() {
         let e = Quaternion.check(&[1.1, 0.0, 0.0, 0.0]).unwrap_err();
         match e {

@@ -1,0 +1,172 @@
+//! The error type of every statistical operation.
+//!
+//! Each variant names the value that went wrong and where it came from ("data
+//! point 12", "covariance of component 3", "weights"), so a message printed by
+//! the command line tells the user which input to fix.
+
+use riepbd_manifold_core::ManifoldError;
+
+/// Everything that can go wrong in `riepbd-stats`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum StatsError {
+    /// A manifold operation failed; `context` says on which value.
+    #[error("{context}: {source}")]
+    Manifold {
+        /// The value being processed, e.g. "data point 12" or "mean of component 3".
+        context: String,
+        /// The manifold's own error.
+        #[source]
+        source: ManifoldError,
+    },
+    /// A slice or matrix has the wrong size.
+    #[error("{what} has {got} numbers but {expected} are expected")]
+    Shape {
+        /// Which value.
+        what: String,
+        /// Expected length.
+        expected: usize,
+        /// Length received.
+        got: usize,
+    },
+    /// A value is NaN or infinite.
+    #[error("{what} holds the non-finite value {value} at index {index}")]
+    NonFinite {
+        /// Which value.
+        what: String,
+        /// Index of the first offending entry.
+        index: usize,
+        /// The offending entry.
+        value: f64,
+    },
+    /// A matrix that must be symmetric is not.
+    #[error(
+        "{what} is not symmetric: entries ({row}, {col}) and ({col}, {row}) differ by {difference:e}"
+    )]
+    NotSymmetric {
+        /// Which matrix.
+        what: String,
+        /// Row of the worst pair.
+        row: usize,
+        /// Column of the worst pair.
+        col: usize,
+        /// |A_ij − A_ji|.
+        difference: f64,
+    },
+    /// A matrix that must be positive definite is not (its Cholesky
+    /// factorisation met a non-positive pivot).
+    #[error(
+        "{what} is not positive definite: Cholesky pivot {pivot} is {value:e} \
+         (a direction with zero variance; add a covariance floor with `Regularization`)"
+    )]
+    NotPositiveDefinite {
+        /// Which matrix.
+        what: String,
+        /// Index of the failing pivot (the first direction without variance).
+        pivot: usize,
+        /// The pivot's value before the square root.
+        value: f64,
+    },
+    /// Too few data for what was asked.
+    #[error("{what}: {needed} needed, {got} given")]
+    TooFewPoints {
+        /// What needs them, e.g. "K-means with K = 12".
+        what: String,
+        /// How many are needed.
+        needed: usize,
+        /// How many there are.
+        got: usize,
+    },
+    /// An iterative estimate did not converge within its iteration cap.
+    #[error(
+        "{what} did not converge in {iterations} iterations: the last step was {last_step:e} \
+         (tolerance {tol:e})"
+    )]
+    NotConverged {
+        /// Which estimate, e.g. "Gauss-Newton mean of component 2".
+        what: String,
+        /// Iterations run.
+        iterations: usize,
+        /// Size of the last update.
+        last_step: f64,
+        /// The tolerance it had to reach.
+        tol: f64,
+    },
+    /// A parameter is out of its range.
+    #[error("{name} = {value} is invalid: {reason}")]
+    InvalidParameter {
+        /// The parameter's name.
+        name: &'static str,
+        /// Its value, printed.
+        value: String,
+        /// What it must satisfy.
+        reason: &'static str,
+    },
+    /// A weight is negative or all weights are zero.
+    #[error("{what}: {reason} (entry {index} is {value})")]
+    InvalidWeights {
+        /// Which weights.
+        what: String,
+        /// Index of the offending entry.
+        index: usize,
+        /// The entry.
+        value: f64,
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// Two models or values that must live on the same manifold do not.
+    #[error("{what}: {left} and {right} are different manifolds")]
+    ManifoldMismatch {
+        /// What was combined.
+        what: String,
+        /// One manifold's label.
+        left: String,
+        /// The other's.
+        right: String,
+    },
+    /// An operation needs a product manifold to split into parts.
+    #[error("{what} needs a product manifold to split into parts, but the model is on {manifold}")]
+    NotAProduct {
+        /// The operation.
+        what: &'static str,
+        /// The model's manifold.
+        manifold: String,
+    },
+    /// A component of a mixture lost all its data.
+    #[error(
+        "component {component} of the mixture has no responsibility left ({weight:e}); \
+         initialise differently or use fewer components"
+    )]
+    EmptyComponent {
+        /// Index of the component.
+        component: usize,
+        /// Its total responsibility.
+        weight: f64,
+    },
+    /// A model file has a format this version cannot read.
+    #[error(
+        "model file format_version {found} is not supported (this build reads {supported}); \
+         refit the model or use a matching riepbd version"
+    )]
+    FormatVersion {
+        /// Version in the file.
+        found: u32,
+        /// Version this build reads.
+        supported: u32,
+    },
+}
+
+impl StatsError {
+    /// Wraps a manifold error with the value it concerns; call it inside
+    /// `map_err` so the context is only formatted on the error path.
+    #[cold]
+    pub(crate) fn at(context: impl Into<String>, source: ManifoldError) -> Self {
+        StatsError::Manifold {
+            context: context.into(),
+            source,
+        }
+    }
+}
+
+/// Shorthand for results of this crate.
+pub type Result<T, E = StatsError> = std::result::Result<T, E>;

@@ -1,0 +1,365 @@
+//! The Riemannian Gaussian N_M(μ, Σ) of thesis eq. (2.37): a mean μ on the
+//! manifold and a covariance Σ in orthonormal coordinates of T_μM,
+//!
+//! N_M(x | μ, Σ) = ((2π)^d |Σ|)^{-1/2} exp(−½ Log_μ(x)ᵀ Σ⁻¹ Log_μ(x)).
+//!
+//! The estimators live in their own modules: the maximum-likelihood fit
+//! ([`crate::mle`]), the product of Gaussians ([`crate::product`]) and
+//! conditioning ([`crate::condition`]); this module holds the type, its
+//! density, sampling, marginals and the task-parameter transformation.
+
+use std::fmt;
+
+use rand::{Rng, RngExt};
+use rand_distr::StandardNormal;
+use riepbd_manifold_core::{Batch, BatchMut, Manifold, ManifoldExt, SharedManifold};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, StatsError};
+use crate::la::{self, Cholesky};
+
+/// ln 2π.
+pub(crate) const LN_2PI: f64 = 1.837_877_066_409_345_5;
+
+/// The on-disk format version of [`Gaussian`] and [`crate::Gmm`] files.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// A Gaussian on a manifold: mean μ (a point) and covariance Σ (d×d SPD,
+/// row-major, in the orthonormal tangent coordinates at μ).
+///
+/// The Cholesky factor of Σ and the normalising constant are kept with it, so
+/// densities cost one log map and one triangular solve.
+#[derive(Clone, Serialize, Deserialize)]
+#[serde(try_from = "GaussianFile", into = "GaussianFile")]
+pub struct Gaussian {
+    manifold: SharedManifold,
+    mean: Vec<f64>,
+    cov: Vec<f64>,
+    chol: Cholesky,
+    /// −½ (d ln 2π + ln |Σ|).
+    log_norm: f64,
+}
+
+impl fmt::Debug for Gaussian {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Gaussian")
+            .field("manifold", &self.manifold.label())
+            .field("mean", &self.mean)
+            .field("cov", &self.cov)
+            .finish()
+    }
+}
+
+impl Gaussian {
+    /// A Gaussian with mean `mean` (a point of `manifold`) and covariance `cov`
+    /// (d×d, row-major).
+    ///
+    /// # Errors
+    /// The mean is not on the manifold; `cov` has the wrong size, is not finite,
+    /// not symmetric, or not positive definite (singular).
+    pub fn new(manifold: SharedManifold, mean: Vec<f64>, cov: Vec<f64>) -> Result<Self> {
+        manifold
+            .check(&mean)
+            .map_err(|e| StatsError::at("Gaussian mean", e))?;
+        let d = manifold.dim();
+        let cov = la::checked_symmetric(&cov, d, &|| "Gaussian covariance".into())?;
+        Self::from_parts(manifold, mean, cov, &|| "Gaussian covariance".into())
+    }
+
+    /// Builds from a checked mean and an exactly symmetric covariance.
+    pub(crate) fn from_parts(
+        manifold: SharedManifold,
+        mean: Vec<f64>,
+        cov: Vec<f64>,
+        what: &dyn Fn() -> String,
+    ) -> Result<Self> {
+        let d = manifold.dim();
+        let chol = Cholesky::new(&cov, d, what)?;
+        let log_norm = -0.5 * (d as f64 * LN_2PI + chol.log_det());
+        Ok(Gaussian {
+            manifold,
+            mean,
+            cov,
+            chol,
+            log_norm,
+        })
+    }
+
+    /// The manifold.
+    #[must_use]
+    pub fn manifold(&self) -> &SharedManifold {
+        &self.manifold
+    }
+
+    /// The tangent dimension d.
+    #[must_use]
+    pub fn dim(&self) -> usize {
+        self.manifold.dim()
+    }
+
+    /// The mean μ.
+    #[must_use]
+    pub fn mean(&self) -> &[f64] {
+        &self.mean
+    }
+
+    /// The covariance Σ (d×d, row-major, in T_μM).
+    #[must_use]
+    pub fn cov(&self) -> &[f64] {
+        &self.cov
+    }
+
+    /// The Cholesky factor L of Σ = L Lᵀ.
+    #[must_use]
+    pub fn cholesky(&self) -> &Cholesky {
+        &self.chol
+    }
+
+    /// The precision Λ = Σ⁻¹.
+    #[must_use]
+    pub fn precision(&self) -> Vec<f64> {
+        self.chol.inverse()
+    }
+
+    /// ln of the normalising constant, −½ (d ln 2π + ln |Σ|).
+    #[must_use]
+    pub fn log_normalizer(&self) -> f64 {
+        self.log_norm
+    }
+
+    /// The log-density of a tangent vector u = Log_μ(x) (eq. 2.37 in log space),
+    /// using `scratch` (d numbers).
+    #[inline]
+    pub(crate) fn log_pdf_tangent(&self, u: &[f64], scratch: &mut [f64]) -> f64 {
+        self.log_norm - 0.5 * self.chol.mahalanobis_sq(u, scratch)
+    }
+
+    /// Squared Mahalanobis distance Log_μ(x)ᵀ Σ⁻¹ Log_μ(x).
+    ///
+    /// # Errors
+    /// Invalid `x`, or `x` on the cut locus of μ.
+    pub fn mahalanobis_sq(&self, x: &[f64]) -> Result<f64> {
+        let mut u = vec![0.0; self.dim()];
+        self.manifold
+            .log_into(&self.mean, x, &mut u)
+            .map_err(|e| StatsError::at("point given to the Gaussian", e))?;
+        let mut s = vec![0.0; self.dim()];
+        Ok(self.chol.mahalanobis_sq(&u, &mut s))
+    }
+
+    /// ln N_M(x | μ, Σ), eq. (2.37).
+    ///
+    /// # Errors
+    /// Invalid `x`, or `x` on the cut locus of μ.
+    pub fn log_pdf(&self, x: &[f64]) -> Result<f64> {
+        Ok(self.log_norm - 0.5 * self.mahalanobis_sq(x)?)
+    }
+
+    /// N_M(x | μ, Σ), eq. (2.37).
+    ///
+    /// # Errors
+    /// As [`log_pdf`](Self::log_pdf).
+    pub fn pdf(&self, x: &[f64]) -> Result<f64> {
+        Ok(self.log_pdf(x)?.exp())
+    }
+
+    /// ln N_M for N points stored row by row in `points` (N × ambient_dim),
+    /// written into `out` (N numbers). One batched log map.
+    ///
+    /// # Errors
+    /// Wrong sizes, or the first invalid point (named by its index).
+    pub fn log_pdf_batch(&self, points: &[f64], out: &mut [f64]) -> Result<()> {
+        let (d, n) = (self.dim(), out.len());
+        let pts = data_batch(&*self.manifold, points, "points")?;
+        if pts.len() != n {
+            return Err(StatsError::Shape {
+                what: "log-density output".into(),
+                expected: pts.len(),
+                got: n,
+            });
+        }
+        let mut u = vec![0.0; n * d];
+        let base = Batch::broadcast(&self.mean, n).map_err(|e| StatsError::at("mean", e))?;
+        self.manifold
+            .log_batch(base, pts, BatchMut::new(&mut u, d).expect("sized above"))
+            .map_err(|e| StatsError::at("points", e))?;
+        let mut s = vec![0.0; d];
+        for (o, ui) in out.iter_mut().zip(u.chunks_exact(d)) {
+            *o = self.log_pdf_tangent(ui, &mut s);
+        }
+        Ok(())
+    }
+
+    /// `n` samples Exp_μ(L z), z ~ N(0, I), row by row (n × ambient_dim).
+    ///
+    /// # Errors
+    /// Only if the exponential map fails (it does not for a valid Gaussian).
+    pub fn sample(&self, rng: &mut dyn Rng, n: usize) -> Result<Vec<f64>> {
+        let d = self.dim();
+        let l = self.chol.lower();
+        let mut u = vec![0.0; n * d];
+        let mut z = vec![0.0; d];
+        for row in u.chunks_exact_mut(d) {
+            for zi in z.iter_mut() {
+                *zi = rng.sample(StandardNormal);
+            }
+            for i in 0..d {
+                row[i] = (0..=i).map(|k| l[i * d + k] * z[k]).sum();
+            }
+        }
+        let amb = self.manifold.ambient_dim();
+        let mut out = vec![0.0; n * amb];
+        let base = Batch::broadcast(&self.mean, n).map_err(|e| StatsError::at("mean", e))?;
+        self.manifold
+            .exp_batch(
+                base,
+                Batch::new(&u, d).expect("sized above"),
+                BatchMut::new(&mut out, amb).expect("sized above"),
+            )
+            .map_err(|e| StatsError::at("sample", e))?;
+        Ok(out)
+    }
+
+    /// The marginal over some parts of a product manifold: mean and covariance
+    /// restricted to the selected parts' coordinates.
+    ///
+    /// # Errors
+    /// [`StatsError::NotAProduct`], or an invalid part list.
+    pub fn marginal(&self, parts: &[usize]) -> Result<Gaussian> {
+        let product = self.manifold.as_product().ok_or(StatsError::NotAProduct {
+            what: "a marginal",
+            manifold: self.manifold.label(),
+        })?;
+        let sel = product
+            .select(parts)
+            .map_err(|e| StatsError::at("marginal parts", e))?;
+        let mut mean = vec![0.0; sel.manifold().ambient_dim()];
+        sel.gather_point(&self.mean, &mut mean)
+            .map_err(|e| StatsError::at("marginal mean", e))?;
+        let idx = sel.tangent_indices();
+        let cov = la::sub_matrix(&self.cov, self.dim(), idx, idx);
+        Gaussian::from_parts(sel.manifold().clone(), mean, cov, &|| {
+            "marginal covariance".into()
+        })
+    }
+
+    /// The Gaussian moved by task parameters A (a d×d linear map on T_eM,
+    /// row-major) and b (a point), thesis eqs. (2.53)–(2.54):
+    ///
+    /// μ_{A,b} = Exp_b(A Log_e(μ)),  Σ_{A,b} = Γ_{b→μ_{A,b}} A Σ_e Aᵀ Γᵀ,
+    ///
+    /// where e is the manifold's origin and the tangent coordinates A Log_e(μ)
+    /// are read at b. The thesis writes (2.54) for a covariance expressed at e;
+    /// a covariance at μ ≠ e is first carried to e by parallel transport,
+    /// Σ_e = Γ_{μ→e} Σ Γᵀ, which makes the transformation of a fitted Gaussian
+    /// equal the fit of transformed data (e.g. left translations of
+    /// orientations, rigid motions of poses). On R^n it is A μ + b, A Σ Aᵀ.
+    ///
+    /// # Errors
+    /// Wrong sizes, non-finite A, an invalid b, or μ on the cut locus of e.
+    pub fn transform(&self, a: &[f64], b: &[f64]) -> Result<Gaussian> {
+        let m = &*self.manifold;
+        let d = m.dim();
+        if a.len() != d * d {
+            return Err(StatsError::Shape {
+                what: "task-parameter matrix A".into(),
+                expected: d * d,
+                got: a.len(),
+            });
+        }
+        la::finite(a, &|| "task-parameter matrix A".into())?;
+        m.check(b)
+            .map_err(|e| StatsError::at("task-parameter point b", e))?;
+        let e = m.origin();
+        let u = m
+            .log(&e, &self.mean)
+            .map_err(|err| StatsError::at("Log_e of the Gaussian mean", err))?;
+        let mut au = vec![0.0; d];
+        la::mat_mul(a, &u, d, d, 1, &mut au);
+        let mean = m
+            .exp(b, &au)
+            .map_err(|err| StatsError::at("Exp_b of the transformed mean", err))?;
+        let mut scratch = vec![0.0; d * d];
+        let mut cov_e = vec![0.0; d * d];
+        let to_e = transport_matrix(m, &self.mean, &e)?;
+        la::congruence(&to_e, &self.cov, d, &mut scratch, &mut cov_e);
+        let mut cov_a = vec![0.0; d * d];
+        la::congruence(a, &cov_e, d, &mut scratch, &mut cov_a);
+        let to_mean = transport_matrix(m, b, &mean)?;
+        let mut cov = vec![0.0; d * d];
+        la::congruence(&to_mean, &cov_a, d, &mut scratch, &mut cov);
+        Gaussian::from_parts(self.manifold.clone(), mean, cov, &|| {
+            "transformed covariance A Σ Aᵀ (is A singular?)".into()
+        })
+    }
+}
+
+/// The d×d transport matrix from `x` to `y`, with an error naming the transport.
+pub(crate) fn transport_matrix(m: &dyn Manifold, x: &[f64], y: &[f64]) -> Result<Vec<f64>> {
+    let d = m.dim();
+    let mut t = vec![0.0; d * d];
+    m.transport_matrix_into(x, y, &mut t)
+        .map_err(|e| StatsError::at("parallel transport of a covariance", e))?;
+    Ok(t)
+}
+
+/// Views `data` as N points of `m` (N × ambient_dim, row-major).
+pub(crate) fn data_batch<'a>(m: &dyn Manifold, data: &'a [f64], what: &str) -> Result<Batch<'a>> {
+    let amb = m.ambient_dim();
+    if amb == 0 || data.len() % amb != 0 {
+        return Err(StatsError::Shape {
+            what: format!(
+                "{what} ({} numbers, not a whole number of {}-number points of {})",
+                data.len(),
+                amb,
+                m.label()
+            ),
+            expected: (data.len() / amb.max(1) + 1) * amb,
+            got: data.len(),
+        });
+    }
+    Batch::new(data, amb).map_err(|e| StatsError::at(what.to_string(), e))
+}
+
+/// The serialised form of a [`Gaussian`].
+#[derive(Serialize, Deserialize)]
+struct GaussianFile {
+    format_version: u32,
+    manifold: SharedManifold,
+    mean: Vec<f64>,
+    /// Rows of Σ.
+    covariance: Vec<Vec<f64>>,
+}
+
+impl From<Gaussian> for GaussianFile {
+    fn from(g: Gaussian) -> Self {
+        let d = g.dim();
+        GaussianFile {
+            format_version: FORMAT_VERSION,
+            covariance: g.cov.chunks(d.max(1)).map(<[f64]>::to_vec).collect(),
+            manifold: g.manifold,
+            mean: g.mean,
+        }
+    }
+}
+
+impl TryFrom<GaussianFile> for Gaussian {
+    type Error = StatsError;
+    fn try_from(f: GaussianFile) -> Result<Self> {
+        check_format_version(f.format_version)?;
+        let cov: Vec<f64> = f.covariance.into_iter().flatten().collect();
+        Gaussian::new(f.manifold, f.mean, cov)
+    }
+}
+
+/// Refuses files written by another format version.
+pub(crate) fn check_format_version(found: u32) -> Result<()> {
+    if found == FORMAT_VERSION {
+        Ok(())
+    } else {
+        Err(StatsError::FormatVersion {
+            found,
+            supported: FORMAT_VERSION,
+        })
+    }
+}

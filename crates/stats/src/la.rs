@@ -1,0 +1,377 @@
+//! Dense linear algebra on the small row-major d×d matrices of tangent-space
+//! statistics (covariances, precisions, transport matrices).
+//!
+//! d is the manifold dimension (7 for R¹ × R³ × Quat, rarely above 30), so the
+//! hot paths — Cholesky, triangular solves, Mahalanobis distances, congruences
+//! Γ Σ Γᵀ — are written out here, without allocation inside loops. The
+//! symmetric eigen-decomposition of the spectrum helpers is nalgebra's.
+//!
+//! Matrices are `&[f64]` slices of n·n numbers in row-major order.
+
+use crate::error::{Result, StatsError};
+
+/// Relative size below which a Cholesky pivot counts as zero: a covariance
+/// whose condition number exceeds ~1e14 is singular in double precision.
+pub const PIVOT_RATIO: f64 = 1e-14;
+
+/// Relative asymmetry max|A − Aᵀ| / max|A| accepted (and removed) in given
+/// covariances.
+pub const SYMMETRY_TOL: f64 = 1e-9;
+
+/// The Cholesky factor L (lower triangular, row-major) of an SPD matrix A = L Lᵀ.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cholesky {
+    n: usize,
+    l: Vec<f64>,
+}
+
+impl Cholesky {
+    /// Factors the SPD matrix `a` (n×n, row-major; only the lower triangle is
+    /// read).
+    ///
+    /// # Errors
+    /// [`StatsError::NotPositiveDefinite`] naming `what` and the failing pivot.
+    pub fn new(a: &[f64], n: usize, what: impl FnOnce() -> String) -> Result<Self> {
+        let mut l = vec![0.0; n * n];
+        match factor_into(a, n, &mut l) {
+            Ok(()) => Ok(Cholesky { n, l }),
+            Err((pivot, value)) => Err(StatsError::NotPositiveDefinite {
+                what: what(),
+                pivot,
+                value,
+            }),
+        }
+    }
+
+    /// The size n.
+    #[must_use]
+    pub fn dim(&self) -> usize {
+        self.n
+    }
+
+    /// The factor L, row-major, zeros above the diagonal.
+    #[must_use]
+    pub fn lower(&self) -> &[f64] {
+        &self.l
+    }
+
+    /// ln det A = 2 Σ ln Lᵢᵢ.
+    #[must_use]
+    pub fn log_det(&self) -> f64 {
+        (0..self.n)
+            .map(|i| self.l[i * self.n + i].ln())
+            .sum::<f64>()
+            * 2.0
+    }
+
+    /// Solves L y = b in place.
+    pub fn solve_lower_in_place(&self, b: &mut [f64]) {
+        forward_substitute(&self.l, self.n, b);
+    }
+
+    /// Solves Lᵀ x = y in place.
+    pub fn solve_upper_in_place(&self, b: &mut [f64]) {
+        let n = self.n;
+        for i in (0..n).rev() {
+            let mut s = b[i];
+            for k in i + 1..n {
+                s -= self.l[k * n + i] * b[k];
+            }
+            b[i] = s / self.l[i * n + i];
+        }
+    }
+
+    /// Solves A x = b in place.
+    pub fn solve_in_place(&self, b: &mut [f64]) {
+        self.solve_lower_in_place(b);
+        self.solve_upper_in_place(b);
+    }
+
+    /// vᵀ A⁻¹ v = ‖L⁻¹ v‖², using `scratch` (n numbers).
+    #[inline]
+    pub fn mahalanobis_sq(&self, v: &[f64], scratch: &mut [f64]) -> f64 {
+        scratch[..self.n].copy_from_slice(&v[..self.n]);
+        forward_substitute(&self.l, self.n, scratch);
+        scratch[..self.n].iter().map(|y| y * y).sum()
+    }
+
+    /// A⁻¹, row-major.
+    #[must_use]
+    pub fn inverse(&self) -> Vec<f64> {
+        let n = self.n;
+        let mut inv = vec![0.0; n * n];
+        let mut col = vec![0.0; n];
+        for j in 0..n {
+            col.iter_mut().for_each(|c| *c = 0.0);
+            col[j] = 1.0;
+            self.solve_in_place(&mut col);
+            for i in 0..n {
+                inv[i * n + j] = col[i];
+            }
+        }
+        symmetrize(&mut inv, n);
+        inv
+    }
+}
+
+/// Writes the Cholesky factor of `a` into `l`; on failure returns the pivot
+/// index and its value (≤ [`PIVOT_RATIO`] × the largest diagonal entry, or NaN).
+///
+/// # Errors
+/// `(pivot, value)` of the first non-positive pivot.
+pub fn factor_into(a: &[f64], n: usize, l: &mut [f64]) -> Result<(), (usize, f64)> {
+    let scale = (0..n).map(|i| a[i * n + i].abs()).fold(0.0, f64::max);
+    let floor = PIVOT_RATIO * scale;
+    for i in 0..n {
+        for j in 0..=i {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= l[i * n + k] * l[j * n + k];
+            }
+            if i == j {
+                // `!(s > floor)` also catches NaN.
+                if !(s > floor) {
+                    return Err((i, s));
+                }
+                l[i * n + i] = s.sqrt();
+            } else {
+                l[i * n + j] = s / l[j * n + j];
+            }
+        }
+        for j in i + 1..n {
+            l[i * n + j] = 0.0;
+        }
+    }
+    Ok(())
+}
+
+/// Solves L y = b in place for lower-triangular row-major L.
+#[inline]
+fn forward_substitute(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let row = &l[i * n..i * n + i];
+        let s: f64 = row.iter().zip(&b[..i]).map(|(a, x)| a * x).sum();
+        b[i] = (b[i] - s) / l[i * n + i];
+    }
+}
+
+/// out = A B for A (m×k) and B (k×n), row-major.
+pub fn mat_mul(a: &[f64], b: &[f64], m: usize, k: usize, n: usize, out: &mut [f64]) {
+    for i in 0..m {
+        let row = &mut out[i * n..(i + 1) * n];
+        row.iter_mut().for_each(|o| *o = 0.0);
+        for p in 0..k {
+            let aip = a[i * k + p];
+            for (o, bpj) in row.iter_mut().zip(&b[p * n..(p + 1) * n]) {
+                *o += aip * bpj;
+            }
+        }
+    }
+}
+
+/// out = T S Tᵀ for n×n T and symmetric S (the covariance of T u when u has
+/// covariance S), using `scratch` (n·n numbers). The result is exactly symmetric.
+pub fn congruence(t: &[f64], s: &[f64], n: usize, scratch: &mut [f64], out: &mut [f64]) {
+    mat_mul(t, s, n, n, n, scratch);
+    for i in 0..n {
+        for j in 0..=i {
+            let v: f64 = (0..n).map(|k| scratch[i * n + k] * t[j * n + k]).sum();
+            out[i * n + j] = v;
+            out[j * n + i] = v;
+        }
+    }
+}
+
+/// Replaces A by (A + Aᵀ)/2.
+pub fn symmetrize(a: &mut [f64], n: usize) {
+    for i in 0..n {
+        for j in 0..i {
+            let v = 0.5 * (a[i * n + j] + a[j * n + i]);
+            a[i * n + j] = v;
+            a[j * n + i] = v;
+        }
+    }
+}
+
+/// The sub-matrix A[rows, cols], row-major.
+#[must_use]
+pub fn sub_matrix(a: &[f64], n: usize, rows: &[usize], cols: &[usize]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(rows.len() * cols.len());
+    for &i in rows {
+        for &j in cols {
+            out.push(a[i * n + j]);
+        }
+    }
+    out
+}
+
+/// Checks that `a` is a finite n×n symmetric matrix (relative asymmetry at
+/// most [`SYMMETRY_TOL`]) and returns it exactly symmetrised.
+///
+/// # Errors
+/// [`StatsError::Shape`], [`StatsError::NonFinite`] or [`StatsError::NotSymmetric`]
+/// naming `what`.
+pub fn checked_symmetric(a: &[f64], n: usize, what: &dyn Fn() -> String) -> Result<Vec<f64>> {
+    if a.len() != n * n {
+        return Err(StatsError::Shape {
+            what: what(),
+            expected: n * n,
+            got: a.len(),
+        });
+    }
+    finite(a, what)?;
+    let scale = a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let mut worst = (0, 0, 0.0);
+    for i in 0..n {
+        for j in 0..i {
+            let d = (a[i * n + j] - a[j * n + i]).abs();
+            if d > worst.2 {
+                worst = (i, j, d);
+            }
+        }
+    }
+    if worst.2 > SYMMETRY_TOL * scale {
+        return Err(StatsError::NotSymmetric {
+            what: what(),
+            row: worst.0,
+            col: worst.1,
+            difference: worst.2,
+        });
+    }
+    let mut s = a.to_vec();
+    symmetrize(&mut s, n);
+    Ok(s)
+}
+
+/// Checks that every entry of `v` is finite.
+///
+/// # Errors
+/// [`StatsError::NonFinite`] naming `what` and the first bad entry.
+pub fn finite(v: &[f64], what: &dyn Fn() -> String) -> Result<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(StatsError::NonFinite {
+            what: what(),
+            index,
+            value: v[index],
+        }),
+    }
+}
+
+/// Eigen-decomposition of a symmetric matrix: eigenvalues in descending order
+/// and the matching unit eigenvectors as the rows of the second matrix.
+#[must_use]
+pub fn symmetric_eigen(a: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
+    use riepbd_manifold_core::nalgebra::DMatrix;
+    let m = DMatrix::from_row_slice(n, n, a);
+    let eig = m.symmetric_eigen();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&i, &j| eig.eigenvalues[j].total_cmp(&eig.eigenvalues[i]));
+    let values = order.iter().map(|&i| eig.eigenvalues[i]).collect();
+    let mut vectors = Vec::with_capacity(n * n);
+    for &i in &order {
+        vectors.extend(eig.eigenvectors.column(i).iter());
+    }
+    (values, vectors)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spd3() -> Vec<f64> {
+        vec![4.0, 2.0, 0.6, 2.0, 5.0, 1.0, 0.6, 1.0, 3.0]
+    }
+
+    #[test]
+    fn cholesky_reconstructs_and_solves() {
+        let a = spd3();
+        let c = Cholesky::new(&a, 3, || "a".into()).unwrap();
+        let l = c.lower();
+        let mut llt = vec![0.0; 9];
+        for i in 0..3 {
+            for j in 0..3 {
+                llt[i * 3 + j] = (0..3).map(|k| l[i * 3 + k] * l[j * 3 + k]).sum();
+            }
+        }
+        for (x, y) in llt.iter().zip(&a) {
+            assert!((x - y).abs() < 1e-14);
+        }
+        // det by cofactors: 4(15-1) - 2(6-0.6) + 0.6(2-3) = 56 - 10.8 - 0.6
+        assert!((c.log_det() - 44.6_f64.ln()).abs() < 1e-14);
+        let inv = c.inverse();
+        let mut prod = vec![0.0; 9];
+        mat_mul(&a, &inv, 3, 3, 3, &mut prod);
+        for i in 0..3 {
+            for j in 0..3 {
+                let e = if i == j { 1.0 } else { 0.0 };
+                assert!((prod[i * 3 + j] - e).abs() < 1e-14);
+            }
+        }
+        let v = [1.0, -2.0, 0.5];
+        let mut s = [0.0; 3];
+        let m = c.mahalanobis_sq(&v, &mut s);
+        let direct: f64 = (0..3)
+            .map(|i| v[i] * (0..3).map(|j| inv[i * 3 + j] * v[j]).sum::<f64>())
+            .sum();
+        assert!((m - direct).abs() < 1e-14);
+    }
+
+    #[test]
+    fn singular_matrix_names_its_pivot() {
+        // Rank 2: the third row is the sum of the first two.
+        let a = [1.0, 0.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 2.0];
+        let err = Cholesky::new(&a, 3, || "test covariance".into()).unwrap_err();
+        match err {
+            StatsError::NotPositiveDefinite { what, pivot, .. } => {
+                assert_eq!(what, "test covariance");
+                assert_eq!(pivot, 2);
+            }
+            e => panic!("{e}"),
+        }
+        let nan = [f64::NAN, 0.0, 0.0, 1.0];
+        assert!(Cholesky::new(&nan, 2, || "nan".into()).is_err());
+    }
+
+    #[test]
+    fn congruence_matches_explicit_product() {
+        let t = [0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+        let s = spd3();
+        let mut scratch = vec![0.0; 9];
+        let mut out = vec![0.0; 9];
+        congruence(&t, &s, 3, &mut scratch, &mut out);
+        // T swaps the first two axes (with a sign): (T S Tᵀ)_00 = S_11.
+        assert_eq!(out[0], 5.0);
+        assert_eq!(out[4], 4.0);
+        assert_eq!(out[1], -2.0);
+        assert_eq!(out[8], 3.0);
+    }
+
+    #[test]
+    fn eigen_is_sorted_and_reconstructs() {
+        let a = spd3();
+        let (vals, vecs) = symmetric_eigen(&a, 3);
+        assert!(vals[0] >= vals[1] && vals[1] >= vals[2]);
+        for i in 0..3 {
+            for j in 0..3 {
+                let r: f64 = (0..3)
+                    .map(|k| vecs[k * 3 + i] * vals[k] * vecs[k * 3 + j])
+                    .sum();
+                assert!((r - a[i * 3 + j]).abs() < 1e-13);
+            }
+        }
+        assert!((vals.iter().sum::<f64>() - 12.0).abs() < 1e-13);
+    }
+
+    #[test]
+    fn asymmetry_is_reported() {
+        let a = [1.0, 0.5, 0.4, 1.0];
+        let err = checked_symmetric(&a, 2, &|| "cov".into()).unwrap_err();
+        assert!(matches!(
+            err,
+            StatsError::NotSymmetric { row: 1, col: 0, .. }
+        ));
+        let ok = checked_symmetric(&[1.0, 0.5, 0.5 + 1e-12, 1.0], 2, &|| "cov".into()).unwrap();
+        assert_eq!(ok[1], ok[2]);
+    }
+}

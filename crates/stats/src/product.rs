@@ -1,0 +1,114 @@
+//! The product of P Gaussians on one manifold (thesis §2.5.3, eqs. 2.46–2.49).
+//!
+//! The product maximises L(x) = c − ½ Σ_p Log_{μ_p}(x)ᵀ Σ_p⁻¹ Log_{μ_p}(x)
+//! (2.46). At the running estimate μ̃ each term is rewritten in T_μ̃M with the
+//! covariance parallel-transported there, Σ_∥p = Γ_{μ_p→μ̃} Σ_p Γᵀ (2.48–2.49),
+//! re-evaluated at every iteration. The Gauss–Newton step of Table 2.3 is the
+//! information-weighted mean of the residuals,
+//!
+//! Δ = (Σ_p Σ_∥p⁻¹)⁻¹ Σ_p Σ_∥p⁻¹ Log_μ̃(μ_p),
+//!
+//! and the product covariance is (Σ_p Σ_∥p⁻¹)⁻¹ at convergence (Table 2.4). On
+//! R^n it is the information-form fusion of Kalman filtering, reached in one
+//! step.
+
+use riepbd_manifold_core::Manifold;
+
+use crate::error::{Result, StatsError};
+use crate::gauss_newton::{self, GaussNewton, GnReport};
+use crate::gaussian::Gaussian;
+use crate::la::{self, Cholesky};
+
+/// Checks that all Gaussians live on the same manifold (same label and sizes).
+pub(crate) fn same_manifold(what: &str, gaussians: &[&Gaussian]) -> Result<()> {
+    let first = gaussians[0].manifold();
+    for g in &gaussians[1..] {
+        let m = g.manifold();
+        if m.dim() != first.dim()
+            || m.ambient_dim() != first.ambient_dim()
+            || m.label() != first.label()
+        {
+            return Err(StatsError::ManifoldMismatch {
+                what: what.to_string(),
+                left: first.label(),
+                right: m.label(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The Gaussian approximating the product of `gaussians` (eqs. 2.46–2.49),
+/// with the Gauss–Newton report. The estimate starts at the mean of the most
+/// concentrated factor (largest precision determinant).
+///
+/// # Errors
+/// An empty list, factors on different manifolds, a factor's mean on the cut
+/// locus of the estimate, or no convergence within `gn`.
+pub fn product(gaussians: &[&Gaussian], gn: &GaussNewton) -> Result<(Gaussian, GnReport)> {
+    if gaussians.is_empty() {
+        return Err(StatsError::TooFewPoints {
+            what: "a product of Gaussians".into(),
+            needed: 1,
+            got: 0,
+        });
+    }
+    same_manifold("product of Gaussians", gaussians)?;
+    let manifold = gaussians[0].manifold().clone();
+    let m: &dyn Manifold = &*manifold;
+    let d = m.dim();
+    let precisions: Vec<Vec<f64>> = gaussians.iter().map(|g| g.precision()).collect();
+    let tightest = (0..gaussians.len())
+        .min_by(|&i, &j| {
+            let (a, b) = (
+                gaussians[i].cholesky().log_det(),
+                gaussians[j].cholesky().log_det(),
+            );
+            a.total_cmp(&b)
+        })
+        .expect("non-empty");
+    let mut mean = gaussians[tightest].mean().to_vec();
+
+    let mut transport = vec![0.0; d * d];
+    let mut lam_p = vec![0.0; d * d];
+    let mut scratch = vec![0.0; d * d];
+    let mut info = vec![0.0; d * d];
+    let mut eta = vec![0.0; d];
+    let mut u = vec![0.0; d];
+    let mut last_info: Option<Cholesky> = None;
+    let report = gauss_newton::iterate(
+        m,
+        gn,
+        &|| "product of Gaussians".into(),
+        &mut mean,
+        |mu, delta| {
+            info.iter_mut().for_each(|v| *v = 0.0);
+            eta.iter_mut().for_each(|v| *v = 0.0);
+            let mut spread = 0.0_f64;
+            for (p, (g, lam)) in gaussians.iter().zip(&precisions).enumerate() {
+                m.log_into(mu, g.mean(), &mut u)
+                    .map_err(|e| StatsError::at(format!("mean of factor {p} of the product"), e))?;
+                m.transport_matrix_into(g.mean(), mu, &mut transport)
+                    .map_err(|e| {
+                        StatsError::at(format!("transport of factor {p} of the product"), e)
+                    })?;
+                // Σ_∥⁻¹ = Γ Σ⁻¹ Γᵀ because Γ is orthogonal.
+                la::congruence(&transport, lam, d, &mut scratch, &mut lam_p);
+                for i in 0..d {
+                    let row = &lam_p[i * d..(i + 1) * d];
+                    eta[i] += row.iter().zip(&u).map(|(a, b)| a * b).sum::<f64>();
+                }
+                info.iter_mut().zip(&lam_p).for_each(|(a, b)| *a += b);
+                spread = spread.max(riepbd_manifold_core::numeric::norm(&u));
+            }
+            let chol = Cholesky::new(&info, d, || "information of the product".into())?;
+            delta.copy_from_slice(&eta);
+            chol.solve_in_place(delta);
+            last_info = Some(chol);
+            Ok(spread)
+        },
+    )?;
+    let cov = last_info.expect("at least one iteration ran").inverse();
+    let g = Gaussian::from_parts(manifold, mean, cov, &|| "covariance of the product".into())?;
+    Ok((g, report))
+}

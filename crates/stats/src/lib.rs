@@ -22,15 +22,23 @@
 
 pub mod condition;
 pub mod covariance;
+pub mod em;
 mod error;
 pub mod gauss_newton;
 mod gaussian;
+pub mod gmm;
+pub mod init;
 pub mod la;
 pub mod mle;
+mod par;
 pub mod product;
 
 pub use condition::{ConditionOptions, Conditioner};
 pub use covariance::{Regularization, correlation, spectrum};
+pub use em::{EmOptions, EmProgress, EmReport, em, em_with_progress};
 pub use error::{Result, StatsError};
 pub use gauss_newton::{GaussNewton, GnReport};
 pub use gaussian::{FORMAT_VERSION, Gaussian};
+pub use gmm::{Gmm, log_sum_exp};
+pub use init::{Init, KMeans, KMeansOptions, fit, kbins, kmeans};
+pub use par::CHUNK_ROWS;

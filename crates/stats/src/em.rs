@@ -1,0 +1,411 @@
+//! Expectation–maximisation for Gaussian mixtures on a manifold (thesis
+//! Algorithm 2.1).
+//!
+//! - E-step: responsibilities γ_nk ∝ π_k N(x_n | μ_k, Σ_k), in log space with
+//!   log-sum-exp; the average log-likelihood of the current parameters.
+//! - M-step: for each k, the weighted Gauss–Newton mean (2.38–2.45) with
+//!   weights γ_nk, then Σ_k = Σ_n γ_nk Log_μk(x_n) Log_μk(x_n)ᵀ / N_k and
+//!   π_k = N_k / N; a covariance floor (and optional shrinkage) is applied.
+//! - Stop when the average log-likelihood changes by less than `tol`.
+//!
+//! The E-step's residuals Log_μk(x_n) are exactly those of the first
+//! Gauss–Newton step of the M-step, so the M-step starts from that step;
+//! each further pass over the data computes the residuals at the moved means,
+//! checks the remaining step and accumulates the covariance there. With warm
+//! means one such pass usually suffices.
+//!
+//! Passes run over fixed chunks of [`CHUNK_ROWS`](crate::par::CHUNK_ROWS) rows
+//! on rayon (feature `parallel`) and reduce their partial sums in chunk order:
+//! the fitted model is bit-identical for any number of threads. Per-iteration
+//! memory is the N × K responsibilities and one chunk of residuals per worker;
+//! nothing is allocated per point.
+
+use riepbd_manifold_core::{Batch, Manifold};
+use serde::{Deserialize, Serialize};
+
+use crate::covariance::{Regularization, accumulate_outer, finish_lower};
+use crate::error::{Result, StatsError};
+use crate::gauss_newton::GaussNewton;
+use crate::gaussian::{Gaussian, data_batch};
+use crate::gmm::{Gmm, check_k, log_map_rows, normalize_log_row};
+use crate::mle::regularize_reporting;
+use crate::par::{self, CHUNK_ROWS};
+
+/// Options of [`em`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EmOptions {
+    /// Stop when the average log-likelihood per point changes by less than
+    /// this between iterations (thesis: 1e-5).
+    pub tol: f64,
+    /// Cap on the number of E-steps.
+    pub max_iter: usize,
+    /// Covariance regularisation applied at every M-step; the default floor
+    /// 1e-6·I keeps components from collapsing onto single points.
+    pub regularization: Regularization,
+    /// Stopping rule of each component's mean in the M-step.
+    pub mean: GaussNewton,
+}
+
+impl Default for EmOptions {
+    fn default() -> Self {
+        EmOptions {
+            tol: 1e-5,
+            max_iter: 200,
+            regularization: Regularization::floor(1e-6),
+            mean: GaussNewton {
+                tol: 1e-9,
+                max_iter: 30,
+            },
+        }
+    }
+}
+
+impl EmOptions {
+    /// Checks the ranges.
+    ///
+    /// # Errors
+    /// [`StatsError::InvalidParameter`].
+    pub fn validate(&self) -> Result<()> {
+        if !(self.tol >= 0.0 && self.tol.is_finite()) {
+            return Err(StatsError::InvalidParameter {
+                name: "EmOptions::tol",
+                value: self.tol.to_string(),
+                reason: "must be finite and non-negative",
+            });
+        }
+        if self.max_iter == 0 {
+            return Err(StatsError::InvalidParameter {
+                name: "EmOptions::max_iter",
+                value: "0".into(),
+                reason: "at least one iteration is needed",
+            });
+        }
+        self.regularization.validate()?;
+        self.mean.validate()
+    }
+}
+
+/// Progress of one EM iteration, passed to the callback of [`em_with_progress`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EmProgress {
+    /// 1-based iteration (E-step) number.
+    pub iteration: usize,
+    /// The cap on iterations.
+    pub max_iter: usize,
+    /// Average log-likelihood per point of the parameters entering this
+    /// iteration.
+    pub log_likelihood: f64,
+    /// Change from the previous iteration (∞ at the first).
+    pub change: f64,
+}
+
+/// What [`em`] did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EmReport {
+    /// Number of E-steps run.
+    pub iterations: usize,
+    /// Whether the change fell below the tolerance before the cap.
+    pub converged: bool,
+    /// The last change of the average log-likelihood.
+    pub final_change: f64,
+    /// Average log-likelihood per point at each E-step; the last entry is that
+    /// of the returned model. Non-decreasing up to round-off.
+    pub log_likelihood: Vec<f64>,
+    /// Components whose covariance had, at the last M-step, a variance below
+    /// the floor: without the floor they would have collapsed.
+    pub floored: Vec<usize>,
+    /// Components left without responsibility at some M-step; their
+    /// parameters were kept and their prior is 0.
+    pub empty: Vec<usize>,
+    /// Passes over the data made for the means in all M-steps (at least one
+    /// per iteration, for the covariance).
+    pub mean_passes: usize,
+}
+
+/// Fits a mixture to the rows of `data` (N × ambient_dim) by EM from `init`.
+///
+/// # Errors
+/// Invalid options or data, K > N, a data point on the cut locus of a mean,
+/// or a component mean whose Gauss–Newton estimate does not converge.
+pub fn em(data: &[f64], init: &Gmm, opts: &EmOptions) -> Result<(Gmm, EmReport)> {
+    em_with_progress(data, init, opts, &mut |_| {})
+}
+
+/// [`em`] calling `progress` after every E-step (from the calling thread),
+/// e.g. to drive a progress bar.
+///
+/// # Errors
+/// As [`em`].
+pub fn em_with_progress(
+    data: &[f64],
+    init: &Gmm,
+    opts: &EmOptions,
+    progress: &mut dyn FnMut(&EmProgress),
+) -> Result<(Gmm, EmReport)> {
+    opts.validate()?;
+    let manifold = init.manifold().clone();
+    let m: &dyn Manifold = &*manifold;
+    let points = data_batch(m, data, "data")?;
+    let (n, k, d) = (points.len(), init.len(), m.dim());
+    check_k(k, n, "EM")?;
+    let mut gmm = init.clone();
+    let mut gamma = vec![0.0; n * k];
+    let mut report = EmReport {
+        iterations: 0,
+        converged: false,
+        final_change: f64::INFINITY,
+        log_likelihood: Vec::new(),
+        floored: Vec::new(),
+        empty: Vec::new(),
+        mean_passes: 0,
+    };
+    let mut means: Vec<Vec<f64>> = Vec::with_capacity(k);
+    let mut next = vec![0.0; m.ambient_dim()];
+    for iteration in 1..=opts.max_iter {
+        let stats = e_step(&gmm, points, &mut gamma)?;
+        let ll = stats.ll / n as f64;
+        let change = match report.log_likelihood.last() {
+            Some(prev) => ll - prev,
+            None => f64::INFINITY,
+        };
+        report.iterations = iteration;
+        report.final_change = change;
+        report.log_likelihood.push(ll);
+        progress(&EmProgress {
+            iteration,
+            max_iter: opts.max_iter,
+            log_likelihood: ll,
+            change,
+        });
+        if change.abs() < opts.tol {
+            report.converged = true;
+            break;
+        }
+        if iteration == opts.max_iter {
+            break;
+        }
+
+        // M-step. First Gauss–Newton step from the E-step's residuals.
+        means.clear();
+        let mut active = Vec::with_capacity(k);
+        for (j, g) in gmm.components().iter().enumerate() {
+            let nk = stats.nk[j];
+            if !(nk > EMPTY_WEIGHT * n as f64) {
+                if !report.empty.contains(&j) {
+                    report.empty.push(j);
+                }
+                means.push(g.mean().to_vec());
+                continue;
+            }
+            let delta: Vec<f64> = stats.s1[j * d..(j + 1) * d]
+                .iter()
+                .map(|s| s / nk)
+                .collect();
+            m.exp_into(g.mean(), &delta, &mut next)
+                .map_err(|e| StatsError::at(format!("M-step mean of component {j}"), e))?;
+            means.push(next.clone());
+            active.push(j);
+        }
+        let mut covs: Vec<Option<Vec<f64>>> = vec![None; k];
+        let mut last_step = vec![0.0; k];
+        let mut pass = 0;
+        while !active.is_empty() {
+            pass += 1;
+            if pass > opts.mean.max_iter {
+                let j = active[0];
+                return Err(StatsError::NotConverged {
+                    what: format!("Gauss-Newton mean of component {j} in EM iteration {iteration}"),
+                    iterations: opts.mean.max_iter,
+                    last_step: last_step[j],
+                    tol: opts.mean.tol,
+                });
+            }
+            report.mean_passes += 1;
+            let acc = residual_pass(&gmm, &means, &active, points, &mut gamma)?;
+            let mut still = Vec::new();
+            for (a, &j) in active.iter().enumerate() {
+                let nk = stats.nk[j];
+                let delta: Vec<f64> = acc.s1[a * d..(a + 1) * d].iter().map(|s| s / nk).collect();
+                let step = riepbd_manifold_core::numeric::norm(&delta);
+                last_step[j] = step;
+                let spread = (acc.sq[a] / nk).sqrt();
+                if step <= opts.mean.tol * (1.0 + spread) {
+                    let mut cov = acc.s2[a * d * d..(a + 1) * d * d].to_vec();
+                    finish_lower(&mut cov, d, 1.0 / nk);
+                    covs[j] = Some(cov);
+                } else {
+                    m.exp_into(&means[j], &delta, &mut next)
+                        .map_err(|e| StatsError::at(format!("M-step mean of component {j}"), e))?;
+                    means[j].copy_from_slice(&next);
+                    still.push(j);
+                }
+            }
+            active = still;
+        }
+        let mut comps = Vec::with_capacity(k);
+        report.floored.clear();
+        for (j, g) in gmm.components().iter().enumerate() {
+            match covs[j].take() {
+                None => comps.push(g.clone()),
+                Some(mut cov) => {
+                    let (_, floored) = regularize_reporting(&mut cov, d, &opts.regularization);
+                    if floored {
+                        report.floored.push(j);
+                    }
+                    let comp =
+                        Gaussian::from_parts(manifold.clone(), means[j].clone(), cov, &|| {
+                            format!("covariance of component {j} (raise the covariance floor)")
+                        })?;
+                    comps.push(comp);
+                }
+            }
+        }
+        let priors: Vec<f64> = stats.nk.iter().map(|nk| nk / n as f64).collect();
+        gmm = Gmm::from_raw(manifold.clone(), priors, comps);
+    }
+    Ok((gmm, report))
+}
+
+/// Below this total responsibility per data point a component counts as empty.
+const EMPTY_WEIGHT: f64 = 1e-12;
+
+/// Sums of the E-step: log-likelihood, N_k and Σ_n γ_nk Log_μk(x_n).
+struct EStats {
+    ll: f64,
+    nk: Vec<f64>,
+    s1: Vec<f64>,
+}
+
+/// The E-step over all chunks; writes γ into `gamma` (N × K).
+fn e_step(gmm: &Gmm, points: Batch<'_>, gamma: &mut [f64]) -> Result<EStats> {
+    let (k, d) = (gmm.len(), gmm.manifold().dim());
+    let parts = par::map_chunks_mut(
+        gamma,
+        CHUNK_ROWS * k,
+        || (vec![0.0; CHUNK_ROWS * k * d], vec![0.0; d]),
+        |(logs, tmp), ci, g| -> Result<EStats> {
+            let rows = g.len() / k;
+            let first = ci * CHUNK_ROWS;
+            let chunk = points
+                .rows_range(first, rows)
+                .map_err(|e| StatsError::at("data", e))?;
+            for (j, (pi, comp)) in gmm.priors().iter().zip(gmm.components()).enumerate() {
+                let lj = &mut logs[j * CHUNK_ROWS * d..(j * CHUNK_ROWS + rows) * d];
+                log_map_rows(&**comp.manifold(), comp.mean(), chunk, first, j, lj)?;
+                let ln_pi = pi.ln();
+                for (r, u) in lj.chunks_exact(d).enumerate() {
+                    g[r * k + j] = ln_pi + comp.log_pdf_tangent(u, tmp);
+                }
+            }
+            let mut s = EStats {
+                ll: 0.0,
+                nk: vec![0.0; k],
+                s1: vec![0.0; k * d],
+            };
+            for (r, row) in g.chunks_exact_mut(k).enumerate() {
+                let lse = normalize_log_row(row);
+                if !lse.is_finite() {
+                    return Err(StatsError::NonFinite {
+                        what: format!(
+                            "mixture density of data row {} (the point is improbable under every component)",
+                            first + r
+                        ),
+                        index: first + r,
+                        value: lse,
+                    });
+                }
+                s.ll += lse;
+                for (j, &w) in row.iter().enumerate() {
+                    s.nk[j] += w;
+                    let u = &logs[(j * CHUNK_ROWS + r) * d..(j * CHUNK_ROWS + r + 1) * d];
+                    for (a, ui) in s.s1[j * d..(j + 1) * d].iter_mut().zip(u) {
+                        *a += w * ui;
+                    }
+                }
+            }
+            Ok(s)
+        },
+    );
+    let mut total = EStats {
+        ll: 0.0,
+        nk: vec![0.0; k],
+        s1: vec![0.0; k * d],
+    };
+    for p in parts {
+        let p = p?;
+        total.ll += p.ll;
+        total.nk.iter_mut().zip(&p.nk).for_each(|(a, b)| *a += b);
+        total.s1.iter_mut().zip(&p.s1).for_each(|(a, b)| *a += b);
+    }
+    Ok(total)
+}
+
+/// Sums of a residual pass for the `active` components: Σ γ u, Σ γ u uᵀ
+/// (lower triangle) and Σ γ ‖u‖², with u = Log_{means[j]}(x_n).
+struct Residuals {
+    s1: Vec<f64>,
+    s2: Vec<f64>,
+    sq: Vec<f64>,
+}
+
+fn residual_pass(
+    gmm: &Gmm,
+    means: &[Vec<f64>],
+    active: &[usize],
+    points: Batch<'_>,
+    gamma: &mut [f64],
+) -> Result<Residuals> {
+    let (k, d, na) = (gmm.len(), gmm.manifold().dim(), active.len());
+    let comps = gmm.components();
+    let zero = || Residuals {
+        s1: vec![0.0; na * d],
+        s2: vec![0.0; na * d * d],
+        sq: vec![0.0; na],
+    };
+    let parts = par::map_chunks_mut(
+        gamma,
+        CHUNK_ROWS * k,
+        || vec![0.0; CHUNK_ROWS * d],
+        |logs, ci, g| -> Result<Residuals> {
+            let rows = g.len() / k;
+            let first = ci * CHUNK_ROWS;
+            let chunk = points
+                .rows_range(first, rows)
+                .map_err(|e| StatsError::at("data", e))?;
+            let mut s = zero();
+            for (a, &j) in active.iter().enumerate() {
+                log_map_rows(
+                    &**comps[j].manifold(),
+                    &means[j],
+                    chunk,
+                    first,
+                    j,
+                    &mut logs[..rows * d],
+                )?;
+                let (s1, s2) = (
+                    &mut s.s1[a * d..(a + 1) * d],
+                    &mut s.s2[a * d * d..(a + 1) * d * d],
+                );
+                for (r, u) in logs[..rows * d].chunks_exact(d).enumerate() {
+                    let w = g[r * k + j];
+                    let mut sq = 0.0;
+                    for (acc, ui) in s1.iter_mut().zip(u) {
+                        *acc += w * ui;
+                        sq += ui * ui;
+                    }
+                    s.sq[a] += w * sq;
+                    accumulate_outer(s2, u, w, d);
+                }
+            }
+            Ok(s)
+        },
+    );
+    let mut total = zero();
+    for p in parts {
+        let p = p?;
+        total.s1.iter_mut().zip(&p.s1).for_each(|(a, b)| *a += b);
+        total.s2.iter_mut().zip(&p.s2).for_each(|(a, b)| *a += b);
+        total.sq.iter_mut().zip(&p.sq).for_each(|(a, b)| *a += b);
+    }
+    Ok(total)
+}

@@ -91,7 +91,7 @@ impl Regularization {
 /// [`StatsError::InvalidParameter`] if a variance is not positive.
 pub fn correlation(cov: &[f64], n: usize) -> Result<Vec<f64>> {
     let sd: Vec<f64> = (0..n).map(|i| cov[i * n + i].sqrt()).collect();
-    if let Some(i) = sd.iter().position(|s| !(*s > 0.0)) {
+    if let Some(i) = sd.iter().position(|s| s.is_nan() || *s <= 0.0) {
         return Err(StatsError::InvalidParameter {
             name: "covariance diagonal",
             value: format!("Σ[{i}][{i}] = {}", cov[i * n + i]),

@@ -190,7 +190,7 @@ pub fn em_with_progress(
         let mut active = Vec::with_capacity(k);
         for (j, g) in gmm.components().iter().enumerate() {
             let nk = stats.nk[j];
-            if !(nk > EMPTY_WEIGHT * n as f64) {
+            if nk.is_nan() || nk <= EMPTY_WEIGHT * n as f64 {
                 if !report.empty.contains(&j) {
                     report.empty.push(j);
                 }

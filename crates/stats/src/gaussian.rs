@@ -306,7 +306,7 @@ pub(crate) fn transport_matrix(m: &dyn Manifold, x: &[f64], y: &[f64]) -> Result
 /// Views `data` as N points of `m` (N × ambient_dim, row-major).
 pub(crate) fn data_batch<'a>(m: &dyn Manifold, data: &'a [f64], what: &str) -> Result<Batch<'a>> {
     let amb = m.ambient_dim();
-    if amb == 0 || data.len() % amb != 0 {
+    if amb == 0 || !data.len().is_multiple_of(amb) {
         return Err(StatsError::Shape {
             what: format!(
                 "{what} ({} numbers, not a whole number of {}-number points of {})",

@@ -138,7 +138,7 @@ impl Gmm {
         let parts = par::map_chunks_mut(
             &mut out,
             par::CHUNK_ROWS * k,
-            || Vec::new(),
+            Vec::new,
             |scratch: &mut Vec<f64>, ci, block| {
                 let rows = block.len() / k;
                 let chunk = points

@@ -95,7 +95,7 @@ pub fn kmeans(
         m.check(x)
             .map_err(|e| StatsError::at(format!("data row {i}"), e))?;
     }
-    let mut best: Option<(Vec<Vec<f64>>, Vec<usize>, f64, usize, bool, usize)> = None;
+    let mut best: Option<Run> = None;
     for r in 0..opts.restarts {
         let mut rng = StdRng::seed_from_u64(opts.seed.wrapping_add(r as u64));
         let mut centres = distinct_points(points, k, &mut rng)?;
@@ -119,11 +119,25 @@ pub fn kmeans(
             labels = new_labels;
         }
         let inertia: f64 = d2.iter().sum();
-        if best.as_ref().is_none_or(|b| inertia < b.2) {
-            best = Some((centres, labels, inertia, iterations, converged, repaired));
+        if best.as_ref().is_none_or(|b| inertia < b.inertia) {
+            best = Some(Run {
+                centres,
+                labels,
+                inertia,
+                iterations,
+                converged,
+                repaired,
+            });
         }
     }
-    let (centres, labels, inertia, iterations, converged, repaired) = best.expect("restarts ≥ 1");
+    let Run {
+        centres,
+        labels,
+        inertia,
+        iterations,
+        converged,
+        repaired,
+    } = best.expect("restarts ≥ 1");
     let mut comps = Vec::with_capacity(k);
     let mut priors = Vec::with_capacity(k);
     for (j, c) in centres.iter().enumerate() {
@@ -141,6 +155,16 @@ pub fn kmeans(
         converged,
         repaired,
     })
+}
+
+/// One K-means run.
+struct Run {
+    centres: Vec<Vec<f64>>,
+    labels: Vec<usize>,
+    inertia: f64,
+    iterations: usize,
+    converged: bool,
+    repaired: usize,
 }
 
 fn in_cluster(e: StatsError, j: usize) -> StatsError {

@@ -129,8 +129,7 @@ pub fn factor_into(a: &[f64], n: usize, l: &mut [f64]) -> Result<(), (usize, f64
                 s -= l[i * n + k] * l[j * n + k];
             }
             if i == j {
-                // `!(s > floor)` also catches NaN.
-                if !(s > floor) {
+                if s.is_nan() || s <= floor {
                     return Err((i, s));
                 }
                 l[i * n + i] = s.sqrt();
@@ -288,7 +287,7 @@ mod tests {
         let a = spd3();
         let c = Cholesky::new(&a, 3, || "a".into()).unwrap();
         let l = c.lower();
-        let mut llt = vec![0.0; 9];
+        let mut llt = [0.0; 9];
         for i in 0..3 {
             for j in 0..3 {
                 llt[i * 3 + j] = (0..3).map(|k| l[i * 3 + k] * l[j * 3 + k]).sum();

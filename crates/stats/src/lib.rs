@@ -18,27 +18,38 @@
 //! | conditioning (2.50–2.52) | [`Gaussian::condition`], [`Conditioner`] |
 //! | transformation (2.53–2.54) | [`Gaussian::transform`] |
 //! | shrinkage (B.1) | [`Regularization`] |
+//! | GMM, EM (Alg. 2.1) | [`Gmm`], [`em()`] |
+//! | K-means, K-bins (Alg. A.1, A.2) | [`kmeans()`], [`kbins()`] |
+//! | GMR (2.55–2.61) | [`Gmr`] |
+//! | model selection | [`select_k`] (BIC, AIC) |
+//! | cross-validation (§2.6) | [`cv`]: [`k_fold`], [`combinations`], [`cross_validate`] |
 #![warn(missing_docs)]
 
 pub mod condition;
 pub mod covariance;
+pub mod cv;
 pub mod em;
 mod error;
 pub mod gauss_newton;
 mod gaussian;
 pub mod gmm;
+pub mod gmr;
 pub mod init;
 pub mod la;
 pub mod mle;
 mod par;
 pub mod product;
+pub mod selection;
 
 pub use condition::{ConditionOptions, Conditioner};
 pub use covariance::{Regularization, correlation, spectrum};
+pub use cv::{Split, combinations, cross_validate, k_fold};
 pub use em::{EmOptions, EmProgress, EmReport, em, em_with_progress};
 pub use error::{Result, StatsError};
 pub use gauss_newton::{GaussNewton, GnReport};
 pub use gaussian::{FORMAT_VERSION, Gaussian};
 pub use gmm::{Gmm, log_sum_exp};
+pub use gmr::{Gmr, GmrCovariance, GmrOptions};
 pub use init::{Init, KMeans, KMeansOptions, fit, kbins, kmeans};
 pub use par::CHUNK_ROWS;
+pub use selection::{ModelScore, best_aic, best_bic, select_k};

@@ -62,7 +62,7 @@ pub(crate) fn checked_weights(weights: &[f64], n: usize, what: &str) -> Result<f
         });
     }
     let total: f64 = weights.iter().sum();
-    if !(total > 0.0) {
+    if total <= 0.0 {
         return Err(StatsError::InvalidWeights {
             what: what.to_string(),
             index: 0,

@@ -1,0 +1,241 @@
+//! Gaussian mixture regression on manifolds (thesis §2.5.7, eqs. 2.55–2.61).
+//!
+//! For an input x_I on some parts of the mixture's product manifold:
+//!
+//! 1. responsibilities h_i ∝ π_i N(x_I | μ_I,i, Σ_II,i) (2.57);
+//! 2. each component's conditional N(m_i, Σ_{O|I,i}) (§2.5.4, in the closed
+//!    form of [`Conditioner`]);
+//! 3. the output mean μ̂ by Gauss–Newton, Δ = Σ h_i Log_μ̂(m_i),
+//!    μ̂ ← Exp_μ̂(Δ) (2.58–2.59);
+//! 4. the output covariance in T_μ̂: each conditional covariance is
+//!    parallel-transported to μ̂ (2.61) and, by default, the spread of the
+//!    conditional means is added — full moment matching,
+//!    Σ̂ = Σ h_i (Σ_∥i + δ_i δ_iᵀ), δ_i = Log_μ̂(m_i). The thesis form (2.60),
+//!    Σ̂ = Σ h_i Σ_∥i, is [`GmrCovariance::Transported`].
+//!
+//! On R^n, moment matching is textbook GMR.
+
+use riepbd_manifold_core::{Manifold, SharedManifold};
+use serde::{Deserialize, Serialize};
+
+use crate::condition::Conditioner;
+use crate::covariance::{accumulate_outer, finish_lower};
+use crate::error::{Result, StatsError};
+use crate::gauss_newton::{self, GaussNewton, GnReport};
+use crate::gaussian::{Gaussian, data_batch};
+use crate::gmm::{Gmm, normalize_log_row};
+use crate::la;
+use crate::par;
+
+/// Components whose responsibility is below this are left out of a query:
+/// their share of the output is below round-off, and their conditional
+/// means may be arbitrarily far (even on the cut locus of the output).
+pub const NEGLIGIBLE_RESPONSIBILITY: f64 = 1e-15;
+
+/// The output covariance rule of GMR.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum GmrCovariance {
+    /// Σ̂ = Σ h_i (Σ_∥i + δ_i δ_iᵀ): full moment matching (textbook GMR on R^n).
+    MomentMatching,
+    /// Σ̂ = Σ h_i Σ_∥i: the thesis's eq. (2.60), without the spread of the means.
+    Transported,
+}
+
+/// Options of [`Gmr`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GmrOptions {
+    /// The covariance rule.
+    pub covariance: GmrCovariance,
+    /// Stopping rule of the output mean.
+    pub mean: GaussNewton,
+}
+
+impl Default for GmrOptions {
+    fn default() -> Self {
+        GmrOptions {
+            covariance: GmrCovariance::MomentMatching,
+            mean: GaussNewton::default(),
+        }
+    }
+}
+
+/// A mixture prepared for regression from some parts to the others.
+#[derive(Debug, Clone)]
+pub struct Gmr {
+    ln_priors: Vec<f64>,
+    conditioners: Vec<Conditioner>,
+    input: SharedManifold,
+    output: SharedManifold,
+    opts: GmrOptions,
+}
+
+impl Gmr {
+    /// Prepares regression from the parts `input_parts` of the mixture's
+    /// product manifold to all other parts.
+    ///
+    /// # Errors
+    /// Not a product, invalid parts, no output part, or a singular input block.
+    pub fn new(gmm: &Gmm, input_parts: &[usize], opts: GmrOptions) -> Result<Self> {
+        opts.mean.validate()?;
+        let conditioners = gmm
+            .components()
+            .iter()
+            .map(|g| Conditioner::new(g, input_parts))
+            .collect::<Result<Vec<_>>>()?;
+        let (input, output) = (
+            conditioners[0].input().manifold().clone(),
+            conditioners[0].output().manifold().clone(),
+        );
+        Ok(Gmr {
+            ln_priors: gmm.priors().iter().map(|p| p.ln()).collect(),
+            conditioners,
+            input,
+            output,
+            opts,
+        })
+    }
+
+    /// The input manifold (the selected parts).
+    #[must_use]
+    pub fn input_manifold(&self) -> &SharedManifold {
+        &self.input
+    }
+
+    /// The output manifold (the other parts).
+    #[must_use]
+    pub fn output_manifold(&self) -> &SharedManifold {
+        &self.output
+    }
+
+    /// The output Gaussian N(μ̂, Σ̂) for one input point.
+    ///
+    /// # Errors
+    /// An invalid input, a cut locus, or no convergence of the output mean.
+    pub fn predict(&self, x_in: &[f64]) -> Result<Gaussian> {
+        Ok(self.predict_with_report(x_in)?.0)
+    }
+
+    /// [`predict`](Self::predict) with the Gauss–Newton report of the output mean.
+    ///
+    /// # Errors
+    /// As [`predict`](Self::predict).
+    pub fn predict_with_report(&self, x_in: &[f64]) -> Result<(Gaussian, GnReport)> {
+        let (im, om): (&dyn Manifold, &dyn Manifold) = (&*self.input, &*self.output);
+        im.check(x_in).map_err(|e| StatsError::at("GMR input", e))?;
+        let (k, di, d) = (self.conditioners.len(), im.dim(), om.dim());
+        let amb = om.ambient_dim();
+
+        // Responsibilities (2.57) and the components' conditional means.
+        let mut u = vec![0.0; k * di];
+        let mut h = vec![0.0; k];
+        let mut tmp = vec![0.0; di.max(d)];
+        for (i, c) in self.conditioners.iter().enumerate() {
+            let marg = c.input_marginal();
+            let ui = &mut u[i * di..(i + 1) * di];
+            im.log_into(marg.mean(), x_in, ui)
+                .map_err(|e| StatsError::at(format!("GMR input against component {i}"), e))?;
+            h[i] = self.ln_priors[i] + marg.log_pdf_tangent(ui, &mut tmp);
+        }
+        normalize_log_row(&mut h);
+        let active: Vec<usize> = (0..k)
+            .filter(|&i| h[i] >= NEGLIGIBLE_RESPONSIBILITY)
+            .collect();
+        let mut means = vec![0.0; active.len() * amb];
+        for (a, &i) in active.iter().enumerate() {
+            self.conditioners[i].mean_from_input_log(
+                &u[i * di..(i + 1) * di],
+                &mut tmp[..d],
+                &mut means[a * amb..(a + 1) * amb],
+            )?;
+        }
+        let weight: f64 = active.iter().map(|&i| h[i]).sum();
+
+        // Output mean (2.58–2.59), from the most responsible conditional mean.
+        let start = (0..active.len())
+            .max_by(|&a, &b| h[active[a]].total_cmp(&h[active[b]]))
+            .expect("responsibilities sum to 1");
+        let mut mu = means[start * amb..(start + 1) * amb].to_vec();
+        let mut deltas = vec![0.0; active.len() * d];
+        let report = gauss_newton::iterate(
+            om,
+            &self.opts.mean,
+            &|| "GMR output mean".into(),
+            &mut mu,
+            |m, delta| {
+                delta.iter_mut().for_each(|v| *v = 0.0);
+                let mut spread = 0.0;
+                for (a, &i) in active.iter().enumerate() {
+                    let di_ = &mut deltas[a * d..(a + 1) * d];
+                    om.log_into(m, &means[a * amb..(a + 1) * amb], di_)
+                        .map_err(|e| {
+                            StatsError::at(format!("conditional mean of component {i}"), e)
+                        })?;
+                    let w = h[i] / weight;
+                    let mut sq = 0.0;
+                    for (dv, x) in delta.iter_mut().zip(di_.iter()) {
+                        *dv += w * x;
+                        sq += x * x;
+                    }
+                    spread += w * sq;
+                }
+                Ok(spread.sqrt())
+            },
+        )?;
+
+        // Output covariance (2.60–2.61), moment-matched by default.
+        let mut cov = vec![0.0; d * d];
+        let mut t1 = vec![0.0; d * d];
+        let mut t2 = vec![0.0; d * d];
+        let mut scratch = vec![0.0; d * d];
+        let mut c_i = vec![0.0; d * d];
+        let mut c_mu = vec![0.0; d * d];
+        let mut spread = vec![0.0; d * d];
+        let moment = self.opts.covariance == GmrCovariance::MomentMatching;
+        for (a, &i) in active.iter().enumerate() {
+            let c = &self.conditioners[i];
+            let m_i = &means[a * amb..(a + 1) * amb];
+            let w = h[i] / weight;
+            om.transport_matrix_into(c.mean_out(), m_i, &mut t1)
+                .map_err(|e| {
+                    StatsError::at(format!("transport of conditional covariance {i}"), e)
+                })?;
+            om.transport_matrix_into(m_i, &mu, &mut t2).map_err(|e| {
+                StatsError::at(format!("transport of conditional covariance {i}"), e)
+            })?;
+            la::congruence(&t1, c.schur(), d, &mut scratch, &mut c_i);
+            la::congruence(&t2, &c_i, d, &mut scratch, &mut c_mu);
+            cov.iter_mut().zip(&c_mu).for_each(|(s, x)| *s += w * x);
+            if moment {
+                accumulate_outer(&mut spread, &deltas[a * d..(a + 1) * d], w, d);
+            }
+        }
+        if moment {
+            finish_lower(&mut spread, d, 1.0);
+            cov.iter_mut().zip(&spread).for_each(|(s, x)| *s += x);
+        }
+        la::symmetrize(&mut cov, d);
+        let g = Gaussian::from_parts(self.output.clone(), mu, cov, &|| {
+            "GMR output covariance".into()
+        })?;
+        Ok((g, report))
+    }
+
+    /// The outputs for many inputs (rows of `inputs`, N × input ambient_dim),
+    /// in parallel with the `parallel` feature.
+    ///
+    /// # Errors
+    /// The first failing input, named by its row.
+    pub fn predict_batch(&self, inputs: &[f64]) -> Result<Vec<Gaussian>> {
+        let rows = data_batch(&*self.input, inputs, "GMR inputs")?;
+        let out = par::map_indices(rows.len(), |r| {
+            self.predict(rows.row(r)).map_err(|e| match e {
+                StatsError::Manifold { context, source } => StatsError::Manifold {
+                    context: format!("GMR input row {r}: {context}"),
+                    source,
+                },
+                e => e,
+            })
+        });
+        out.into_iter().collect()
+    }
+}

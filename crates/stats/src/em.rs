@@ -42,7 +42,11 @@ pub struct EmOptions {
     /// Covariance regularisation applied at every M-step; the default floor
     /// 1e-6·I keeps components from collapsing onto single points.
     pub regularization: Regularization,
-    /// Stopping rule of each component's mean in the M-step.
+    /// Stopping rule of each component's mean in the M-step. The default
+    /// 1e-5 (relative to the component's spread) stops once the remaining
+    /// step is far below the data's resolution: the next E-step's residuals
+    /// apply any remainder as the next iteration's first Gauss–Newton step,
+    /// so the means of the converged mixture are unaffected.
     pub mean: GaussNewton,
 }
 
@@ -53,7 +57,7 @@ impl Default for EmOptions {
             max_iter: 200,
             regularization: Regularization::floor(1e-6),
             mean: GaussNewton {
-                tol: 1e-9,
+                tol: 1e-5,
                 max_iter: 30,
             },
         }
@@ -100,7 +104,7 @@ pub struct EmProgress {
 }
 
 /// What [`em`] did.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct EmReport {
     /// Number of E-steps run.
     pub iterations: usize,
@@ -146,7 +150,7 @@ pub fn em_with_progress(
     let manifold = init.manifold().clone();
     let m: &dyn Manifold = &*manifold;
     let points = data_batch(m, data, "data")?;
-    let (n, k, d) = (points.len(), init.len(), m.dim());
+    let (n, k) = (points.len(), init.len());
     check_k(k, n, "EM")?;
     let mut gmm = init.clone();
     let mut gamma = vec![0.0; n * k];
@@ -159,8 +163,6 @@ pub fn em_with_progress(
         empty: Vec::new(),
         mean_passes: 0,
     };
-    let mut means: Vec<Vec<f64>> = Vec::with_capacity(k);
-    let mut next = vec![0.0; m.ambient_dim()];
     for iteration in 1..=opts.max_iter {
         let stats = e_step(&gmm, points, &mut gamma)?;
         let ll = stats.ll / n as f64;
@@ -185,85 +187,162 @@ pub fn em_with_progress(
             break;
         }
 
-        // M-step. First Gauss–Newton step from the E-step's residuals.
-        means.clear();
-        let mut active = Vec::with_capacity(k);
-        for (j, g) in gmm.components().iter().enumerate() {
-            let nk = stats.nk[j];
-            if nk.is_nan() || nk <= EMPTY_WEIGHT * n as f64 {
-                if !report.empty.contains(&j) {
-                    report.empty.push(j);
-                }
-                means.push(g.mean().to_vec());
-                continue;
-            }
-            let delta: Vec<f64> = stats.s1[j * d..(j + 1) * d]
-                .iter()
-                .map(|s| s / nk)
-                .collect();
-            m.exp_into(g.mean(), &delta, &mut next)
-                .map_err(|e| StatsError::at(format!("M-step mean of component {j}"), e))?;
-            means.push(next.clone());
-            active.push(j);
-        }
-        let mut covs: Vec<Option<Vec<f64>>> = vec![None; k];
-        let mut last_step = vec![0.0; k];
-        let mut pass = 0;
-        while !active.is_empty() {
-            pass += 1;
-            if pass > opts.mean.max_iter {
-                let j = active[0];
-                return Err(StatsError::NotConverged {
-                    what: format!("Gauss-Newton mean of component {j} in EM iteration {iteration}"),
-                    iterations: opts.mean.max_iter,
-                    last_step: last_step[j],
-                    tol: opts.mean.tol,
-                });
-            }
-            report.mean_passes += 1;
-            let acc = residual_pass(&gmm, &means, &active, points, &mut gamma)?;
-            let mut still = Vec::new();
-            for (a, &j) in active.iter().enumerate() {
-                let nk = stats.nk[j];
-                let delta: Vec<f64> = acc.s1[a * d..(a + 1) * d].iter().map(|s| s / nk).collect();
-                let step = riepbd_manifold_core::numeric::norm(&delta);
-                last_step[j] = step;
-                let spread = (acc.sq[a] / nk).sqrt();
-                if step <= opts.mean.tol * (1.0 + spread) {
-                    let mut cov = acc.s2[a * d * d..(a + 1) * d * d].to_vec();
-                    finish_lower(&mut cov, d, 1.0 / nk);
-                    covs[j] = Some(cov);
-                } else {
-                    m.exp_into(&means[j], &delta, &mut next)
-                        .map_err(|e| StatsError::at(format!("M-step mean of component {j}"), e))?;
-                    means[j].copy_from_slice(&next);
-                    still.push(j);
-                }
-            }
-            active = still;
-        }
-        let mut comps = Vec::with_capacity(k);
-        report.floored.clear();
-        for (j, g) in gmm.components().iter().enumerate() {
-            match covs[j].take() {
-                None => comps.push(g.clone()),
-                Some(mut cov) => {
-                    let (_, floored) = regularize_reporting(&mut cov, d, &opts.regularization);
-                    if floored {
-                        report.floored.push(j);
-                    }
-                    let comp =
-                        Gaussian::from_parts(manifold.clone(), means[j].clone(), cov, &|| {
-                            format!("covariance of component {j} (raise the covariance floor)")
-                        })?;
-                    comps.push(comp);
-                }
-            }
-        }
-        let priors: Vec<f64> = stats.nk.iter().map(|nk| nk / n as f64).collect();
-        gmm = Gmm::from_raw(manifold.clone(), priors, comps);
+        gmm = m_step(
+            &gmm,
+            &stats,
+            points,
+            &mut gamma,
+            opts,
+            iteration,
+            &mut report,
+        )?;
     }
     Ok((gmm, report))
+}
+
+/// Buffers reused across EM iterations, for callers that drive the loop
+/// themselves (and for benchmarks of a single iteration).
+#[derive(Debug, Default)]
+pub struct EmWorkspace {
+    gamma: Vec<f64>,
+}
+
+impl EmWorkspace {
+    /// An empty workspace; it grows to N × K responsibilities on first use.
+    #[must_use]
+    pub fn new() -> Self {
+        EmWorkspace::default()
+    }
+
+    /// One EM iteration (E-step and M-step) from `gmm` on the rows of
+    /// `data`. Returns the updated mixture and the average log-likelihood of
+    /// `gmm`; `report` receives the floored and empty components and the
+    /// mean passes.
+    ///
+    /// # Errors
+    /// As [`em`].
+    pub fn iterate(
+        &mut self,
+        data: &[f64],
+        gmm: &Gmm,
+        opts: &EmOptions,
+        report: &mut EmReport,
+    ) -> Result<(Gmm, f64)> {
+        opts.validate()?;
+        let points = data_batch(&**gmm.manifold(), data, "data")?;
+        let (n, k) = (points.len(), gmm.len());
+        check_k(k, n, "EM")?;
+        self.gamma.resize(n * k, 0.0);
+        let stats = e_step(gmm, points, &mut self.gamma)?;
+        let next = m_step(
+            gmm,
+            &stats,
+            points,
+            &mut self.gamma,
+            opts,
+            report.iterations + 1,
+            report,
+        )?;
+        report.iterations += 1;
+        Ok((next, stats.ll / n as f64))
+    }
+}
+
+/// The M-step from the E-step sums `stats` and responsibilities `gamma`:
+/// Gauss–Newton means (the first step from the E-step's residuals, then
+/// residual passes until the step is below tolerance), covariances at the
+/// converged means with regularisation, and priors. Records floored and empty
+/// components in `report`.
+fn m_step(
+    gmm: &Gmm,
+    stats: &EStats,
+    points: Batch<'_>,
+    gamma: &mut [f64],
+    opts: &EmOptions,
+    iteration: usize,
+    report: &mut EmReport,
+) -> Result<Gmm> {
+    let manifold = gmm.manifold().clone();
+    let m: &dyn Manifold = &*manifold;
+    let (n, k, d) = (points.len(), gmm.len(), m.dim());
+    let mut next = vec![0.0; m.ambient_dim()];
+    let mut means: Vec<Vec<f64>> = Vec::with_capacity(k);
+    // M-step. First Gauss–Newton step from the E-step's residuals.
+    means.clear();
+    let mut active = Vec::with_capacity(k);
+    for (j, g) in gmm.components().iter().enumerate() {
+        let nk = stats.nk[j];
+        if nk.is_nan() || nk <= EMPTY_WEIGHT * n as f64 {
+            if !report.empty.contains(&j) {
+                report.empty.push(j);
+            }
+            means.push(g.mean().to_vec());
+            continue;
+        }
+        let delta: Vec<f64> = stats.s1[j * d..(j + 1) * d]
+            .iter()
+            .map(|s| s / nk)
+            .collect();
+        m.exp_into(g.mean(), &delta, &mut next)
+            .map_err(|e| StatsError::at(format!("M-step mean of component {j}"), e))?;
+        means.push(next.clone());
+        active.push(j);
+    }
+    let mut covs: Vec<Option<Vec<f64>>> = vec![None; k];
+    let mut last_step = vec![0.0; k];
+    let mut pass = 0;
+    while !active.is_empty() {
+        pass += 1;
+        if pass > opts.mean.max_iter {
+            let j = active[0];
+            return Err(StatsError::NotConverged {
+                what: format!("Gauss-Newton mean of component {j} in EM iteration {iteration}"),
+                iterations: opts.mean.max_iter,
+                last_step: last_step[j],
+                tol: opts.mean.tol,
+            });
+        }
+        report.mean_passes += 1;
+        let acc = residual_pass(gmm, &means, &active, points, gamma)?;
+        let mut still = Vec::new();
+        for (a, &j) in active.iter().enumerate() {
+            let nk = stats.nk[j];
+            let delta: Vec<f64> = acc.s1[a * d..(a + 1) * d].iter().map(|s| s / nk).collect();
+            let step = riepbd_manifold_core::numeric::norm(&delta);
+            last_step[j] = step;
+            let spread = (acc.sq[a] / nk).sqrt();
+            if step <= opts.mean.tol * (1.0 + spread) {
+                let mut cov = acc.s2[a * d * d..(a + 1) * d * d].to_vec();
+                finish_lower(&mut cov, d, 1.0 / nk);
+                covs[j] = Some(cov);
+            } else {
+                m.exp_into(&means[j], &delta, &mut next)
+                    .map_err(|e| StatsError::at(format!("M-step mean of component {j}"), e))?;
+                means[j].copy_from_slice(&next);
+                still.push(j);
+            }
+        }
+        active = still;
+    }
+    let mut comps = Vec::with_capacity(k);
+    report.floored.clear();
+    for (j, g) in gmm.components().iter().enumerate() {
+        match covs[j].take() {
+            None => comps.push(g.clone()),
+            Some(mut cov) => {
+                let (_, floored) = regularize_reporting(&mut cov, d, &opts.regularization);
+                if floored {
+                    report.floored.push(j);
+                }
+                let comp = Gaussian::from_parts(manifold.clone(), means[j].clone(), cov, &|| {
+                    format!("covariance of component {j} (raise the covariance floor)")
+                })?;
+                comps.push(comp);
+            }
+        }
+    }
+    let priors: Vec<f64> = stats.nk.iter().map(|nk| nk / n as f64).collect();
+    Ok(Gmm::from_raw(manifold, priors, comps))
 }
 
 /// Below this total responsibility per data point a component counts as empty.
@@ -282,8 +361,8 @@ fn e_step(gmm: &Gmm, points: Batch<'_>, gamma: &mut [f64]) -> Result<EStats> {
     let parts = par::map_chunks_mut(
         gamma,
         CHUNK_ROWS * k,
-        || (vec![0.0; CHUNK_ROWS * k * d], vec![0.0; d]),
-        |(logs, tmp), ci, g| -> Result<EStats> {
+        || vec![0.0; CHUNK_ROWS * k * d],
+        |logs, ci, g| -> Result<EStats> {
             let rows = g.len() / k;
             let first = ci * CHUNK_ROWS;
             let chunk = points
@@ -294,7 +373,7 @@ fn e_step(gmm: &Gmm, points: Batch<'_>, gamma: &mut [f64]) -> Result<EStats> {
                 log_map_rows(&**comp.manifold(), comp.mean(), chunk, first, j, lj)?;
                 let ln_pi = pi.ln();
                 for (r, u) in lj.chunks_exact(d).enumerate() {
-                    g[r * k + j] = ln_pi + comp.log_pdf_tangent(u, tmp);
+                    g[r * k + j] = ln_pi + comp.log_pdf_tangent(u);
                 }
             }
             let mut s = EStats {

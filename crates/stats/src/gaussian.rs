@@ -36,6 +36,8 @@ pub struct Gaussian {
     mean: Vec<f64>,
     cov: Vec<f64>,
     chol: Cholesky,
+    /// L⁻¹, the whitening map of the density.
+    whiten: Vec<f64>,
     /// −½ (d ln 2π + ln |Σ|).
     log_norm: f64,
 }
@@ -76,11 +78,13 @@ impl Gaussian {
         let d = manifold.dim();
         let chol = Cholesky::new(&cov, d, what)?;
         let log_norm = -0.5 * (d as f64 * LN_2PI + chol.log_det());
+        let whiten = chol.inverse_lower();
         Ok(Gaussian {
             manifold,
             mean,
             cov,
             chol,
+            whiten,
             log_norm,
         })
     }
@@ -127,11 +131,17 @@ impl Gaussian {
         self.log_norm
     }
 
-    /// The log-density of a tangent vector u = Log_μ(x) (eq. 2.37 in log space),
-    /// using `scratch` (d numbers).
+    /// The log-density of a tangent vector u = Log_μ(x) (eq. 2.37 in log
+    /// space): ln k − ½ ‖L⁻¹u‖².
     #[inline]
-    pub(crate) fn log_pdf_tangent(&self, u: &[f64], scratch: &mut [f64]) -> f64 {
-        self.log_norm - 0.5 * self.chol.mahalanobis_sq(u, scratch)
+    pub(crate) fn log_pdf_tangent(&self, u: &[f64]) -> f64 {
+        let d = u.len();
+        let mut q = 0.0;
+        for (i, row) in self.whiten.chunks_exact(d).enumerate() {
+            let y: f64 = row[..=i].iter().zip(u).map(|(p, x)| p * x).sum();
+            q += y * y;
+        }
+        self.log_norm - 0.5 * q
     }
 
     /// Squared Mahalanobis distance Log_μ(x)ᵀ Σ⁻¹ Log_μ(x).
@@ -183,9 +193,8 @@ impl Gaussian {
         self.manifold
             .log_batch(base, pts, BatchMut::new(&mut u, d).expect("sized above"))
             .map_err(|e| StatsError::at("points", e))?;
-        let mut s = vec![0.0; d];
         for (o, ui) in out.iter_mut().zip(u.chunks_exact(d)) {
-            *o = self.log_pdf_tangent(ui, &mut s);
+            *o = self.log_pdf_tangent(ui);
         }
         Ok(())
     }

@@ -161,13 +161,13 @@ impl Gmm {
         out: &mut [f64],
     ) -> Result<()> {
         let (rows, k, d) = (chunk.len(), self.len(), self.manifold.dim());
-        scratch.resize(rows * d + d, 0.0);
-        let (logs, tmp) = scratch.split_at_mut(rows * d);
+        scratch.resize(rows * d, 0.0);
+        let logs = &mut scratch[..];
         for (j, (pi, g)) in self.priors.iter().zip(&self.components).enumerate() {
             log_map_rows(&**g.manifold(), g.mean(), chunk, first, j, logs)?;
             let ln_pi = pi.ln();
             for (r, u) in logs.chunks_exact(d).enumerate() {
-                out[r * k + j] = ln_pi + g.log_pdf_tangent(u, tmp);
+                out[r * k + j] = ln_pi + g.log_pdf_tangent(u);
             }
         }
         Ok(())

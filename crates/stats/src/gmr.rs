@@ -134,7 +134,7 @@ impl Gmr {
             let ui = &mut u[i * di..(i + 1) * di];
             im.log_into(marg.mean(), x_in, ui)
                 .map_err(|e| StatsError::at(format!("GMR input against component {i}"), e))?;
-            h[i] = self.ln_priors[i] + marg.log_pdf_tangent(ui, &mut tmp);
+            h[i] = self.ln_priors[i] + marg.log_pdf_tangent(ui);
         }
         normalize_log_row(&mut h);
         let active: Vec<usize> = (0..k)
@@ -187,7 +187,7 @@ impl Gmr {
         let mut t1 = vec![0.0; d * d];
         let mut t2 = vec![0.0; d * d];
         let mut scratch = vec![0.0; d * d];
-        let mut c_i = vec![0.0; d * d];
+        let mut t12 = vec![0.0; d * d];
         let mut c_mu = vec![0.0; d * d];
         let mut spread = vec![0.0; d * d];
         let moment = self.opts.covariance == GmrCovariance::MomentMatching;
@@ -202,8 +202,9 @@ impl Gmr {
             om.transport_matrix_into(m_i, &mu, &mut t2).map_err(|e| {
                 StatsError::at(format!("transport of conditional covariance {i}"), e)
             })?;
-            la::congruence(&t1, c.schur(), d, &mut scratch, &mut c_i);
-            la::congruence(&t2, &c_i, d, &mut scratch, &mut c_mu);
+            // Γ_{m_i→μ̂} Γ_{μ_O→m_i} carries the Schur complement to μ̂ (2.61).
+            la::mat_mul(&t2, &t1, d, d, d, &mut t12);
+            la::congruence(&t12, c.schur(), d, &mut scratch, &mut c_mu);
             cov.iter_mut().zip(&c_mu).for_each(|(s, x)| *s += w * x);
             if moment {
                 accumulate_outer(&mut spread, &deltas[a * d..(a + 1) * d], w, d);

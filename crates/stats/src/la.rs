@@ -95,6 +95,26 @@ impl Cholesky {
         scratch[..self.n].iter().map(|y| y * y).sum()
     }
 
+    /// L⁻¹ (lower triangular, row-major): the whitening map u ↦ L⁻¹u, whose
+    /// squared norm is the Mahalanobis distance uᵀA⁻¹u. Applying it is a
+    /// matrix–vector product without divisions, which the hot loops prefer to
+    /// a triangular solve.
+    #[must_use]
+    pub fn inverse_lower(&self) -> Vec<f64> {
+        let n = self.n;
+        let mut p = vec![0.0; n * n];
+        let mut col = vec![0.0; n];
+        for j in 0..n {
+            col.iter_mut().for_each(|c| *c = 0.0);
+            col[j] = 1.0;
+            forward_substitute(&self.l, n, &mut col);
+            for i in j..n {
+                p[i * n + j] = col[i];
+            }
+        }
+        p
+    }
+
     /// A⁻¹, row-major.
     #[must_use]
     pub fn inverse(&self) -> Vec<f64> {
@@ -154,13 +174,18 @@ fn forward_substitute(l: &[f64], n: usize, b: &mut [f64]) {
     }
 }
 
-/// out = A B for A (m×k) and B (k×n), row-major.
+/// out = A B for A (m×k) and B (k×n), row-major. Zero entries of A are
+/// skipped, so block-diagonal and identity blocks (the transport matrices of
+/// product manifolds) cost only their non-zeros.
 pub fn mat_mul(a: &[f64], b: &[f64], m: usize, k: usize, n: usize, out: &mut [f64]) {
     for i in 0..m {
         let row = &mut out[i * n..(i + 1) * n];
         row.iter_mut().for_each(|o| *o = 0.0);
         for p in 0..k {
             let aip = a[i * k + p];
+            if aip == 0.0 {
+                continue;
+            }
             for (o, bpj) in row.iter_mut().zip(&b[p * n..(p + 1) * n]) {
                 *o += aip * bpj;
             }
@@ -169,12 +194,19 @@ pub fn mat_mul(a: &[f64], b: &[f64], m: usize, k: usize, n: usize, out: &mut [f6
 }
 
 /// out = T S Tᵀ for n×n T and symmetric S (the covariance of T u when u has
-/// covariance S), using `scratch` (n·n numbers). The result is exactly symmetric.
+/// covariance S), using `scratch` (n·n numbers). The result is exactly
+/// symmetric; zero entries of T are skipped.
 pub fn congruence(t: &[f64], s: &[f64], n: usize, scratch: &mut [f64], out: &mut [f64]) {
     mat_mul(t, s, n, n, n, scratch);
     for i in 0..n {
         for j in 0..=i {
-            let v: f64 = (0..n).map(|k| scratch[i * n + k] * t[j * n + k]).sum();
+            let tj = &t[j * n..(j + 1) * n];
+            let mut v = 0.0;
+            for (k, &tjk) in tj.iter().enumerate() {
+                if tjk != 0.0 {
+                    v += scratch[i * n + k] * tjk;
+                }
+            }
             out[i * n + j] = v;
             out[j * n + i] = v;
         }
@@ -314,6 +346,20 @@ mod tests {
             .map(|i| v[i] * (0..3).map(|j| inv[i * 3 + j] * v[j]).sum::<f64>())
             .sum();
         assert!((m - direct).abs() < 1e-14);
+    }
+
+    #[test]
+    fn whitening_gives_the_mahalanobis_distance() {
+        let c = Cholesky::new(&spd3(), 3, || "a".into()).unwrap();
+        let p = c.inverse_lower();
+        assert_eq!(p[1], 0.0);
+        let v = [0.3, -1.0, 2.0];
+        let y: Vec<f64> = (0..3)
+            .map(|i| (0..3).map(|k| p[i * 3 + k] * v[k]).sum())
+            .collect();
+        let mut s = [0.0; 3];
+        let m = c.mahalanobis_sq(&v, &mut s);
+        assert!((y.iter().map(|x| x * x).sum::<f64>() - m).abs() < 1e-14);
     }
 
     #[test]

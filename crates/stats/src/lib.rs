@@ -44,7 +44,7 @@ pub mod selection;
 pub use condition::{ConditionOptions, Conditioner};
 pub use covariance::{Regularization, correlation, spectrum};
 pub use cv::{Split, combinations, cross_validate, k_fold};
-pub use em::{EmOptions, EmProgress, EmReport, em, em_with_progress};
+pub use em::{EmOptions, EmProgress, EmReport, EmWorkspace, em, em_with_progress};
 pub use error::{Result, StatsError};
 pub use gauss_newton::{GaussNewton, GnReport};
 pub use gaussian::{FORMAT_VERSION, Gaussian};

@@ -6,7 +6,7 @@
 /// Rows per chunk of the parallel passes over data. Fixed, so that the
 /// reduction order — and therefore every bit of a fitted model — does not
 /// depend on the thread count.
-pub const CHUNK_ROWS: usize = 1024;
+pub const CHUNK_ROWS: usize = 256;
 
 /// Maps `f(scratch, chunk_index, chunk)` over the consecutive chunks of `buf`
 /// of `chunk_len` numbers (the last may be shorter), in parallel with the

@@ -16,6 +16,7 @@
 //! | `quaternion` | [`quaternion`] | unit quaternions as orientations |
 //! | `so3` | [`so3`] | rotation matrices |
 //! | `spd` | [`spd`] | SPD(n) with the affine-invariant metric |
+//! | (always; `parallel` for rayon) | [`stats`] | Gaussians, GMM/EM, GMR, model selection, cross-validation |
 //!
 //! Naming a plugin crate here is also what links it, so every binary, test and
 //! example that uses this facade knows the wire names of the enabled plugins.
@@ -35,6 +36,7 @@
 #![warn(missing_docs)]
 
 pub use riepbd_manifold_core as manifold;
+pub use riepbd_stats as stats;
 
 #[cfg(feature = "euclidean")]
 pub use riepbd_euclidean as euclidean;
@@ -89,6 +91,10 @@ pub fn builtin_manifolds() -> Vec<(&'static str, String)> {
 /// The types most programs use.
 pub mod prelude {
     pub use riepbd_manifold_core::prelude::*;
+    pub use riepbd_stats::{
+        ConditionOptions, EmOptions, Gaussian, Gmm, Gmr, GmrOptions, Init, KMeansOptions,
+        Regularization, StatsError,
+    };
 
     #[cfg(feature = "euclidean")]
     pub use riepbd_euclidean::Euclidean;

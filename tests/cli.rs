@@ -36,6 +36,8 @@ fn the_demo_runs_on_the_embedded_data() {
         stdout.contains("geodesic vs Euclidean midpoint"),
         "{stdout}"
     );
+    assert!(stdout.contains("converged = true"), "{stdout}");
+    assert!(stdout.contains("GMR reproduction from time"), "{stdout}");
 }
 
 #[test]

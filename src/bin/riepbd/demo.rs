@@ -10,6 +10,12 @@
 //! demonstrations twice: on the manifold R¹ × R³ × Quat (the geodesic midpoint
 //! Exp_x(½ Log_x y), batched), and the Euclidean way (averaging coordinates and
 //! renormalising the quaternion). It reports how far apart the two answers are.
+//!
+//! Then it learns the skill: a 5-component Gaussian mixture on
+//! R¹ × R³ × Quat fitted by Riemannian EM (K-bins over time, Algorithm 2.1),
+//! and Gaussian mixture regression from time to pose (eqs. 2.55–2.61). The
+//! reproduction is compared with the geodesic mean of the three
+//! demonstrations at every time step.
 
 #[cfg(all(feature = "euclidean", feature = "quaternion"))]
 pub(crate) fn run() -> anyhow::Result<()> {
@@ -89,6 +95,60 @@ pub(crate) fn run() -> anyhow::Result<()> {
     println!(
         "geodesic distance between demonstrations 0 and 2: {:.3} on average (sign flips in demonstration 1 do not matter on Quat)",
         spread.iter().sum::<f64>() / steps as f64
+    );
+    learn(&m.shared(), &demos)
+}
+
+/// Fits a GMM by EM on the stacked demonstrations and reproduces the motion
+/// by GMR from time.
+#[cfg(all(feature = "euclidean", feature = "quaternion"))]
+fn learn(m: &riepbd::manifold::SharedManifold, demos: &[Vec<f64>]) -> anyhow::Result<()> {
+    use riepbd::prelude::*;
+    use riepbd::stats::{self, GaussNewton};
+
+    let a = m.ambient_dim();
+    let data: Vec<f64> = demos.concat();
+    let times: Vec<f64> = data.chunks(a).map(|row| row[0]).collect();
+    let (gmm, report) = stats::fit(
+        m.clone(),
+        &data,
+        5,
+        Init::KBins(&times),
+        &EmOptions::default(),
+    )?;
+    println!(
+        "EM on {} samples, K = {}: {} iterations, converged = {}, average log-likelihood {:.3}",
+        times.len(),
+        gmm.len(),
+        report.iterations,
+        report.converged,
+        report.log_likelihood.last().copied().unwrap_or(f64::NAN)
+    );
+    let gmr = Gmr::new(&gmm, &[0], GmrOptions::default())?;
+    let steps = demos[0].len() / a;
+    let ts: Vec<f64> = demos[0].chunks(a).map(|row| row[0]).collect();
+    let reproduction = gmr.predict_batch(&ts)?;
+    let (mut pos_err, mut rot_err) = (0.0_f64, 0.0_f64);
+    for (i, out) in reproduction.iter().enumerate() {
+        let rows: Vec<f64> = demos
+            .iter()
+            .flat_map(|d| d[i * a..(i + 1) * a].to_vec())
+            .collect();
+        let (mean, _) =
+            stats::mle::weighted_mean(&**m, &rows, None, None, &GaussNewton::default())?;
+        let p = out.mean();
+        pos_err = pos_err.max(
+            (0..3)
+                .map(|k| (p[k] - mean[1 + k]).powi(2))
+                .sum::<f64>()
+                .sqrt(),
+        );
+        rot_err = rot_err.max(2.0 * Quaternion.dist(&p[3..], &mean[4..])?.to_degrees());
+    }
+    println!(
+        "GMR reproduction from time over {steps} steps: within {:.1} mm and {:.2} deg of the demonstrations' geodesic mean",
+        1e3 * pos_err,
+        rot_err
     );
     Ok(())
 }

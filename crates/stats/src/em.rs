@@ -14,7 +14,7 @@
 //! checks the remaining step and accumulates the covariance there. With warm
 //! means one such pass usually suffices.
 //!
-//! Passes run over fixed chunks of [`CHUNK_ROWS`](crate::par::CHUNK_ROWS) rows
+//! Passes run over fixed chunks of [`CHUNK_ROWS`] rows
 //! on rayon (feature `parallel`) and reduce their partial sums in chunk order:
 //! the fitted model is bit-identical for any number of threads. Per-iteration
 //! memory is the N × K responsibilities and one chunk of residuals per worker;

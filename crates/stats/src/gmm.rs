@@ -1,7 +1,7 @@
 //! Gaussian mixture models on a manifold (thesis §2.5.6):
 //! P(x) = Σ_k π_k N_M(x | μ_k, Σ_k), with π_k ≥ 0, Σ π_k = 1.
 //!
-//! Fitting is in [`crate::em`]; initialisations in [`crate::init`].
+//! Fitting is in [`mod@crate::em`]; initialisations in [`crate::init`].
 
 use std::fmt;
 

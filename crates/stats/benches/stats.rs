@@ -11,9 +11,7 @@ use rand::{RngExt, SeedableRng};
 use riepbd_euclidean::Euclidean;
 use riepbd_manifold_core::{ManifoldExt, Product, SharedManifold, rotation};
 use riepbd_quaternion::Quaternion;
-use riepbd_stats::{
-    EmOptions, EmReport, EmWorkspace, GaussNewton, Gaussian, Gmm, Gmr, GmrOptions, product,
-};
+use riepbd_stats::{EmOptions, GaussNewton, Gaussian, Gmm, Gmr, GmrOptions, em, product};
 
 fn pose_manifold() -> SharedManifold {
     Product::new(vec![
@@ -85,32 +83,29 @@ fn em_iteration(c: &mut Criterion) {
     let truth = pose_mixture(10, &mut rng);
     let big = truth.sample(&mut rng, 1_000_000).unwrap();
     let init = perturbed(&truth, &mut rng);
-    let opts = EmOptions::default();
-    let mut group = c.benchmark_group("em_iteration_pose_d7_k10");
+    // Five full iterations inside `em` (residuals cached between passes as in
+    // a real fit), plus the sixth E-step that checks convergence: the figure
+    // per iteration is the time divided by 5, slightly pessimistic.
+    let opts = EmOptions {
+        tol: 0.0,
+        max_iter: 6,
+        ..EmOptions::default()
+    };
+    let mut group = c.benchmark_group("em_5_iterations_pose_d7_k10");
     group.sample_size(10).warm_up_time(Duration::from_secs(1));
     for n in [10_000usize, 100_000, 1_000_000] {
         let data = &big[..n * 8];
-        group.throughput(Throughput::Elements(n as u64));
-        let mut ws = EmWorkspace::new();
+        group.throughput(Throughput::Elements(5 * n as u64));
         group.bench_with_input(BenchmarkId::new("2_threads", n), &n, |b, _| {
-            b.iter(|| {
-                let mut report = EmReport::default();
-                black_box(ws.iterate(data, &init, &opts, &mut report).unwrap())
-            })
+            b.iter(|| black_box(em(data, &init, &opts).unwrap()))
         });
         if n == 100_000 {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(1)
                 .build()
                 .unwrap();
-            let mut ws = EmWorkspace::new();
             group.bench_with_input(BenchmarkId::new("1_thread", n), &n, |b, _| {
-                pool.install(|| {
-                    b.iter(|| {
-                        let mut report = EmReport::default();
-                        black_box(ws.iterate(data, &init, &opts, &mut report).unwrap())
-                    })
-                })
+                pool.install(|| b.iter(|| black_box(em(data, &init, &opts).unwrap())))
             });
         }
     }
@@ -119,15 +114,11 @@ fn em_iteration(c: &mut Criterion) {
     let truth = euclid_mixture(10, &mut rng);
     let data = truth.sample(&mut rng, 100_000).unwrap();
     let init = perturbed(&truth, &mut rng);
-    let mut group = c.benchmark_group("em_iteration_r7_k10");
+    let mut group = c.benchmark_group("em_5_iterations_r7_k10");
     group.sample_size(10).warm_up_time(Duration::from_secs(1));
-    group.throughput(Throughput::Elements(100_000));
-    let mut ws = EmWorkspace::new();
+    group.throughput(Throughput::Elements(5 * 100_000));
     group.bench_function("2_threads/100000", |b| {
-        b.iter(|| {
-            let mut report = EmReport::default();
-            black_box(ws.iterate(&data, &init, &opts, &mut report).unwrap())
-        })
+        b.iter(|| black_box(em(&data, &init, &opts).unwrap()))
     });
     group.finish();
 }

@@ -33,6 +33,7 @@ use crate::par::{self, CHUNK_ROWS};
 
 /// Options of [`em`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct EmOptions {
     /// Stop when the average log-likelihood per point changes by less than
     /// this between iterations (thesis: 1e-5).
@@ -48,6 +49,11 @@ pub struct EmOptions {
     /// apply any remainder as the next iteration's first Gauss–Newton step,
     /// so the means of the converged mixture are unaffected.
     pub mean: GaussNewton,
+    /// Memory (bytes) EM may use to keep the residuals Log_μk(x_n) between the
+    /// M-step's last pass and the next E-step (N·K·d numbers), which saves one
+    /// log map per point and component per iteration. Larger problems
+    /// recompute them; 0 always recomputes. Default 256 MiB.
+    pub residual_cache_bytes: usize,
 }
 
 impl Default for EmOptions {
@@ -60,6 +66,7 @@ impl Default for EmOptions {
                 tol: 1e-5,
                 max_iter: 30,
             },
+            residual_cache_bytes: 256 << 20,
         }
     }
 }
@@ -154,6 +161,7 @@ pub fn em_with_progress(
     check_k(k, n, "EM")?;
     let mut gmm = init.clone();
     let mut gamma = vec![0.0; n * k];
+    let mut cache = ResidualCache::new(n, k, m.dim(), opts.residual_cache_bytes);
     let mut report = EmReport {
         iterations: 0,
         converged: false,
@@ -164,7 +172,7 @@ pub fn em_with_progress(
         mean_passes: 0,
     };
     for iteration in 1..=opts.max_iter {
-        let stats = e_step(&gmm, points, &mut gamma)?;
+        let stats = e_step(&gmm, points, &mut gamma, cache.as_mut())?;
         let ll = stats.ll / n as f64;
         let change = match report.log_likelihood.last() {
             Some(prev) => ll - prev,
@@ -195,6 +203,7 @@ pub fn em_with_progress(
             opts,
             iteration,
             &mut report,
+            cache.as_mut(),
         )?;
     }
     Ok((gmm, report))
@@ -233,7 +242,7 @@ impl EmWorkspace {
         let (n, k) = (points.len(), gmm.len());
         check_k(k, n, "EM")?;
         self.gamma.resize(n * k, 0.0);
-        let stats = e_step(gmm, points, &mut self.gamma)?;
+        let stats = e_step(gmm, points, &mut self.gamma, None)?;
         let next = m_step(
             gmm,
             &stats,
@@ -242,6 +251,7 @@ impl EmWorkspace {
             opts,
             report.iterations + 1,
             report,
+            None,
         )?;
         report.iterations += 1;
         Ok((next, stats.ll / n as f64))
@@ -261,6 +271,7 @@ fn m_step(
     opts: &EmOptions,
     iteration: usize,
     report: &mut EmReport,
+    mut cache: Option<&mut ResidualCache>,
 ) -> Result<Gmm> {
     let manifold = gmm.manifold().clone();
     let m: &dyn Manifold = &*manifold;
@@ -303,7 +314,7 @@ fn m_step(
             });
         }
         report.mean_passes += 1;
-        let acc = residual_pass(gmm, &means, &active, points, gamma)?;
+        let acc = residual_pass(gmm, &means, &active, points, gamma, cache.as_deref_mut())?;
         let mut still = Vec::new();
         for (a, &j) in active.iter().enumerate() {
             let nk = stats.nk[j];
@@ -345,6 +356,56 @@ fn m_step(
     Ok(Gmm::from_raw(manifold, priors, comps))
 }
 
+/// The residuals Log_μk(x_n) of the last pass, kept for the next E-step when
+/// they fit in [`EmOptions::residual_cache_bytes`]: the covariance pass of an
+/// M-step computes them at the final means, which are exactly the means the
+/// next E-step needs. Layout: chunk by chunk, then component, row, coordinate.
+struct ResidualCache {
+    logs: Vec<f64>,
+    /// The mean each component's residuals were computed at.
+    at: Vec<Option<Vec<f64>>>,
+}
+
+impl ResidualCache {
+    fn new(n: usize, k: usize, d: usize, budget: usize) -> Option<Self> {
+        let bytes = n.checked_mul(k)?.checked_mul(d)?.checked_mul(8)?;
+        (bytes <= budget).then(|| ResidualCache {
+            logs: vec![0.0; n * k * d],
+            at: vec![None; k],
+        })
+    }
+
+    /// Whether component j's residuals are valid at `mean`.
+    fn holds(&self, j: usize, mean: &[f64]) -> bool {
+        self.at[j].as_deref() == Some(mean)
+    }
+}
+
+/// Runs `f(chunk index, γ chunk, residual region)` over the chunks, the
+/// residual region being the chunk's slice of the cache or a per-worker
+/// scratch buffer. Results in chunk order.
+fn over_chunks<T, F>(
+    gamma: &mut [f64],
+    cache: Option<&mut ResidualCache>,
+    k: usize,
+    d: usize,
+    f: F,
+) -> Vec<T>
+where
+    T: Send,
+    F: Fn(usize, &mut [f64], &mut [f64]) -> T + Sync + Send,
+{
+    match cache {
+        Some(c) => par::map_chunks2_mut(gamma, CHUNK_ROWS * k, &mut c.logs, CHUNK_ROWS * k * d, f),
+        None => par::map_chunks_mut(
+            gamma,
+            CHUNK_ROWS * k,
+            || vec![0.0; CHUNK_ROWS * k * d],
+            |logs, ci, g| f(ci, g, logs),
+        ),
+    }
+}
+
 /// Below this total responsibility per data point a component counts as empty.
 const EMPTY_WEIGHT: f64 = 1e-12;
 
@@ -355,22 +416,38 @@ struct EStats {
     s1: Vec<f64>,
 }
 
-/// The E-step over all chunks; writes γ into `gamma` (N × K).
-fn e_step(gmm: &Gmm, points: Batch<'_>, gamma: &mut [f64]) -> Result<EStats> {
+/// The E-step over all chunks; writes γ into `gamma` (N × K). Residuals are
+/// taken from `cache` where it holds them at the current means, and left in it
+/// for the M-step's first step.
+fn e_step(
+    gmm: &Gmm,
+    points: Batch<'_>,
+    gamma: &mut [f64],
+    mut cache: Option<&mut ResidualCache>,
+) -> Result<EStats> {
     let (k, d) = (gmm.len(), gmm.manifold().dim());
-    let parts = par::map_chunks_mut(
+    let reuse: Vec<bool> = gmm
+        .components()
+        .iter()
+        .enumerate()
+        .map(|(j, c)| cache.as_ref().is_some_and(|c_| c_.holds(j, c.mean())))
+        .collect();
+    let parts = over_chunks(
         gamma,
-        CHUNK_ROWS * k,
-        || vec![0.0; CHUNK_ROWS * k * d],
-        |logs, ci, g| -> Result<EStats> {
+        cache.as_deref_mut(),
+        k,
+        d,
+        |ci, g, logs| -> Result<EStats> {
             let rows = g.len() / k;
             let first = ci * CHUNK_ROWS;
             let chunk = points
                 .rows_range(first, rows)
                 .map_err(|e| StatsError::at("data", e))?;
             for (j, (pi, comp)) in gmm.priors().iter().zip(gmm.components()).enumerate() {
-                let lj = &mut logs[j * CHUNK_ROWS * d..(j * CHUNK_ROWS + rows) * d];
-                log_map_rows(&**comp.manifold(), comp.mean(), chunk, first, j, lj)?;
+                let lj = &mut logs[j * rows * d..(j + 1) * rows * d];
+                if !reuse[j] {
+                    log_map_rows(&**comp.manifold(), comp.mean(), chunk, first, j, lj)?;
+                }
                 let ln_pi = pi.ln();
                 for (r, u) in lj.chunks_exact(d).enumerate() {
                     g[r * k + j] = ln_pi + comp.log_pdf_tangent(u);
@@ -396,7 +473,7 @@ fn e_step(gmm: &Gmm, points: Batch<'_>, gamma: &mut [f64]) -> Result<EStats> {
                 s.ll += lse;
                 for (j, &w) in row.iter().enumerate() {
                     s.nk[j] += w;
-                    let u = &logs[(j * CHUNK_ROWS + r) * d..(j * CHUNK_ROWS + r + 1) * d];
+                    let u = &logs[(j * rows + r) * d..(j * rows + r + 1) * d];
                     for (a, ui) in s.s1[j * d..(j + 1) * d].iter_mut().zip(u) {
                         *a += w * ui;
                     }
@@ -405,6 +482,11 @@ fn e_step(gmm: &Gmm, points: Batch<'_>, gamma: &mut [f64]) -> Result<EStats> {
             Ok(s)
         },
     );
+    if let Some(c) = cache {
+        for (j, comp) in gmm.components().iter().enumerate() {
+            c.at[j] = Some(comp.mean().to_vec());
+        }
+    }
     let mut total = EStats {
         ll: 0.0,
         nk: vec![0.0; k],
@@ -433,19 +515,21 @@ fn residual_pass(
     active: &[usize],
     points: Batch<'_>,
     gamma: &mut [f64],
+    mut cache: Option<&mut ResidualCache>,
 ) -> Result<Residuals> {
     let (k, d, na) = (gmm.len(), gmm.manifold().dim(), active.len());
-    let comps = gmm.components();
+    let m = &**gmm.manifold();
     let zero = || Residuals {
         s1: vec![0.0; na * d],
         s2: vec![0.0; na * d * d],
         sq: vec![0.0; na],
     };
-    let parts = par::map_chunks_mut(
+    let parts = over_chunks(
         gamma,
-        CHUNK_ROWS * k,
-        || vec![0.0; CHUNK_ROWS * d],
-        |logs, ci, g| -> Result<Residuals> {
+        cache.as_deref_mut(),
+        k,
+        d,
+        |ci, g, logs| -> Result<Residuals> {
             let rows = g.len() / k;
             let first = ci * CHUNK_ROWS;
             let chunk = points
@@ -453,19 +537,13 @@ fn residual_pass(
                 .map_err(|e| StatsError::at("data", e))?;
             let mut s = zero();
             for (a, &j) in active.iter().enumerate() {
-                log_map_rows(
-                    &**comps[j].manifold(),
-                    &means[j],
-                    chunk,
-                    first,
-                    j,
-                    &mut logs[..rows * d],
-                )?;
+                let lj = &mut logs[j * rows * d..(j + 1) * rows * d];
+                log_map_rows(m, &means[j], chunk, first, j, lj)?;
                 let (s1, s2) = (
                     &mut s.s1[a * d..(a + 1) * d],
                     &mut s.s2[a * d * d..(a + 1) * d * d],
                 );
-                for (r, u) in logs[..rows * d].chunks_exact(d).enumerate() {
+                for (r, u) in lj.chunks_exact(d).enumerate() {
                     let w = g[r * k + j];
                     let mut sq = 0.0;
                     for (acc, ui) in s1.iter_mut().zip(u) {
@@ -479,6 +557,11 @@ fn residual_pass(
             Ok(s)
         },
     );
+    if let Some(c) = cache {
+        for &j in active {
+            c.at[j] = Some(means[j].clone());
+        }
+    }
     let mut total = zero();
     for p in parts {
         let p = p?;

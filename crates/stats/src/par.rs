@@ -53,3 +53,35 @@ where
         (0..n).map(f).collect()
     }
 }
+
+/// Like [`map_chunks_mut`] over two buffers cut into the same number of
+/// chunks (`a` by `a_len`, `b` by `b_len` numbers), results in chunk order.
+pub(crate) fn map_chunks2_mut<T, F>(
+    a: &mut [f64],
+    a_len: usize,
+    b: &mut [f64],
+    b_len: usize,
+    f: F,
+) -> Vec<T>
+where
+    T: Send,
+    F: Fn(usize, &mut [f64], &mut [f64]) -> T + Sync + Send,
+{
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        a.par_chunks_mut(a_len.max(1))
+            .zip(b.par_chunks_mut(b_len.max(1)))
+            .enumerate()
+            .map(|(i, (x, y))| f(i, x, y))
+            .collect()
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        a.chunks_mut(a_len.max(1))
+            .zip(b.chunks_mut(b_len.max(1)))
+            .enumerate()
+            .map(|(i, (x, y))| f(i, x, y))
+            .collect()
+    }
+}

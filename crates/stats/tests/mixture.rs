@@ -199,6 +199,40 @@ fn same_seed_gives_a_bit_identical_model_with_one_or_two_threads() {
 }
 
 #[test]
+fn the_residual_cache_changes_nothing() {
+    let truth = pose_truth();
+    let data = truth.sample(&mut rng(30), 2000).unwrap();
+    // A poor start (inflated covariances, skewed priors) so EM moves.
+    let init = Gmm::new(
+        vec![0.6, 0.3, 0.1],
+        truth
+            .components()
+            .iter()
+            .map(|c| {
+                let cov: Vec<f64> = c.cov().iter().map(|v| 3.0 * v).collect();
+                Gaussian::new(c.manifold().clone(), c.mean().to_vec(), cov).unwrap()
+            })
+            .collect(),
+    )
+    .unwrap();
+    let run = |bytes: usize| {
+        let opts = EmOptions {
+            residual_cache_bytes: bytes,
+            tol: 1e-12,
+            max_iter: 8,
+            ..Default::default()
+        };
+        let (model, report) = em(&data, &init, &opts).unwrap();
+        (serde_json::to_string(&model).unwrap(), report)
+    };
+    let (cached, r1) = run(usize::MAX);
+    let (recomputed, r2) = run(0);
+    assert_eq!(cached, recomputed);
+    assert_eq!(r1, r2);
+    assert!(r1.iterations >= 3, "EM should have moved: {r1:?}");
+}
+
+#[test]
 fn progress_is_reported_every_iteration() {
     let truth = pose_truth();
     let data = truth.sample(&mut rng(25), 600).unwrap();

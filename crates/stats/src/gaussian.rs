@@ -122,7 +122,7 @@ impl Gaussian {
     /// The precision Λ = Σ⁻¹.
     #[must_use]
     pub fn precision(&self) -> Vec<f64> {
-        self.chol.inverse()
+        la::inverse_from_whitening(&self.whiten, self.dim())
     }
 
     /// ln of the normalising constant, −½ (d ln 2π + ln |Σ|).

@@ -115,23 +115,27 @@ impl Cholesky {
         p
     }
 
-    /// A⁻¹, row-major.
+    /// A⁻¹ = L⁻ᵀ L⁻¹, row-major.
     #[must_use]
     pub fn inverse(&self) -> Vec<f64> {
-        let n = self.n;
-        let mut inv = vec![0.0; n * n];
-        let mut col = vec![0.0; n];
-        for j in 0..n {
-            col.iter_mut().for_each(|c| *c = 0.0);
-            col[j] = 1.0;
-            self.solve_in_place(&mut col);
-            for i in 0..n {
-                inv[i * n + j] = col[i];
-            }
-        }
-        symmetrize(&mut inv, n);
-        inv
+        inverse_from_whitening(&self.inverse_lower(), self.n)
     }
+}
+
+/// A⁻¹ = Pᵀ P from the whitening map P = L⁻¹ (lower triangular, row-major),
+/// exactly symmetric.
+#[must_use]
+pub fn inverse_from_whitening(p: &[f64], n: usize) -> Vec<f64> {
+    let mut inv = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..=i {
+            // (PᵀP)_ij = Σ_k P_ki P_kj, with P_ki = 0 for k < i.
+            let v: f64 = (i..n).map(|k| p[k * n + i] * p[k * n + j]).sum();
+            inv[i * n + j] = v;
+            inv[j * n + i] = v;
+        }
+    }
+    inv
 }
 
 /// Writes the Cholesky factor of `a` into `l`; on failure returns the pivot

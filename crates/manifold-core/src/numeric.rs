@@ -111,6 +111,151 @@ pub fn atan2_upper(y: f64, x: f64) -> f64 {
     if x < 0.0 { PI - a } else { a }
 }
 
+/// π/2 split into three parts for the Cody–Waite reduction of [`sin_cos`]:
+/// `PIO2_1` holds the first 33 significant bits of π/2, `PIO2_2` the next 33
+/// and `PIO2_3` the next 53, so that k·`PIO2_1` and k·`PIO2_2` are exact for
+/// |k| < 2²⁰ and π/2 − (`PIO2_1` + `PIO2_2` + `PIO2_3`) ≈ 1e-37.
+pub const PIO2_1: f64 = 1.570_796_326_734_125_6;
+/// The second part of π/2, see [`PIO2_1`].
+pub const PIO2_2: f64 = 6.077_100_506_303_966e-11;
+/// The third part of π/2, see [`PIO2_1`].
+pub const PIO2_3: f64 = 2.022_266_248_795_950_6e-21;
+
+/// Coefficients, highest degree first, of S with sin r ≈ r + r³ S(r²) on
+/// |r| ≤ π/4: a minimax fit whose approximation error is below 0.1 ulp
+/// (2.1e-17 relative, checked against a 50-digit series).
+pub const SIN_POLY: [f64; 6] = [
+    1.591_812_929_486_660_8e-10,
+    -2.505_113_184_500_362_4e-8,
+    2.755_731_610_255_244e-6,
+    -1.984_126_983_675_857_4e-4,
+    8.333_333_333_330_948e-3,
+    -0.166_666_666_666_666_66,
+];
+
+/// Coefficients, highest degree first, of C with cos r ≈ 1 − r²/2 + r⁴ C(r²)
+/// on |r| ≤ π/4: a minimax fit whose approximation error is below 0.01 ulp
+/// (1.3e-18 relative).
+pub const COS_POLY: [f64; 6] = [
+    -1.138_263_242_552_171_7e-11,
+    2.087_614_626_840_32e-9,
+    -2.755_731_727_172_979_3e-7,
+    2.480_158_729_876_569e-5,
+    -1.388_888_888_888_739_8e-3,
+    4.166_666_666_666_666_4e-2,
+];
+
+/// Largest |x| that [`sin_cos`] reduces itself; beyond it (and for NaN and
+/// infinities) it calls libm. Up to here the quadrant k = round(2x/π) stays
+/// below 2²⁰, where the products k·[`PIO2_1`] and k·[`PIO2_2`] are exact.
+pub const SIN_COS_MAX: f64 = 1.0e6;
+
+#[inline(always)]
+fn horner(coefficients: &[f64; 6], z: f64) -> f64 {
+    coefficients[1..]
+        .iter()
+        .fold(coefficients[0], |acc, &c| acc * z + c)
+}
+
+/// The argument reduction of [`sin_cos`]: (r, q) with x = k π/2 + r, |r| ≤ π/4
+/// (to rounding) and k ≡ q (mod 4) in the two low bits of q. Exact to about
+/// one rounding of r for |x| ≤ [`SIN_COS_MAX`]; meaningless beyond (the caller
+/// must test that). No branch and no library call: k is rounded by adding and
+/// subtracting 1.5·2⁵², which also leaves k in the low bits of the sum.
+#[inline(always)]
+#[must_use]
+pub fn sin_cos_reduce(x: f64) -> (f64, u64) {
+    const ROUND: f64 = 6_755_399_441_055_744.0; // 1.5 · 2⁵²
+    let shifted = x * std::f64::consts::FRAC_2_PI + ROUND;
+    let k = shifted - ROUND;
+    // The first product cancels exactly (Sterbenz); the next two add the
+    // remaining bits of π/2.
+    let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
+    (r, shifted.to_bits())
+}
+
+/// (sin r, cos r, sin r / r) for a reduced |r| ≤ π/4, each within one ulp, by
+/// the polynomials [`SIN_POLY`] and [`COS_POLY`]. The third needs no division
+/// and is 1 at r = 0.
+#[inline(always)]
+#[must_use]
+pub fn sin_cos_poly(r: f64) -> (f64, f64, f64) {
+    let z = r * r;
+    let zs = z * horner(&SIN_POLY, z);
+    // The sign of r restores sin(−0) = −0, which r + r·zs rounds to +0.
+    let sin = (r + r * zs).copysign(r);
+    // cos r = w + ((1 − w) − r²/2) + r⁴ C with w = 1 − r²/2 rounded: the middle
+    // term is the rounding error of w, exactly (1 − w and its difference with
+    // r²/2 are exact for r²/2 ≤ 0.31).
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    let cos = w + (((1.0 - w) - hz) + z * z * horner(&COS_POLY, z));
+    (sin, cos, 1.0 + zs)
+}
+
+/// (sin x, cos x) from the reduced (sin r, cos r) and the quadrant q of
+/// [`sin_cos_reduce`]: a swap and two sign flips chosen by the bits of q,
+/// without branches.
+#[inline(always)]
+#[must_use]
+pub fn sin_cos_quadrant(sin_r: f64, cos_r: f64, q: u64) -> (f64, f64) {
+    let (s, c) = if q & 1 == 1 {
+        (cos_r, sin_r)
+    } else {
+        (sin_r, cos_r)
+    };
+    let flip_sin = (q & 2) << 62;
+    let flip_cos = (q.wrapping_add(1) & 2) << 62;
+    (
+        f64::from_bits(s.to_bits() ^ flip_sin),
+        f64::from_bits(c.to_bits() ^ flip_cos),
+    )
+}
+
+/// (sin x, cos x), each within one ulp of libm's (relative, at the zeros of sin
+/// and cos too; the tests check dense grids), without branches on the hot path.
+///
+/// The argument is reduced by x = k π/2 + r with a three-part π/2 (Cody–Waite,
+/// [`sin_cos_reduce`]), the minimax polynomials [`SIN_POLY`] and [`COS_POLY`]
+/// give sin r and cos r on |r| ≤ π/4, and k mod 4 selects their order and signs
+/// ([`sin_cos_quadrant`]). Arguments beyond ±[`SIN_COS_MAX`], NaN and infinities
+/// go to libm on a cold path. `sin_cos(-0.0)` is (−0, 1), like libm.
+#[inline]
+#[must_use]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if !(x.abs() <= SIN_COS_MAX) {
+        return sin_cos_libm(x);
+    }
+    let (r, q) = sin_cos_reduce(x);
+    let (s, c, _) = sin_cos_poly(r);
+    sin_cos_quadrant(s, c, q)
+}
+
+#[cold]
+#[inline(never)]
+fn sin_cos_libm(x: f64) -> (f64, f64) {
+    x.sin_cos()
+}
+
+/// (sin θ / θ, cos θ) for |θ| ≤ [`SIN_COS_MAX`], the two numbers of the unit
+/// quaternion Exp_e(u) = (cos ‖u‖, sinc ‖u‖ · u): the cosine as [`sin_cos`],
+/// sinc within two ulps of libm's sin θ / θ, 1 at θ = 0 and free of division for |θ| ≤ π/4 (no series switch
+/// is needed). Beyond ±[`SIN_COS_MAX`] and for NaN it calls libm.
+#[inline]
+#[must_use]
+pub fn sinc_cos(theta: f64) -> (f64, f64) {
+    if !(theta.abs() <= SIN_COS_MAX) {
+        let (s, c) = sin_cos_libm(theta);
+        return (s / theta, c);
+    }
+    let (r, q) = sin_cos_reduce(theta);
+    let (s, c, sinc_r) = sin_cos_poly(r);
+    let (s, c) = sin_cos_quadrant(s, c, q);
+    // r = θ exactly in the first quadrant pair (k = 0).
+    let sinc = if r == theta { sinc_r } else { s / theta };
+    (sinc, c)
+}
+
 /// Euclidean dot product of two equally long slices.
 #[inline]
 #[must_use]
@@ -173,6 +318,127 @@ mod tests {
         assert_eq!(atan2_upper(0.0, -1.0), std::f64::consts::PI);
         assert_eq!(atan2_upper(1.0, 0.0), std::f64::consts::FRAC_PI_2);
         assert!((atan2_upper(1e-20, 1.0) - 1e-20).abs() < 1e-36);
+    }
+
+    /// Distance in units in the last place between two finite numbers of the
+    /// same sign (0 for equal numbers, ±0 included).
+    fn ulps(a: f64, b: f64) -> u64 {
+        if a == b {
+            return 0;
+        }
+        assert_eq!(a.is_sign_negative(), b.is_sign_negative(), "{a} vs {b}");
+        a.to_bits().abs_diff(b.to_bits())
+    }
+
+    /// Worst ulp distance of sin_cos and sinc_cos from libm over `xs`.
+    fn worst_sin_cos(xs: impl Iterator<Item = f64>) -> (u64, u64, u64) {
+        let (mut ws, mut wc, mut wsinc) = (0, 0, 0);
+        for x in xs {
+            let ((s, c), (ls, lc)) = (sin_cos(x), x.sin_cos());
+            assert!((s - ls).abs() <= 1e-15 && (c - lc).abs() <= 1e-15, "x = {x:e}");
+            ws = ws.max(ulps(s, ls));
+            wc = wc.max(ulps(c, lc));
+            let (sinc, cos) = sinc_cos(x);
+            assert_eq!(cos.to_bits(), c.to_bits(), "x = {x:e}");
+            if x != 0.0 {
+                wsinc = wsinc.max(ulps(sinc, ls / x));
+            }
+        }
+        (ws, wc, wsinc)
+    }
+
+    #[test]
+    fn sin_cos_polynomials_reproduce_their_taylor_coefficients() {
+        // The leading coefficients are those of the series, to rounding.
+        assert_eq!(SIN_POLY[5], -1.0 / 6.0);
+        assert!((SIN_POLY[4] - 1.0 / 120.0).abs() < 1e-14);
+        assert!((SIN_POLY[3] + 1.0 / 5040.0).abs() < 1e-12);
+        assert_eq!(COS_POLY[5], 1.0 / 24.0);
+        assert!((COS_POLY[4] + 1.0 / 720.0).abs() < 1e-14);
+        assert!((COS_POLY[3] - 1.0 / 40320.0).abs() < 1e-12);
+        // The split of π/2 adds up to it, and its first two parts have 33 bits.
+        assert_eq!(PIO2_1 + PIO2_2, std::f64::consts::FRAC_PI_2);
+        for p in [PIO2_1, PIO2_2] {
+            assert_eq!(p.to_bits() & ((1 << 20) - 1), 0, "{p:e}");
+        }
+        assert!(PIO2_3 < 1e-20 && PIO2_3 > 0.0);
+    }
+
+    #[test]
+    fn sin_cos_matches_libm_on_a_dense_grid() {
+        // |x| ≤ 8 in steps of 4e-6 (about 4 million points), both signs.
+        let grid = (-2_000_000..=2_000_000).map(|i| f64::from(i) * 4e-6);
+        let (ws, wc, wsinc) = worst_sin_cos(grid);
+        assert!(ws <= 1 && wc <= 1 && wsinc <= 2, "ulps {ws} {wc} {wsinc}");
+        // Small and large magnitudes on a logarithmic grid up to SIN_COS_MAX.
+        let logs = (0..=40_000).flat_map(|i| {
+            let x = 10f64.powf(-300.0 + f64::from(i) * 306.0 / 40_000.0);
+            [x, -x]
+        });
+        let (ws, wc, wsinc) = worst_sin_cos(logs.filter(|x| x.abs() <= SIN_COS_MAX));
+        assert!(ws <= 1 && wc <= 1 && wsinc <= 2, "ulps {ws} {wc} {wsinc}");
+    }
+
+    #[test]
+    fn sin_cos_is_accurate_near_the_multiples_of_a_quarter_turn() {
+        // The doubles next to k π/2 and to the reduction's switches (2k + 1) π/4,
+        // where the result is smallest or the quadrant changes.
+        let near = |centre: f64| {
+            let b = centre.to_bits();
+            (b - 4..=b + 4).map(f64::from_bits)
+        };
+        let ks = (1..=2000).chain((0..200).map(|i| 280_000 + 1777 * i));
+        let xs = ks.flat_map(|k: i32| {
+            let k = f64::from(k);
+            near(k * std::f64::consts::FRAC_PI_2)
+                .chain(near((k + 0.5) * std::f64::consts::FRAC_PI_2))
+                .chain(near(k * std::f64::consts::FRAC_PI_2).map(|x| -x))
+        });
+        let (ws, wc, wsinc) = worst_sin_cos(xs.filter(|x| x.abs() <= SIN_COS_MAX));
+        assert!(ws <= 1 && wc <= 1 && wsinc <= 2, "ulps {ws} {wc} {wsinc}");
+        // π itself: sin is the tiny remainder π − fl(π), to the last bit.
+        let (s, c) = sin_cos(std::f64::consts::PI);
+        assert!(ulps(s, 1.224_646_799_147_353_2e-16) <= 1, "{s:e}");
+        assert_eq!(c, -1.0);
+    }
+
+    #[test]
+    fn sin_cos_edge_values() {
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+        let (s, c) = sin_cos(-0.0);
+        assert!(s == 0.0 && s.is_sign_negative() && c == 1.0);
+        assert_eq!(sinc_cos(0.0), (1.0, 1.0));
+        assert_eq!(sinc_cos(-0.0), (1.0, 1.0));
+        for tiny in [f64::MIN_POSITIVE, 5e-324, 1e-200, 1e-20, 1e-9] {
+            assert_eq!(sin_cos(tiny), (tiny, 1.0));
+            assert_eq!(sin_cos(-tiny), (-tiny, 1.0));
+            assert_eq!(sinc_cos(tiny), (1.0, 1.0));
+        }
+        let pi4 = std::f64::consts::FRAC_PI_4;
+        let (s, c) = sin_cos(pi4);
+        assert!(ulps(s, std::f64::consts::FRAC_1_SQRT_2) <= 1);
+        assert!(ulps(c, std::f64::consts::FRAC_1_SQRT_2) <= 1);
+        // Beyond the reduced range, and for non-finite input, libm answers.
+        for x in [SIN_COS_MAX * 1.000_001, -3.7e7, 1e300, f64::MAX] {
+            assert_eq!(sin_cos(x), x.sin_cos(), "x = {x:e}");
+            assert_eq!(sinc_cos(x), (x.sin() / x, x.cos()), "x = {x:e}");
+        }
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let (s, c) = sin_cos(x);
+            assert!(s.is_nan() && c.is_nan(), "x = {x}");
+            let (s, c) = sinc_cos(x);
+            assert!(s.is_nan() && c.is_nan(), "x = {x}");
+        }
+    }
+
+    #[test]
+    fn sin_cos_reduction_finds_the_quadrant() {
+        for k in -8..=8 {
+            let x = f64::from(k) * std::f64::consts::FRAC_PI_2 + 0.1;
+            let (r, q) = sin_cos_reduce(x);
+            assert!((r - 0.1).abs() < 1e-14, "k = {k}: r = {r}");
+            assert_eq!(q & 3, (k & 3) as u64, "k = {k}");
+        }
     }
 
     #[test]

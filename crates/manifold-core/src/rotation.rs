@@ -16,7 +16,7 @@
 
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
 
-use crate::numeric::{atan2_upper, one_minus_cos_over_sq, sinc};
+use crate::numeric::{atan2_upper, one_minus_cos_over_sq, sinc, sinc_cos};
 use crate::{Arg, ManifoldError};
 
 /// A quaternion as `[w, x, y, z]`.
@@ -83,13 +83,8 @@ pub fn quat_rotate(q: &Quat, v: &[f64; 3]) -> [f64; 3] {
 #[must_use]
 pub fn quat_exp(u: &[f64; 3]) -> Quat {
     let theta = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
-    let (sin, cos) = theta.sin_cos();
-    // sin θ / θ, by its series below the small-angle switch (and at θ = 0).
-    let s = if theta < crate::tol::SMALL_ANGLE {
-        sinc(theta)
-    } else {
-        sin / theta
-    };
+    // sin θ / θ and cos θ from one polynomial evaluation, exact at θ = 0.
+    let (s, cos) = sinc_cos(theta);
     [cos, s * u[0], s * u[1], s * u[2]]
 }
 

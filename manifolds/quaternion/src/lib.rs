@@ -248,6 +248,80 @@ fn log_block(x: &Batch<'_>, y: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
     true
 }
 
+/// Exp over a block of at most [`LANES`] rows, stage by stage on
+/// structure-of-arrays buffers like [`log_block`]: the norms, the reductions
+/// of the angles, the sine and cosine polynomials and the products with the
+/// bases each run over all rows before the next stage starts. Computes exactly
+/// what [`exp_kernel`] computes row by row. Returns false, leaving `out` partly
+/// written, if some row is not a unit quaternion, has a non-finite tangent or an
+/// angle beyond the polynomial range ([`numeric::SIN_COS_MAX`]); the caller then
+/// redoes the block with the scalar kernel.
+fn exp_block(x: &Batch<'_>, v: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
+    use numeric::{SIN_COS_MAX, sin_cos_poly, sin_cos_quadrant, sin_cos_reduce};
+    // Bases and tangents; unused lanes hold the identity and zero.
+    let mut g = [[0.0; LANES]; 4];
+    g[0] = [1.0; LANES];
+    let mut u = [[0.0; LANES]; 3];
+    let mut bad = 0u32;
+    for (i, (a, b)) in x.rows().zip(v.rows()).enumerate().take(LANES) {
+        let (Some(a), Some(b)) = (a.first_chunk::<4>(), b.first_chunk::<3>()) else {
+            return false;
+        };
+        let sa = a[0] * a[0] + a[1] * a[1] + a[2] * a[2] + a[3] * a[3];
+        bad += u32::from(!((sa - 1.0).abs() <= UNIT_SQ_TOL));
+        bad += u32::from((b[0] * 0.0 + b[1] * 0.0 + b[2] * 0.0).is_nan());
+        for c in 0..4 {
+            g[c][i] = a[c];
+        }
+        for c in 0..3 {
+            u[c][i] = b[c];
+        }
+    }
+    // θ = ‖u‖ and its reduction θ = k π/2 + r.
+    let (mut theta, mut r, mut q) = ([0.0; LANES], [0.0; LANES], [0u64; LANES]);
+    for i in 0..LANES {
+        theta[i] = (u[0][i] * u[0][i] + u[1][i] * u[1][i] + u[2][i] * u[2][i]).sqrt();
+        bad += u32::from(!(theta[i] <= SIN_COS_MAX));
+        (r[i], q[i]) = sin_cos_reduce(theta[i]);
+    }
+    if bad > 0 {
+        return false;
+    }
+    // sin θ / θ and cos θ, as numeric::sinc_cos computes them.
+    let (mut sinc, mut cos) = ([0.0; LANES], [0.0; LANES]);
+    for i in 0..LANES {
+        let (s, c, sinc_r) = sin_cos_poly(r[i]);
+        let (s, c) = sin_cos_quadrant(s, c, q[i]);
+        sinc[i] = if r[i] == theta[i] {
+            sinc_r
+        } else {
+            s / theta[i]
+        };
+        cos[i] = c;
+    }
+    // g ∗ Exp_e(u), renormalised.
+    let mut p = [[0.0; LANES]; 4];
+    for i in 0..LANES {
+        let e = [
+            cos[i],
+            sinc[i] * u[0][i],
+            sinc[i] * u[1][i],
+            sinc[i] * u[2][i],
+        ];
+        let gi = [g[0][i], g[1][i], g[2][i], g[3][i]];
+        let pi = normalised(quat_mul(&gi, &e));
+        for c in 0..4 {
+            p[c][i] = pi[c];
+        }
+    }
+    for (i, o) in out.rows_mut().enumerate().take(LANES) {
+        for c in 0..4 {
+            o[c] = p[c][i];
+        }
+    }
+    true
+}
+
 impl Quaternion {
     #[inline(always)]
     fn lengths(
@@ -395,7 +469,8 @@ impl Manifold for Quaternion {
         Ok(atan2_upper(n, d[0].abs()))
     }
 
-    /// One pass over the rows with the typed kernels (shapes checked once).
+    /// Blocks of [`LANES`] rows computed stage by stage (see [`exp_block`]),
+    /// shapes checked once.
     fn exp_batch(
         &self,
         x: Batch<'_>,
@@ -403,13 +478,28 @@ impl Manifold for Quaternion {
         mut out: BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         validate::batch_shapes(self, &x, Some(&v), None, &out, 4)?;
-        for_each_row(&x, &v, &mut out, |xi, vi, oi| {
-            oi.copy_from_slice(&exp_kernel(xi, vi).map_err(|f| self.explain(f, xi, xi, vi))?);
-            Ok(())
-        })
+        let mut start = 0;
+        while start < x.len() {
+            let len = LANES.min(x.len() - start);
+            let (xb, vb) = (x.rows_range(start, len)?, v.rows_range(start, len)?);
+            let mut ob = out.rows_range_mut(start, len)?;
+            if !exp_block(&xb, &vb, &mut ob) {
+                // Some row is invalid or has a huge angle: redo the block row by
+                // row, naming the first invalid one.
+                for_each_row(&xb, &vb, &mut ob, |xi, vi, oi| {
+                    let q = exp_kernel(xi, vi).map_err(|f| self.explain(f, xi, xi, vi))?;
+                    oi.copy_from_slice(&q);
+                    Ok(())
+                })
+                .map_err(|e| e.offset_row(start))?;
+            }
+            start += len;
+        }
+        Ok(())
     }
 
-    /// One pass over the rows with the typed kernels (shapes checked once).
+    /// Blocks of [`LANES`] rows computed stage by stage (see [`log_block`]),
+    /// shapes checked once.
     fn log_batch(
         &self,
         x: Batch<'_>,
@@ -618,6 +708,74 @@ mod tests {
             matches!(err.root(), ManifoldError::CutLocus { .. }),
             "{err}"
         );
+    }
+
+    #[test]
+    fn blocked_exp_equals_the_points_and_names_a_bad_row() {
+        use rand::SeedableRng;
+        use riepbd_manifold_core::laws::batch_row;
+        let mut rng = rand::rngs::StdRng::seed_from_u64(10);
+        let n = 3 * LANES + 7;
+        let xs: Vec<f64> = (0..n)
+            .flat_map(|_| random_unit_quaternion(&mut rng))
+            .collect();
+        // Angles over several quadrants, a zero and a tiny tangent, one beyond
+        // the polynomial range (libm's path) and a negative zero.
+        let mut vs: Vec<f64> = (0..3 * n)
+            .map(|i| 2.5 * ((i as f64) * 0.731).sin())
+            .collect();
+        vs[3 * 2..3 * 3].copy_from_slice(&[0.0; 3]);
+        vs[3 * 5..3 * 6].copy_from_slice(&[1e-12, -3e-13, 0.0]);
+        vs[3 * 9..3 * 10].copy_from_slice(&[-0.0, 0.0, -0.0]);
+        vs[3 * (LANES + 1)..3 * (LANES + 2)].copy_from_slice(&[4e6, -1e6, 2e5]);
+        vs[3 * (2 * LANES)..3 * (2 * LANES + 1)].copy_from_slice(&[FRAC_PI_2, 0.0, 0.0]);
+        let mut out = vec![0.0; 4 * n];
+        let exp = |vs: &[f64], out: &mut [f64]| {
+            Quaternion.exp_batch(
+                Batch::new(&xs, 4).unwrap(),
+                Batch::new(vs, 3).unwrap(),
+                BatchMut::new(out, 4).unwrap(),
+            )
+        };
+        exp(&vs, &mut out).unwrap();
+        for i in 0..n {
+            let want = Quaternion
+                .exp(&xs[4 * i..4 * i + 4], &vs[3 * i..3 * i + 3])
+                .unwrap();
+            assert_eq!(&out[4 * i..4 * i + 4], &want[..], "row {i}");
+            // And the point form is the closed form with libm's sine and cosine.
+            let u: [f64; 3] = vs[3 * i..3 * i + 3].try_into().unwrap();
+            let theta = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+            let s = if theta > 0.0 {
+                theta.sin() / theta
+            } else {
+                1.0
+            };
+            let e = [theta.cos(), s * u[0], s * u[1], s * u[2]];
+            let g: [f64; 4] = xs[4 * i..4 * i + 4].try_into().unwrap();
+            assert!(max_abs_diff(&want, &quat_mul(&g, &e)) < 1e-15, "row {i}");
+        }
+        // A non-unit base in row LANES + 4 and a NaN tangent in row 2 LANES + 2
+        // are named by their rows.
+        let bad = LANES + 4;
+        let mut bad_xs = xs.clone();
+        bad_xs[4 * bad] += 0.1;
+        let err = Quaternion
+            .exp_batch(
+                Batch::new(&bad_xs, 4).unwrap(),
+                Batch::new(&vs, 3).unwrap(),
+                BatchMut::new(&mut out, 4).unwrap(),
+            )
+            .unwrap_err();
+        assert_eq!(batch_row(&err), Some(bad));
+        assert!(
+            matches!(err.root(), ManifoldError::NotOnManifold { .. }),
+            "{err}"
+        );
+        let mut bad_vs = vs.clone();
+        bad_vs[3 * (2 * LANES + 2) + 1] = f64::NAN;
+        let err = exp(&bad_vs, &mut out).unwrap_err();
+        assert_eq!(batch_row(&err), Some(2 * LANES + 2));
     }
 
     #[test]

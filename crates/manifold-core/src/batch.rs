@@ -243,6 +243,25 @@ impl<'a> Batch<'a> {
         }
     }
 
+    /// The rows as the standard library's [`Chunks`](std::slice::Chunks) of the
+    /// buffer, each row at the start of its chunk (a chunk may hold the gap to
+    /// the next row after the row's `width` numbers), or `None` when rows
+    /// overlap or repeat (`stride < width` with several rows, e.g. a broadcast
+    /// row). Zipped with
+    /// other such iterators it compiles to one indexed loop, without the
+    /// per-row bookkeeping of [`rows`](Self::rows): the form for kernels so
+    /// cheap per row that the loop itself is the cost.
+    #[inline]
+    #[must_use]
+    pub fn row_chunks(&self) -> Option<std::slice::Chunks<'a, f64>> {
+        match self.len {
+            0 => Some(self.data[..0].chunks(1)),
+            1 => Some(self.data[..self.width].chunks(self.width)),
+            _ if self.stride < self.width => None,
+            len => Some(self.data[..(len - 1) * self.stride + self.width].chunks(self.stride)),
+        }
+    }
+
     /// The view of rows `start .. start + len`.
     ///
     /// # Errors
@@ -364,6 +383,18 @@ impl<'a> BatchMut<'a> {
             width: self.width,
             stride: self.stride,
             remaining: self.len,
+        }
+    }
+
+    /// The rows as the standard library's [`ChunksMut`](std::slice::ChunksMut)
+    /// of the buffer, each row at the start of its chunk; see
+    /// [`Batch::row_chunks`]. Writable rows never overlap, so this always exists.
+    #[inline]
+    pub fn row_chunks_mut(&mut self) -> std::slice::ChunksMut<'_, f64> {
+        match self.len {
+            0 => self.data[..0].chunks_mut(1),
+            1 => self.data[..self.width].chunks_mut(self.width),
+            len => self.data[..(len - 1) * self.stride + self.width].chunks_mut(self.stride),
         }
     }
 
@@ -524,6 +555,55 @@ mod tests {
         assert_eq!(buf[10], -2.0);
         assert_eq!(buf[11], 11.0);
         assert_eq!(Batch::broadcast(&[3.0], 4).unwrap().rows().count(), 4);
+    }
+
+    #[test]
+    fn row_chunks_start_with_the_rows() {
+        let data: Vec<f64> = (0..12).map(f64::from).collect();
+        let b = Batch::new(&data, 4).unwrap();
+        for view in [
+            b,
+            b.columns(1, 2).unwrap(),
+            b.columns(3, 1).unwrap(),
+            b.rows_range(1, 1).unwrap(),
+            b.rows_range(2, 0).unwrap(),
+        ] {
+            let chunks: Vec<&[f64]> = view.row_chunks().unwrap().collect();
+            assert_eq!(chunks.len(), view.len());
+            for (c, r) in chunks.iter().zip(view.rows()) {
+                assert_eq!(&c[..view.width()], r);
+            }
+        }
+        assert!(
+            Batch::broadcast(&data[..2], 3)
+                .unwrap()
+                .row_chunks()
+                .is_none()
+        );
+        assert_eq!(
+            Batch::broadcast(&data[..2], 1)
+                .unwrap()
+                .row_chunks()
+                .unwrap()
+                .count(),
+            1
+        );
+        let mut buf = data.clone();
+        let mut m = BatchMut::new(&mut buf, 4).unwrap();
+        let mut c = m.columns_mut(2, 2).unwrap();
+        assert_eq!(c.row_chunks_mut().count(), 3);
+        for (i, row) in c.row_chunks_mut().enumerate() {
+            row[..2].fill(-(i as f64));
+        }
+        assert_eq!(
+            buf,
+            [
+                0.0, 1.0, 0.0, 0.0, 4.0, 5.0, -1.0, -1.0, 8.0, 9.0, -2.0, -2.0
+            ]
+        );
+        let mut one = [0.0; 3];
+        let mut single = BatchMut::with_stride(&mut one, 1, 3, 0).unwrap();
+        assert_eq!(single.row_chunks_mut().next().map(|r| r.len()), Some(3));
     }
 
     #[test]

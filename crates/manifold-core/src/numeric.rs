@@ -335,7 +335,10 @@ mod tests {
         let (mut ws, mut wc, mut wsinc) = (0, 0, 0);
         for x in xs {
             let ((s, c), (ls, lc)) = (sin_cos(x), x.sin_cos());
-            assert!((s - ls).abs() <= 1e-15 && (c - lc).abs() <= 1e-15, "x = {x:e}");
+            assert!(
+                (s - ls).abs() <= 1e-15 && (c - lc).abs() <= 1e-15,
+                "x = {x:e}"
+            );
             ws = ws.max(ulps(s, ls));
             wc = wc.max(ulps(c, lc));
             let (sinc, cos) = sinc_cos(x);

@@ -26,8 +26,8 @@
 
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
-use riepbd_manifold_core::validate;
 use riepbd_manifold_core::{Arg, Batch, BatchMut, Manifold, ManifoldError};
+use riepbd_manifold_core::{validate, with_small_size};
 use serde::{Deserialize, Serialize};
 
 /// R^n with the standard inner product.
@@ -100,8 +100,9 @@ impl Euclidean {
     }
 
     /// [`combine`](Self::combine) over batches whose shapes are checked: one
-    /// tight loop over the rows and one finiteness test at the end; only if it
-    /// fails are the rows re-run one by one to name the first bad one.
+    /// tight loop over the rows, compiled for the row width when it is 1 to 4
+    /// (see [`with_small_size!`]), with a running finiteness flag; only if the
+    /// flag is raised are the rows re-run one by one to name the first bad one.
     fn combine_rows(
         &self,
         operation: &'static str,
@@ -110,18 +111,8 @@ impl Euclidean {
         sign: f64,
         out: &mut BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
-        let mut probe = 0.0;
-        let (mut ra, mut rb, mut ro) = (a.rows(), b.rows(), out.rows_mut());
-        for _ in 0..a.len() {
-            let (Some(xa), Some(xb), Some(o)) = (ra.next(), rb.next(), ro.next()) else {
-                break;
-            };
-            for ((o, x), y) in o.iter_mut().zip(xa).zip(xb) {
-                *o = y + sign * x;
-                probe += *o * 0.0;
-            }
-        }
-        if probe.is_nan() {
+        let finite = with_small_size!(self.n, k => combine_rows_of_width(k, a, b, sign, out));
+        if !finite {
             let mut scratch = vec![0.0; self.n];
             for (i, (xa, xb)) in a.rows().zip(b.rows()).enumerate() {
                 self.combine(operation, (arg_a, xa), (arg_b, xb), sign, &mut scratch)
@@ -147,6 +138,41 @@ impl Euclidean {
             },
         }
     }
+}
+
+/// out = b + sign·a row by row for rows of `k` numbers; false if some result
+/// is not finite. The finiteness flag is an integer `or`, not a floating-point
+/// sum, so it adds no latency chain across the rows; inlined into
+/// [`with_small_size!`] the inner loop is unrolled for constant `k`.
+#[inline(always)]
+fn combine_rows_of_width(
+    k: usize,
+    a: &Batch<'_>,
+    b: &Batch<'_>,
+    sign: f64,
+    out: &mut BatchMut<'_>,
+) -> bool {
+    #[inline(always)]
+    fn row(k: usize, xa: &[f64], xb: &[f64], sign: f64, o: &mut [f64], bad: &mut bool) {
+        let (xa, xb, o) = (&xa[..k], &xb[..k], &mut o[..k]);
+        for j in 0..k {
+            let r = xb[j] + sign * xa[j];
+            o[j] = r;
+            *bad |= !r.is_finite();
+        }
+    }
+    let mut bad = false;
+    if let (Some(ca), Some(cb)) = (a.row_chunks(), b.row_chunks()) {
+        // One indexed loop over the three buffers.
+        for ((xa, xb), o) in ca.zip(cb).zip(out.row_chunks_mut()) {
+            row(k, xa, xb, sign, o, &mut bad);
+        }
+    } else {
+        for ((xa, xb), o) in a.rows().zip(b.rows()).zip(out.rows_mut()) {
+            row(k, xa, xb, sign, o, &mut bad);
+        }
+    }
+    !bad
 }
 
 #[typetag::serde(name = "euclidean")]
@@ -294,6 +320,55 @@ mod tests {
                 ..
             })
         ));
+    }
+
+    #[test]
+    fn batches_of_every_width_equal_the_points_and_name_bad_rows() {
+        for n in 1..=6 {
+            let m = Euclidean::new(n).unwrap();
+            let rows = 37;
+            let xs: Vec<f64> = (0..rows * n).map(|i| (i as f64 * 0.37).sin()).collect();
+            let vs: Vec<f64> = (0..rows * n).map(|i| (i as f64 * 0.91).cos()).collect();
+            let mut out = vec![0.0; rows * n];
+            m.exp_batch(
+                Batch::new(&xs, n).unwrap(),
+                Batch::new(&vs, n).unwrap(),
+                BatchMut::new(&mut out, n).unwrap(),
+            )
+            .unwrap();
+            for i in 0..rows {
+                let r = i * n..(i + 1) * n;
+                assert_eq!(out[r.clone()], m.exp(&xs[r.clone()], &vs[r]).unwrap()[..]);
+            }
+            // An overflow in row 30 and a NaN in row 12 are named by their rows.
+            let mut big = xs.clone();
+            big[30 * n + n - 1] = f64::MAX;
+            let mut bigv = vs.clone();
+            bigv[30 * n + n - 1] = f64::MAX;
+            let err = m
+                .exp_batch(
+                    Batch::new(&big, n).unwrap(),
+                    Batch::new(&bigv, n).unwrap(),
+                    BatchMut::new(&mut out, n).unwrap(),
+                )
+                .unwrap_err();
+            assert!(
+                matches!(&err, ManifoldError::InBatch { index: 30, source } if matches!(**source, ManifoldError::Overflow { .. })),
+                "{err:?}"
+            );
+            big[12 * n] = f64::NAN;
+            let err = m
+                .log_batch(
+                    Batch::new(&big, n).unwrap(),
+                    Batch::new(&xs, n).unwrap(),
+                    BatchMut::new(&mut out, n).unwrap(),
+                )
+                .unwrap_err();
+            assert!(
+                matches!(&err, ManifoldError::InBatch { index: 12, source } if matches!(**source, ManifoldError::NonFinite { .. })),
+                "{err:?}"
+            );
+        }
     }
 
     #[test]

@@ -68,11 +68,49 @@ pub const ATAN_POLY: [f64; 11] = [
 #[must_use]
 pub fn atan_unit(t: f64) -> f64 {
     let (u, base) = atan_poly_reduce(t);
+    base + atan_reduced(u)
+}
+
+/// atan u for |u| ≤ tan(π/8) (an argument reduced by [`atan_poly_reduce`] or
+/// [`atan_ratio_reduce`]): u + u³ P(u²) with [`ATAN_POLY`].
+///
+/// P is evaluated by Estrin's scheme (pairs of terms combined with u⁴, u⁸ and
+/// u¹⁶) rather than Horner's: a few more multiplications, but a dependency
+/// chain of four multiply–adds instead of ten, which is what a single call
+/// waits for. For u² ≤ 0.172 the terms fall off fast enough that the order of
+/// summation costs no accuracy.
+#[inline(always)]
+#[must_use]
+pub fn atan_reduced(u: f64) -> f64 {
+    // a[k] is the coefficient of z^k.
+    let a = |k: usize| ATAN_POLY[10 - k];
     let z = u * u;
-    let p = ATAN_POLY[1..]
-        .iter()
-        .fold(ATAN_POLY[0], |acc, &c| acc * z + c);
-    base + (u + u * z * p)
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let z8 = z4 * z4;
+    let q0 = (a(0) + a(1) * z) + (a(2) + a(3) * z) * z2;
+    let q1 = (a(4) + a(5) * z) + (a(6) + a(7) * z) * z2;
+    let q2 = (a(8) + a(9) * z) + a(10) * z2;
+    let p = (q0 + q1 * z4) + q2 * z8;
+    u + u * z * p
+}
+
+/// The argument reduction of atan(num / den) for 0 ≤ num ≤ den, den > 0:
+/// (u, base) with atan(num / den) = base + atan u and |u| ≤ tan(π/8) (to
+/// rounding), as [`atan_poly_reduce`] gives for t = num / den, but with one
+/// division instead of two: (t − 1)/(1 + t) = (num − den)/(den + num).
+#[inline(always)]
+#[must_use]
+pub fn atan_ratio_reduce(num: f64, den: f64) -> (f64, f64) {
+    let s = if num > (std::f64::consts::SQRT_2 - 1.0) * den {
+        1.0
+    } else {
+        0.0
+    };
+    (
+        (num - s * den) / (den + s * num),
+        s * std::f64::consts::FRAC_PI_4,
+    )
 }
 
 /// The argument reduction of [`atan_unit`]: (u, base) with atan t = base + atan u
@@ -92,8 +130,8 @@ pub fn atan_poly_reduce(t: f64) -> (f64, f64) {
 /// atan2(y, x) for y ≥ 0: the angle in [0, π] of the point (x, y) of the upper
 /// half plane, i.e. the angle between two vectors from its cosine and sine parts.
 ///
-/// The angle a ∈ [0, π/2] of (|x|, y) comes from [`atan_unit`] of min/max ≤ 1 and
-/// is reflected for x < 0. It is written with selects rather than branches and
+/// The angle a ∈ [0, π/2] of (|x|, y) is the arctangent of min/max ≤ 1
+/// ([`atan_ratio_reduce`], [`atan_reduced`]), reflected for x < 0. It is written with selects rather than branches and
 /// without a library call (libm's `atan2` costs three times as much here, and
 /// branches on random data are mispredicted half the time), so the logarithms
 /// of a batch vectorise. Accurate to a few ulps; `atan2_upper(0, 0)` is 0, like
@@ -105,8 +143,10 @@ pub fn atan2_upper(y: f64, x: f64) -> f64 {
     let ax = x.abs();
     let swap = y > ax;
     let (num, den) = if swap { (ax, y) } else { (y, ax) };
-    let t = if den > 0.0 { num / den } else { 0.0 };
-    let a = atan_unit(t);
+    // At the origin num = den = 0: atan(0 / 1) = 0.
+    let den = if den > 0.0 { den } else { 1.0 };
+    let (u, base) = atan_ratio_reduce(num, den);
+    let a = base + atan_reduced(u);
     let a = if swap { FRAC_PI_2 - a } else { a };
     if x < 0.0 { PI - a } else { a }
 }
@@ -150,18 +190,25 @@ pub const COS_POLY: [f64; 6] = [
 /// below 2²⁰, where the products k·[`PIO2_1`] and k·[`PIO2_2`] are exact.
 pub const SIN_COS_MAX: f64 = 1.0e6;
 
+/// The polynomial with `coefficients` (highest degree first) at z, by Estrin's
+/// scheme: (a₀ + a₁z) + z²(a₂ + a₃z) + z⁴(a₄ + a₅z), a dependency chain of
+/// three multiply–adds instead of Horner's five. The terms fall off fast
+/// enough on z ≤ (π/4)² that the order of summation costs no accuracy.
 #[inline(always)]
-fn horner(coefficients: &[f64; 6], z: f64) -> f64 {
-    coefficients[1..]
-        .iter()
-        .fold(coefficients[0], |acc, &c| acc * z + c)
+fn estrin6(coefficients: &[f64; 6], z: f64) -> f64 {
+    let a = |k: usize| coefficients[5 - k];
+    let z2 = z * z;
+    ((a(0) + a(1) * z) + (a(2) + a(3) * z) * z2) + (a(4) + a(5) * z) * (z2 * z2)
 }
 
 /// The argument reduction of [`sin_cos`]: (r, q) with x = k π/2 + r, |r| ≤ π/4
-/// (to rounding) and k ≡ q (mod 4) in the two low bits of q. Exact to about
-/// one rounding of r for |x| ≤ [`SIN_COS_MAX`]; meaningless beyond (the caller
-/// must test that). No branch and no library call: k is rounded by adding and
-/// subtracting 1.5·2⁵², which also leaves k in the low bits of the sum.
+/// (to rounding) and k ≡ q (mod 4) in the two low bits of q; (x, 0) itself
+/// for |x| ≤ π/4. Exact to about one rounding of r for |x| ≤ [`SIN_COS_MAX`];
+/// meaningless beyond (the caller must test that). No branch and no library
+/// call: k is rounded by adding and subtracting 1.5·2⁵², which also leaves k
+/// in the low bits of the sum, and the small case is a select (the scalar
+/// functions branch to it first, which shortens their dependency chain and
+/// gives the same result).
 #[inline(always)]
 #[must_use]
 pub fn sin_cos_reduce(x: f64) -> (f64, u64) {
@@ -171,7 +218,11 @@ pub fn sin_cos_reduce(x: f64) -> (f64, u64) {
     // The first product cancels exactly (Sterbenz); the next two add the
     // remaining bits of π/2.
     let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
-    (r, shifted.to_bits())
+    if x.abs() <= std::f64::consts::FRAC_PI_4 {
+        (x, 0)
+    } else {
+        (r, shifted.to_bits())
+    }
 }
 
 /// (sin r, cos r, sin r / r) for a reduced |r| ≤ π/4, each within one ulp, by
@@ -181,7 +232,7 @@ pub fn sin_cos_reduce(x: f64) -> (f64, u64) {
 #[must_use]
 pub fn sin_cos_poly(r: f64) -> (f64, f64, f64) {
     let z = r * r;
-    let zs = z * horner(&SIN_POLY, z);
+    let zs = z * estrin6(&SIN_POLY, z);
     // The sign of r restores sin(−0) = −0, which r + r·zs rounds to +0.
     let sin = (r + r * zs).copysign(r);
     // cos r = w + ((1 − w) − r²/2) + r⁴ C with w = 1 − r²/2 rounded: the middle
@@ -189,7 +240,7 @@ pub fn sin_cos_poly(r: f64) -> (f64, f64, f64) {
     // r²/2 are exact for r²/2 ≤ 0.31).
     let hz = 0.5 * z;
     let w = 1.0 - hz;
-    let cos = w + (((1.0 - w) - hz) + z * z * horner(&COS_POLY, z));
+    let cos = w + (((1.0 - w) - hz) + z * z * estrin6(&COS_POLY, z));
     (sin, cos, 1.0 + zs)
 }
 
@@ -226,6 +277,10 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if !(x.abs() <= SIN_COS_MAX) {
         return sin_cos_libm(x);
     }
+    if x.abs() <= std::f64::consts::FRAC_PI_4 {
+        let (s, c, _) = sin_cos_poly(x);
+        return (s, c);
+    }
     let (r, q) = sin_cos_reduce(x);
     let (s, c, _) = sin_cos_poly(r);
     sin_cos_quadrant(s, c, q)
@@ -248,10 +303,14 @@ pub fn sinc_cos(theta: f64) -> (f64, f64) {
         let (s, c) = sin_cos_libm(theta);
         return (s / theta, c);
     }
+    if theta.abs() <= std::f64::consts::FRAC_PI_4 {
+        let (_, c, sinc) = sin_cos_poly(theta);
+        return (sinc, c);
+    }
     let (r, q) = sin_cos_reduce(theta);
     let (s, c, sinc_r) = sin_cos_poly(r);
     let (s, c) = sin_cos_quadrant(s, c, q);
-    // r = θ exactly in the first quadrant pair (k = 0).
+    // r = θ exactly when no reduction was needed (k = 0).
     let sinc = if r == theta { sinc_r } else { s / theta };
     (sinc, c)
 }

@@ -16,7 +16,7 @@
 
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
 
-use crate::numeric::{atan2_upper, one_minus_cos_over_sq, sinc, sinc_cos};
+use crate::numeric::{atan2_upper, sinc_cos};
 use crate::{Arg, ManifoldError};
 
 /// A quaternion as `[w, x, y, z]`.
@@ -169,6 +169,18 @@ pub fn quat_to_matrix(q: &Quat) -> Mat3 {
 /// then normalised.
 #[must_use]
 pub fn quat_from_matrix(r: &Mat3) -> Quat {
+    let q = quat_from_matrix_unnormalised(r);
+    let f = 1.0 / (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+    q.map(|c| c * f)
+}
+
+/// [`quat_from_matrix`] before its normalisation: Shepperd's quaternion with
+/// w ≥ 0, a unit quaternion to rounding for an orthogonal matrix and a multiple
+/// of one (off by the matrix's defect) for a nearly orthogonal one. For callers
+/// that normalise a quaternion derived from it anyway, or only need ratios.
+#[inline]
+#[must_use]
+pub fn quat_from_matrix_unnormalised(r: &Mat3) -> Quat {
     let (r00, r01, r02) = (r[0], r[1], r[2]);
     let (r10, r11, r12) = (r[3], r[4], r[5]);
     let (r20, r21, r22) = (r[6], r[7], r[8]);
@@ -186,9 +198,8 @@ pub fn quat_from_matrix(r: &Mat3) -> Quat {
         let s = 2.0 * (1.0 - r00 - r11 + r22).sqrt();
         [(r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s]
     };
-    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-    let f = if q[0] < 0.0 { -1.0 / n } else { 1.0 / n };
-    q.map(|c| c * f)
+    let sign = if q[0] < 0.0 { -1.0 } else { 1.0 };
+    q.map(|c| sign * c)
 }
 
 /// The skew-symmetric matrix ω̃ of eq. (2.15), with ω̃ v = ω × v.
@@ -199,12 +210,17 @@ pub fn hat(w: &[f64; 3]) -> Mat3 {
 }
 
 /// Rodrigues' formula (eq. 2.16): the rotation matrix Exp(ω) = I + sin θ/θ ω̃ +
-/// (1 − cos θ)/θ² ω̃², θ = ‖ω‖, exact for small θ.
+/// (1 − cos θ)/θ² ω̃², θ = ‖ω‖, exact for small θ (both coefficients come from
+/// [`sinc_cos`] of θ/2).
 #[must_use]
 pub fn rotation_matrix_exp(w: &[f64; 3]) -> Mat3 {
     let theta = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
-    let a = sinc(theta);
-    let b = one_minus_cos_over_sq(theta);
+    // Both coefficients from one polynomial evaluation at the half angle h:
+    // sin θ / θ = sinc h · cos h and (1 − cos θ) / θ² = 2 sin² h / θ² = sinc² h / 2,
+    // free of cancellation at every angle, so no series switch is needed.
+    let (sinc_h, cos_h) = sinc_cos(0.5 * theta);
+    let a = sinc_h * cos_h;
+    let b = 0.5 * (sinc_h * sinc_h);
     let (x, y, z) = (w[0], w[1], w[2]);
     // ω̃² = ω ωᵀ − θ² I.
     [
@@ -513,6 +529,39 @@ mod tests {
             assert!(same, "{w:?}: {q:?} vs {back:?}");
             assert!(back[0] >= 0.0);
         }
+    }
+
+    #[test]
+    fn rodrigues_matches_its_closed_form_with_libm() {
+        // The half-angle coefficients against sin θ / θ and (1 − cos θ) / θ²
+        // from libm, at small, generic and large angles.
+        let axis = [0.48, -0.6, 0.64];
+        let mut worst = 0.0_f64;
+        for i in 0..=4000 {
+            let theta = f64::from(i) * 2e-3;
+            for theta in [theta, theta * 1e-6] {
+                let w = axis.map(|a| a * theta);
+                let k = hat(&w);
+                let k2 = mat3_mul(&k, &k);
+                let (a, b) = if theta > 0.0 {
+                    (theta.sin() / theta, (1.0 - theta.cos()) / (theta * theta))
+                } else {
+                    (1.0, 0.5)
+                };
+                let closed: Mat3 = std::array::from_fn(|j| MAT3_IDENTITY[j] + a * k[j] + b * k2[j]);
+                // Near θ = 0 the libm form of (1 − cos θ)/θ² cancels; compare
+                // there with the series instead.
+                let closed = if theta < 1e-3 {
+                    let b = 0.5 - theta * theta / 24.0;
+                    std::array::from_fn(|j| MAT3_IDENTITY[j] + a * k[j] + b * k2[j])
+                } else {
+                    closed
+                };
+                worst = worst.max(max_abs_diff(&rotation_matrix_exp(&w), &closed));
+            }
+        }
+        assert!(worst < 2e-15, "{worst:e}");
+        assert_eq!(rotation_matrix_exp(&[0.0; 3]), MAT3_IDENTITY);
     }
 
     #[test]

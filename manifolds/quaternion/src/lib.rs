@@ -187,7 +187,7 @@ const LANES: usize = 16;
 /// partly written, if some row is not a unit quaternion or is on the cut locus;
 /// the caller then names it with the scalar kernel.
 fn log_block(x: &Batch<'_>, y: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
-    use numeric::{ATAN_POLY, atan_poly_reduce};
+    use numeric::{atan_ratio_reduce, atan_reduced};
     // Relative rotations d = g⁻¹h; unused lanes hold the identity.
     let mut d = [[0.0; LANES]; 4];
     d[0] = [1.0; LANES];
@@ -220,15 +220,11 @@ fn log_block(x: &Batch<'_>, y: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
     for i in 0..LANES {
         swap[i] = n[i] > w[i];
         let (num, den) = if swap[i] { (w[i], n[i]) } else { (n[i], w[i]) };
-        (u[i], base[i]) = atan_poly_reduce(num / den);
+        (u[i], base[i]) = atan_ratio_reduce(num, den);
     }
     let mut theta = [0.0; LANES];
     for i in 0..LANES {
-        let z = u[i] * u[i];
-        let p = ATAN_POLY[1..]
-            .iter()
-            .fold(ATAN_POLY[0], |acc, &c| acc * z + c);
-        let a = base[i] + (u[i] + u[i] * z * p);
+        let a = base[i] + atan_reduced(u[i]);
         theta[i] = if swap[i] {
             std::f64::consts::FRAC_PI_2 - a
         } else {

@@ -42,8 +42,8 @@
 use rand::Rng;
 use riepbd_manifold_core::numeric::atan2_upper;
 use riepbd_manifold_core::rotation::{
-    MAT3_IDENTITY, Mat3, closest_rotation, mat3_mul, mat3_transpose_mul, quat_from_matrix,
-    quat_rotate, quat_to_matrix, random_unit_quaternion,
+    MAT3_IDENTITY, Mat3, closest_rotation, mat3_mul, mat3_transpose_mul,
+    quat_from_matrix_unnormalised, quat_rotate, quat_to_matrix, random_unit_quaternion,
 };
 use riepbd_manifold_core::{Arg, Constraint, Manifold, ManifoldError, tol, validate};
 use serde::{Deserialize, Serialize};
@@ -110,18 +110,27 @@ impl So3 {
         Ok([v[0], v[1], v[2]])
     }
 
-    /// The relative rotation RᵀS as a unit quaternion d (d_w ≥ 0), refusing
-    /// relative angles within [`tol::CUT_LOCUS`] of π.
+    /// r = Exp(−ξ/2) as a unit quaternion for the relative rotation RᵀS =
+    /// Exp(ξ), refusing relative angles within [`tol::CUT_LOCUS`] of π.
+    ///
+    /// With d = q/‖q‖ the unit quaternion (d_w ≥ 0) of RᵀS and q Shepperd's
+    /// quaternion before normalisation, r = conj(√d) = (1 + d_w, −d_v)/‖·‖ =
+    /// (‖q‖ + q_w, −q_v)/‖·‖: one normalisation instead of two, and no
+    /// trigonometry.
     #[inline(always)]
-    fn relative_quat(&self, r: &Mat3, s: &Mat3) -> Result<[f64; 4], ManifoldError> {
-        let d = quat_from_matrix(&mat3_transpose_mul(r, s));
-        let n = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
+    fn half_way_back(&self, r: &Mat3, s: &Mat3) -> Result<[f64; 4], ManifoldError> {
+        let q = quat_from_matrix_unnormalised(&mat3_transpose_mul(r, s));
+        let nv_sq = q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+        let nv = nv_sq.sqrt();
         // θ = 2 atan2(‖d_v‖, d_w), so π − θ = 2 atan2(d_w, ‖d_v‖), which below
-        // 1e-9 equals 2 d_w / ‖d_v‖ to 1e-18: no atan2 on the valid path.
-        if 2.0 * d[0] < tol::CUT_LOCUS * n {
-            return Err(self.cut_locus(std::f64::consts::PI - 2.0 * atan2_upper(d[0], n)));
+        // 1e-9 equals 2 d_w / ‖d_v‖ to 1e-18: no atan2 on the valid path (and
+        // the ratio is the same for q as for d).
+        if 2.0 * q[0] < tol::CUT_LOCUS * nv {
+            return Err(self.cut_locus(std::f64::consts::PI - 2.0 * atan2_upper(q[0], nv)));
         }
-        Ok(d)
+        let h = [(q[0] * q[0] + nv_sq).sqrt() + q[0], -q[1], -q[2], -q[3]];
+        let f = 1.0 / (h[0] * h[0] + h[1] * h[1] + h[2] * h[2] + h[3] * h[3]).sqrt();
+        Ok(h.map(|c| c * f))
     }
 
     #[cold]
@@ -133,14 +142,6 @@ impl So3 {
             limit: std::f64::consts::PI,
             tol: tol::CUT_LOCUS,
         }
-    }
-
-    /// r = Exp(−ξ/2) as a quaternion, for the relative rotation d = Exp(ξ).
-    #[inline(always)]
-    fn half_way_back(d: &[f64; 4]) -> [f64; 4] {
-        let q = [1.0 + d[0], -d[1], -d[2], -d[3]];
-        let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-        q.map(|c| c / n)
     }
 }
 
@@ -223,7 +224,7 @@ impl Manifold for So3 {
         let s = self.point(Arg::Target, y)?;
         let w = self.vector(v)?;
         validate::length(self, Arg::Output, 3, out.len())?;
-        let half = Self::half_way_back(&self.relative_quat(&r, &s)?);
+        let half = self.half_way_back(&r, &s)?;
         out.copy_from_slice(&quat_rotate(&half, &w));
         Ok(())
     }
@@ -238,7 +239,7 @@ impl Manifold for So3 {
         let r = self.point(Arg::Base, x)?;
         let s = self.point(Arg::Target, y)?;
         validate::length(self, Arg::Output, 9, out.len())?;
-        let half = Self::half_way_back(&self.relative_quat(&r, &s)?);
+        let half = self.half_way_back(&r, &s)?;
         out.copy_from_slice(&quat_to_matrix(&half));
         Ok(())
     }

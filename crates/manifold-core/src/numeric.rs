@@ -274,7 +274,9 @@ pub fn sin_cos_quadrant(sin_r: f64, cos_r: f64, q: u64) -> (f64, f64) {
 #[inline]
 #[must_use]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() <= SIN_COS_MAX) {
+    // False for NaN too, which then goes to libm.
+    let in_range = x.abs() <= SIN_COS_MAX;
+    if !in_range {
         return sin_cos_libm(x);
     }
     if x.abs() <= std::f64::consts::FRAC_PI_4 {
@@ -299,7 +301,8 @@ fn sin_cos_libm(x: f64) -> (f64, f64) {
 #[inline]
 #[must_use]
 pub fn sinc_cos(theta: f64) -> (f64, f64) {
-    if !(theta.abs() <= SIN_COS_MAX) {
+    let in_range = theta.abs() <= SIN_COS_MAX;
+    if !in_range {
         let (s, c) = sin_cos_libm(theta);
         return (s / theta, c);
     }
@@ -423,7 +426,7 @@ mod tests {
         for p in [PIO2_1, PIO2_2] {
             assert_eq!(p.to_bits() & ((1 << 20) - 1), 0, "{p:e}");
         }
-        assert!(PIO2_3 < 1e-20 && PIO2_3 > 0.0);
+        const { assert!(PIO2_3 < 1e-20 && PIO2_3 > 0.0) };
     }
 
     #[test]

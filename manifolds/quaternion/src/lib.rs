@@ -264,7 +264,9 @@ fn exp_block(x: &Batch<'_>, v: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
             return false;
         };
         let sa = a[0] * a[0] + a[1] * a[1] + a[2] * a[2] + a[3] * a[3];
-        bad += u32::from(!((sa - 1.0).abs() <= UNIT_SQ_TOL));
+        // Written as "not within" so that NaN counts as bad.
+        let unit = (sa - 1.0).abs() <= UNIT_SQ_TOL;
+        bad += u32::from(!unit);
         bad += u32::from((b[0] * 0.0 + b[1] * 0.0 + b[2] * 0.0).is_nan());
         for c in 0..4 {
             g[c][i] = a[c];
@@ -277,7 +279,8 @@ fn exp_block(x: &Batch<'_>, v: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
     let (mut theta, mut r, mut q) = ([0.0; LANES], [0.0; LANES], [0u64; LANES]);
     for i in 0..LANES {
         theta[i] = (u[0][i] * u[0][i] + u[1][i] * u[1][i] + u[2][i] * u[2][i]).sqrt();
-        bad += u32::from(!(theta[i] <= SIN_COS_MAX));
+        let in_range = theta[i] <= SIN_COS_MAX;
+        bad += u32::from(!in_range);
         (r[i], q[i]) = sin_cos_reduce(theta[i]);
     }
     if bad > 0 {

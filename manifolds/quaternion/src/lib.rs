@@ -468,8 +468,8 @@ impl Manifold for Quaternion {
         Ok(atan2_upper(n, d[0].abs()))
     }
 
-    /// Blocks of [`LANES`] rows computed stage by stage (see [`exp_block`]),
-    /// shapes checked once.
+    /// Blocks of 16 rows computed stage by stage on structure-of-arrays
+    /// buffers (so the rows' chains of operations overlap), shapes checked once.
     fn exp_batch(
         &self,
         x: Batch<'_>,
@@ -497,8 +497,8 @@ impl Manifold for Quaternion {
         Ok(())
     }
 
-    /// Blocks of [`LANES`] rows computed stage by stage (see [`log_block`]),
-    /// shapes checked once.
+    /// Blocks of 16 rows computed stage by stage on structure-of-arrays
+    /// buffers (so the rows' chains of operations overlap), shapes checked once.
     fn log_batch(
         &self,
         x: Batch<'_>,

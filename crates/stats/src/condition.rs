@@ -164,6 +164,19 @@ impl Conditioner {
         &self.mean_out
     }
 
+    /// The tangent vector v = K u_I at μ_O whose exponential is the
+    /// conditional mean, from u_I = Log_{μ_I}(x_I).
+    pub(crate) fn shift_from_input_log(&self, u_in: &[f64], v: &mut [f64]) {
+        let di = u_in.len();
+        for (a, va) in v.iter_mut().enumerate() {
+            *va = self.gain[a * di..(a + 1) * di]
+                .iter()
+                .zip(u_in)
+                .map(|(k, u)| k * u)
+                .sum();
+        }
+    }
+
     /// The conditional mean Exp_{μ_O}(K u_I) from u_I = Log_{μ_I}(x_I), using
     /// `v` (d_O numbers) as scratch.
     ///
@@ -175,14 +188,7 @@ impl Conditioner {
         v: &mut [f64],
         out: &mut [f64],
     ) -> Result<()> {
-        let di = u_in.len();
-        for (a, va) in v.iter_mut().enumerate() {
-            *va = self.gain[a * di..(a + 1) * di]
-                .iter()
-                .zip(u_in)
-                .map(|(k, u)| k * u)
-                .sum();
-        }
+        self.shift_from_input_log(u_in, v);
         self.output
             .manifold()
             .exp_into(&self.mean_out, v, out)

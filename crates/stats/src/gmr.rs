@@ -15,7 +15,7 @@
 //!
 //! On R^n, moment matching is textbook GMR.
 
-use riepbd_manifold_core::{Manifold, SharedManifold};
+use riepbd_manifold_core::{Batch, BatchMut, Manifold, ManifoldError, SharedManifold};
 use serde::{Deserialize, Serialize};
 
 use crate::condition::Conditioner;
@@ -26,6 +26,24 @@ use crate::gaussian::{Gaussian, data_batch};
 use crate::gmm::{Gmm, normalize_log_row};
 use crate::la;
 use crate::par;
+
+fn rows(data: &[f64], width: usize) -> Result<Batch<'_>> {
+    Batch::new(data, width).map_err(|e| StatsError::at("GMR scratch", e))
+}
+
+fn rows_mut(data: &mut [f64], width: usize) -> Result<BatchMut<'_>> {
+    BatchMut::new(data, width).map_err(|e| StatsError::at("GMR scratch", e))
+}
+
+/// Names the component of a failing row of a batch over `active` components.
+fn in_component(e: ManifoldError, active: &[usize], what: &str) -> StatsError {
+    match &e {
+        ManifoldError::InBatch { index, .. } => {
+            StatsError::at(format!("{what} of component {}", active[*index]), e)
+        }
+        _ => StatsError::at(what.to_string(), e),
+    }
+}
 
 /// Components whose responsibility is below this are left out of a query:
 /// their share of the output is below round-off, and their conditional
@@ -128,7 +146,6 @@ impl Gmr {
         // Responsibilities (2.57) and the components' conditional means.
         let mut u = vec![0.0; k * di];
         let mut h = vec![0.0; k];
-        let mut tmp = vec![0.0; di.max(d)];
         for (i, c) in self.conditioners.iter().enumerate() {
             let marg = c.input_marginal();
             let ui = &mut u[i * di..(i + 1) * di];
@@ -140,14 +157,22 @@ impl Gmr {
         let active: Vec<usize> = (0..k)
             .filter(|&i| h[i] >= NEGLIGIBLE_RESPONSIBILITY)
             .collect();
-        let mut means = vec![0.0; active.len() * amb];
+        // m_i = Exp_{μ_O,i}(K_i u_i), one batched Exp over the active components.
+        let na = active.len();
+        let mut bases = vec![0.0; na * amb];
+        let mut shifts = vec![0.0; na * d];
         for (a, &i) in active.iter().enumerate() {
-            self.conditioners[i].mean_from_input_log(
-                &u[i * di..(i + 1) * di],
-                &mut tmp[..d],
-                &mut means[a * amb..(a + 1) * amb],
-            )?;
+            let c = &self.conditioners[i];
+            bases[a * amb..(a + 1) * amb].copy_from_slice(c.mean_out());
+            c.shift_from_input_log(&u[i * di..(i + 1) * di], &mut shifts[a * d..(a + 1) * d]);
         }
+        let mut means = vec![0.0; na * amb];
+        om.exp_batch(
+            rows(&bases, amb)?,
+            rows(&shifts, d)?,
+            rows_mut(&mut means, amb)?,
+        )
+        .map_err(|e| in_component(e, &active, "conditional mean"))?;
         let weight: f64 = active.iter().map(|&i| h[i]).sum();
 
         // Output mean (2.58–2.59), from the most responsible conditional mean.
@@ -162,17 +187,16 @@ impl Gmr {
             &|| "GMR output mean".into(),
             &mut mu,
             |m, delta| {
+                let base =
+                    Batch::broadcast(m, na).map_err(|e| StatsError::at("GMR output mean", e))?;
+                om.log_batch(base, rows(&means, amb)?, rows_mut(&mut deltas, d)?)
+                    .map_err(|e| in_component(e, &active, "conditional mean"))?;
                 delta.iter_mut().for_each(|v| *v = 0.0);
                 let mut spread = 0.0;
-                for (a, &i) in active.iter().enumerate() {
-                    let di_ = &mut deltas[a * d..(a + 1) * d];
-                    om.log_into(m, &means[a * amb..(a + 1) * amb], di_)
-                        .map_err(|e| {
-                            StatsError::at(format!("conditional mean of component {i}"), e)
-                        })?;
+                for (&i, di_) in active.iter().zip(deltas.chunks_exact(d)) {
                     let w = h[i] / weight;
                     let mut sq = 0.0;
-                    for (dv, x) in delta.iter_mut().zip(di_.iter()) {
+                    for (dv, x) in delta.iter_mut().zip(di_) {
                         *dv += w * x;
                         sq += x * x;
                     }
@@ -203,7 +227,7 @@ impl Gmr {
                 StatsError::at(format!("transport of conditional covariance {i}"), e)
             })?;
             // Γ_{m_i→μ̂} Γ_{μ_O→m_i} carries the Schur complement to μ̂ (2.61).
-            la::mat_mul(&t2, &t1, d, d, d, &mut t12);
+            la::square_mul(&t2, &t1, d, &mut t12);
             la::congruence(&t12, c.schur(), d, &mut scratch, &mut c_mu);
             cov.iter_mut().zip(&c_mu).for_each(|(s, x)| *s += w * x);
             if moment {

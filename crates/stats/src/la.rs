@@ -102,15 +102,16 @@ impl Cholesky {
     #[must_use]
     pub fn inverse_lower(&self) -> Vec<f64> {
         let n = self.n;
+        let l = &self.l;
         let mut p = vec![0.0; n * n];
-        let mut col = vec![0.0; n];
-        for j in 0..n {
-            col.iter_mut().for_each(|c| *c = 0.0);
-            col[j] = 1.0;
-            forward_substitute(&self.l, n, &mut col);
-            for i in j..n {
-                p[i * n + j] = col[i];
+        // Row i of P from L P = I: P_ii = 1/L_ii, P_ij = −(Σ_{j≤k<i} L_ik P_kj)/L_ii.
+        for i in 0..n {
+            let inv = 1.0 / l[i * n + i];
+            for j in 0..i {
+                let s: f64 = (j..i).map(|k| l[i * n + k] * p[k * n + j]).sum();
+                p[i * n + j] = -s * inv;
             }
+            p[i * n + i] = inv;
         }
         p
     }
@@ -144,6 +145,27 @@ pub fn inverse_from_whitening(p: &[f64], n: usize) -> Vec<f64> {
 /// # Errors
 /// `(pivot, value)` of the first non-positive pivot.
 pub fn factor_into(a: &[f64], n: usize, l: &mut [f64]) -> Result<(), (usize, f64)> {
+    match n {
+        1 => factor_n::<1>(a, l),
+        2 => factor_n::<2>(a, l),
+        3 => factor_n::<3>(a, l),
+        4 => factor_n::<4>(a, l),
+        5 => factor_n::<5>(a, l),
+        6 => factor_n::<6>(a, l),
+        7 => factor_n::<7>(a, l),
+        8 => factor_n::<8>(a, l),
+        _ => factor_dyn(a, n, l),
+    }
+}
+
+/// [`factor_into`] compiled for the constant size N.
+#[inline(always)]
+fn factor_n<const N: usize>(a: &[f64], l: &mut [f64]) -> Result<(), (usize, f64)> {
+    factor_dyn(&a[..N * N], N, &mut l[..N * N])
+}
+
+#[inline(always)]
+fn factor_dyn(a: &[f64], n: usize, l: &mut [f64]) -> Result<(), (usize, f64)> {
     let scale = (0..n).map(|i| a[i * n + i].abs()).fold(0.0, f64::max);
     let floor = PIVOT_RATIO * scale;
     for i in 0..n {
@@ -197,22 +219,76 @@ pub fn mat_mul(a: &[f64], b: &[f64], m: usize, k: usize, n: usize, out: &mut [f6
     }
 }
 
+/// out = A B for n×n matrices, row-major. Sizes up to 8 (every manifold
+/// dimension of robotics data) run kernels compiled for their constant size.
+pub fn square_mul(a: &[f64], b: &[f64], n: usize, out: &mut [f64]) {
+    match n {
+        1 => square_mul_n::<1>(a, b, out),
+        2 => square_mul_n::<2>(a, b, out),
+        3 => square_mul_n::<3>(a, b, out),
+        4 => square_mul_n::<4>(a, b, out),
+        5 => square_mul_n::<5>(a, b, out),
+        6 => square_mul_n::<6>(a, b, out),
+        7 => square_mul_n::<7>(a, b, out),
+        8 => square_mul_n::<8>(a, b, out),
+        _ => mat_mul(a, b, n, n, n, out),
+    }
+}
+
+#[inline(always)]
+fn square_mul_n<const N: usize>(a: &[f64], b: &[f64], out: &mut [f64]) {
+    let (a, b, out) = (&a[..N * N], &b[..N * N], &mut out[..N * N]);
+    for i in 0..N {
+        let mut row = [0.0; N];
+        for p in 0..N {
+            let aip = a[i * N + p];
+            for j in 0..N {
+                row[j] += aip * b[p * N + j];
+            }
+        }
+        out[i * N..(i + 1) * N].copy_from_slice(&row);
+    }
+}
+
 /// out = T S Tᵀ for n×n T and symmetric S (the covariance of T u when u has
 /// covariance S), using `scratch` (n·n numbers). The result is exactly
-/// symmetric; zero entries of T are skipped.
+/// symmetric.
 pub fn congruence(t: &[f64], s: &[f64], n: usize, scratch: &mut [f64], out: &mut [f64]) {
-    mat_mul(t, s, n, n, n, scratch);
-    for i in 0..n {
-        for j in 0..=i {
-            let tj = &t[j * n..(j + 1) * n];
-            let mut v = 0.0;
-            for (k, &tjk) in tj.iter().enumerate() {
-                if tjk != 0.0 {
-                    v += scratch[i * n + k] * tjk;
+    square_mul(t, s, n, scratch);
+    match n {
+        1 => times_transpose_n::<1>(scratch, t, out),
+        2 => times_transpose_n::<2>(scratch, t, out),
+        3 => times_transpose_n::<3>(scratch, t, out),
+        4 => times_transpose_n::<4>(scratch, t, out),
+        5 => times_transpose_n::<5>(scratch, t, out),
+        6 => times_transpose_n::<6>(scratch, t, out),
+        7 => times_transpose_n::<7>(scratch, t, out),
+        8 => times_transpose_n::<8>(scratch, t, out),
+        _ => {
+            for i in 0..n {
+                for j in 0..=i {
+                    let v: f64 = (0..n).map(|k| scratch[i * n + k] * t[j * n + k]).sum();
+                    out[i * n + j] = v;
+                    out[j * n + i] = v;
                 }
             }
-            out[i * n + j] = v;
-            out[j * n + i] = v;
+        }
+    }
+}
+
+/// out = M Tᵀ where the result is known to be symmetric: the lower triangle
+/// is computed and mirrored.
+#[inline(always)]
+fn times_transpose_n<const N: usize>(m: &[f64], t: &[f64], out: &mut [f64]) {
+    let (m, t, out) = (&m[..N * N], &t[..N * N], &mut out[..N * N]);
+    for i in 0..N {
+        for j in 0..=i {
+            let mut v = 0.0;
+            for k in 0..N {
+                v += m[i * N + k] * t[j * N + k];
+            }
+            out[i * N + j] = v;
+            out[j * N + i] = v;
         }
     }
 }

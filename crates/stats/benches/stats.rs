@@ -1,6 +1,10 @@
 //! Benchmarks of the budgets: one EM iteration on R¹ × R³ × Quat and
 //! on R⁷ (K = 10), a GMR query R¹ → R³ × Quat (single and 1 000), and the
 //! product of two Gaussians on R³ × Quat.
+//!
+//! To profile one of them, run it without analysis under perf, e.g.
+//! `cargo bench -p riepbd-stats --bench stats -- --profile-time 10 gmr` with
+//! `perf record` on the bench binary.
 
 use std::hint::black_box;
 use std::time::Duration;

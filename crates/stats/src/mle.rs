@@ -108,8 +108,59 @@ fn mean_with_logs(
     })
 }
 
+/// The Gauss–Newton mean of weighted data, with the residuals at the mean.
+struct MeanFit {
+    mean: Vec<f64>,
+    report: GnReport,
+    /// Log_μ(x_n), N × d.
+    logs: Vec<f64>,
+    weights: Vec<f64>,
+    total: f64,
+}
+
+fn solve_mean(
+    m: &dyn Manifold,
+    data: &[f64],
+    weights: Option<&[f64]>,
+    init: Option<&[f64]>,
+    gn: &GaussNewton,
+) -> Result<MeanFit> {
+    let points = data_batch(m, data, "data")?;
+    let n = points.len();
+    if n == 0 {
+        return Err(StatsError::TooFewPoints {
+            what: "a Riemannian mean".into(),
+            needed: 1,
+            got: 0,
+        });
+    }
+    let weights = weights.map_or_else(|| vec![1.0; n], <[f64]>::to_vec);
+    let total = checked_weights(&weights, n, "data weights")?;
+    let mut mean = match init {
+        Some(x) => {
+            m.check(x).map_err(|e| StatsError::at("initial mean", e))?;
+            x.to_vec()
+        }
+        None => {
+            // The data point of largest weight.
+            let best = (0..n).fold(0, |b, i| if weights[i] > weights[b] { i } else { b });
+            points.row(best).to_vec()
+        }
+    };
+    let mut logs = vec![0.0; n * m.dim()];
+    let report = mean_with_logs(m, points, &weights, total, &mut mean, gn, &mut logs)?;
+    Ok(MeanFit {
+        mean,
+        report,
+        logs,
+        weights,
+        total,
+    })
+}
+
 /// The weighted Riemannian mean argmin_μ Σ h_n dist(μ, x_n)² of the rows of
-/// `data` (N × ambient_dim), by the Gauss–Newton iteration of Table 2.3.
+/// `data` (N × ambient_dim), by the Gauss–Newton iteration of Table 2.3,
+/// started at `init` or at the data point of largest weight.
 ///
 /// # Errors
 /// Invalid data or weights, a point on the cut locus of the estimate, or no
@@ -121,42 +172,8 @@ pub fn weighted_mean(
     init: Option<&[f64]>,
     gn: &GaussNewton,
 ) -> Result<(Vec<f64>, GnReport)> {
-    let points = data_batch(manifold, data, "data")?;
-    let n = points.len();
-    let ones;
-    let weights = match weights {
-        Some(w) => w,
-        None => {
-            ones = vec![1.0; n];
-            &ones
-        }
-    };
-    let total = checked_weights(weights, n, "data weights")?;
-    let mut mean = start(manifold, points, weights, init)?;
-    let mut logs = vec![0.0; n * manifold.dim()];
-    let report = mean_with_logs(manifold, points, weights, total, &mut mean, gn, &mut logs)?;
-    Ok((mean, report))
-}
-
-fn start(
-    m: &dyn Manifold,
-    points: Batch<'_>,
-    weights: &[f64],
-    init: Option<&[f64]>,
-) -> Result<Vec<f64>> {
-    match init {
-        Some(x) => {
-            m.check(x).map_err(|e| StatsError::at("initial mean", e))?;
-            Ok(x.to_vec())
-        }
-        None => {
-            let best = weights
-                .iter()
-                .enumerate()
-                .fold(0, |b, (i, w)| if *w > weights[b] { i } else { b });
-            Ok(points.row(best).to_vec())
-        }
-    }
+    let fit = solve_mean(manifold, data, weights, init, gn)?;
+    Ok((fit.mean, fit.report))
 }
 
 /// The maximum-likelihood Gaussian of the rows of `data` (N × ambient_dim)
@@ -173,38 +190,22 @@ pub fn fit(
     opts: &MleOptions,
 ) -> Result<(Gaussian, MleReport)> {
     opts.regularization.validate()?;
-    let m = &*manifold;
-    let points = data_batch(m, data, "data")?;
-    let (n, d) = (points.len(), m.dim());
-    if n == 0 {
-        return Err(StatsError::TooFewPoints {
-            what: "a Gaussian fit".into(),
-            needed: 1,
-            got: 0,
-        });
-    }
-    let ones;
-    let weights = match weights {
-        Some(w) => w,
-        None => {
-            ones = vec![1.0; n];
-            &ones
-        }
-    };
-    let total = checked_weights(weights, n, "data weights")?;
-    let mut mean = start(m, points, weights, opts.init.as_deref())?;
-    let mut logs = vec![0.0; n * d];
-    let report = mean_with_logs(
-        m,
-        points,
+    let d = manifold.dim();
+    let MeanFit {
+        mean,
+        report,
+        logs,
         weights,
         total,
-        &mut mean,
+    } = solve_mean(
+        &*manifold,
+        data,
+        weights,
+        opts.init.as_deref(),
         &opts.gauss_newton,
-        &mut logs,
     )?;
     let mut cov = vec![0.0; d * d];
-    for (u, &w) in logs.chunks_exact(d).zip(weights) {
+    for (u, &w) in logs.chunks_exact(d).zip(&weights) {
         accumulate_outer(&mut cov, u, w, d);
     }
     finish_lower(&mut cov, d, 1.0 / total);

@@ -119,18 +119,6 @@ pub fn spectrum(cov: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
     la::symmetric_eigen(cov, n)
 }
 
-/// Adds w·u uᵀ to the lower triangle of the n×n accumulator `acc`.
-#[inline]
-pub(crate) fn accumulate_outer(acc: &mut [f64], u: &[f64], w: f64, n: usize) {
-    for i in 0..n {
-        let wi = w * u[i];
-        let row = &mut acc[i * n..i * n + i + 1];
-        for (a, uj) in row.iter_mut().zip(&u[..=i]) {
-            *a += wi * uj;
-        }
-    }
-}
-
 /// Copies the lower triangle of `acc` to the upper one and scales by `s`.
 pub(crate) fn finish_lower(acc: &mut [f64], n: usize, s: f64) {
     for i in 0..n {
@@ -179,7 +167,7 @@ mod tests {
     #[test]
     fn outer_accumulation() {
         let mut acc = vec![0.0; 4];
-        accumulate_outer(&mut acc, &[1.0, 2.0], 3.0, 2);
+        crate::la::accumulate_outer(&mut acc, &[1.0, 2.0], 3.0);
         finish_lower(&mut acc, 2, 0.5);
         assert_eq!(acc, vec![1.5, 3.0, 3.0, 6.0]);
     }

@@ -23,7 +23,8 @@
 use riepbd_manifold_core::{Batch, Manifold};
 use serde::{Deserialize, Serialize};
 
-use crate::covariance::{Regularization, accumulate_outer, finish_lower};
+use crate::covariance::{Regularization, finish_lower};
+use crate::la::accumulate_outer;
 use crate::error::{Result, StatsError};
 use crate::gauss_newton::GaussNewton;
 use crate::gaussian::{Gaussian, data_batch};
@@ -551,7 +552,7 @@ fn residual_pass(
                         sq += ui * ui;
                     }
                     s.sq[a] += w * sq;
-                    accumulate_outer(s2, u, w, d);
+                    accumulate_outer(s2, u, w);
                 }
             }
             Ok(s)

@@ -135,13 +135,7 @@ impl Gaussian {
     /// space): ln k − ½ ‖L⁻¹u‖².
     #[inline]
     pub(crate) fn log_pdf_tangent(&self, u: &[f64]) -> f64 {
-        let d = u.len();
-        let mut q = 0.0;
-        for (i, row) in self.whiten.chunks_exact(d).enumerate() {
-            let y: f64 = row[..=i].iter().zip(u).map(|(p, x)| p * x).sum();
-            q += y * y;
-        }
-        self.log_norm - 0.5 * q
+        self.log_norm - 0.5 * la::whitened_sq_norm(&self.whiten, u)
     }
 
     /// Squared Mahalanobis distance Log_μ(x)ᵀ Σ⁻¹ Log_μ(x).

@@ -19,7 +19,8 @@ use riepbd_manifold_core::{Batch, BatchMut, Manifold, ManifoldError, SharedManif
 use serde::{Deserialize, Serialize};
 
 use crate::condition::Conditioner;
-use crate::covariance::{accumulate_outer, finish_lower};
+use crate::covariance::finish_lower;
+use crate::la::accumulate_outer;
 use crate::error::{Result, StatsError};
 use crate::gauss_newton::{self, GaussNewton, GnReport};
 use crate::gaussian::{Gaussian, data_batch};
@@ -231,7 +232,7 @@ impl Gmr {
             la::congruence(&t12, c.schur(), d, &mut scratch, &mut c_mu);
             cov.iter_mut().zip(&c_mu).for_each(|(s, x)| *s += w * x);
             if moment {
-                accumulate_outer(&mut spread, &deltas[a * d..(a + 1) * d], w, d);
+                accumulate_outer(&mut spread, &deltas[a * d..(a + 1) * d], w);
             }
         }
         if moment {

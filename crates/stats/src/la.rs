@@ -139,6 +139,80 @@ pub fn inverse_from_whitening(p: &[f64], n: usize) -> Vec<f64> {
     inv
 }
 
+/// ‖P u‖² for a lower-triangular n×n P (row-major) and n = `u.len()`: the
+/// Mahalanobis distance when P = L⁻¹. The product runs column by column so
+/// the n accumulators are independent (no chain of dependent additions);
+/// n ≤ 8 is compiled for its constant size.
+#[inline]
+pub fn whitened_sq_norm(p: &[f64], u: &[f64]) -> f64 {
+    match u.len() {
+        1 => whitened_n::<1>(p, u),
+        2 => whitened_n::<2>(p, u),
+        3 => whitened_n::<3>(p, u),
+        4 => whitened_n::<4>(p, u),
+        5 => whitened_n::<5>(p, u),
+        6 => whitened_n::<6>(p, u),
+        7 => whitened_n::<7>(p, u),
+        8 => whitened_n::<8>(p, u),
+        n => {
+            let mut q = 0.0;
+            for i in 0..n {
+                let y: f64 = (0..=i).map(|k| p[i * n + k] * u[k]).sum();
+                q += y * y;
+            }
+            q
+        }
+    }
+}
+
+#[inline(always)]
+fn whitened_n<const N: usize>(p: &[f64], u: &[f64]) -> f64 {
+    let (p, u) = (&p[..N * N], &u[..N]);
+    let mut y = [0.0; N];
+    for k in 0..N {
+        let uk = u[k];
+        for i in k..N {
+            y[i] += p[i * N + k] * uk;
+        }
+    }
+    y.iter().map(|v| v * v).sum()
+}
+
+/// Adds w·u uᵀ to the lower triangle of the n×n accumulator `acc`
+/// (n = `u.len()`, compiled for constant n ≤ 8).
+#[inline]
+pub fn accumulate_outer(acc: &mut [f64], u: &[f64], w: f64) {
+    match u.len() {
+        1 => outer_n::<1>(acc, u, w),
+        2 => outer_n::<2>(acc, u, w),
+        3 => outer_n::<3>(acc, u, w),
+        4 => outer_n::<4>(acc, u, w),
+        5 => outer_n::<5>(acc, u, w),
+        6 => outer_n::<6>(acc, u, w),
+        7 => outer_n::<7>(acc, u, w),
+        8 => outer_n::<8>(acc, u, w),
+        n => {
+            for i in 0..n {
+                let wi = w * u[i];
+                for j in 0..=i {
+                    acc[i * n + j] += wi * u[j];
+                }
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn outer_n<const N: usize>(acc: &mut [f64], u: &[f64], w: f64) {
+    let (acc, u) = (&mut acc[..N * N], &u[..N]);
+    for i in 0..N {
+        let wi = w * u[i];
+        for j in 0..=i {
+            acc[i * N + j] += wi * u[j];
+        }
+    }
+}
+
 /// Writes the Cholesky factor of `a` into `l`; on failure returns the pivot
 /// index and its value (≤ [`PIVOT_RATIO`] × the largest diagonal entry, or NaN).
 ///

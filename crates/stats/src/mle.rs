@@ -13,7 +13,8 @@
 use riepbd_manifold_core::{Batch, BatchMut, Manifold, SharedManifold};
 use serde::{Deserialize, Serialize};
 
-use crate::covariance::{Regularization, accumulate_outer, finish_lower};
+use crate::covariance::{Regularization, finish_lower};
+use crate::la::accumulate_outer;
 use crate::error::{Result, StatsError};
 use crate::gauss_newton::{self, GaussNewton, GnReport};
 use crate::gaussian::{Gaussian, data_batch};
@@ -206,7 +207,7 @@ pub fn fit(
     )?;
     let mut cov = vec![0.0; d * d];
     for (u, &w) in logs.chunks_exact(d).zip(&weights) {
-        accumulate_outer(&mut cov, u, w, d);
+        accumulate_outer(&mut cov, u, w);
     }
     finish_lower(&mut cov, d, 1.0 / total);
     let (min_variance, floored) = regularize_reporting(&mut cov, d, &opts.regularization);

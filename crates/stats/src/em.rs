@@ -24,11 +24,11 @@ use riepbd_manifold_core::{Batch, Manifold};
 use serde::{Deserialize, Serialize};
 
 use crate::covariance::{Regularization, finish_lower};
-use crate::la::accumulate_outer;
 use crate::error::{Result, StatsError};
 use crate::gauss_newton::GaussNewton;
 use crate::gaussian::{Gaussian, data_batch};
 use crate::gmm::{Gmm, check_k, log_map_rows, normalize_log_row};
+use crate::la;
 use crate::mle::regularize_reporting;
 use crate::par::{self, CHUNK_ROWS};
 
@@ -450,9 +450,7 @@ fn e_step(
                     log_map_rows(&**comp.manifold(), comp.mean(), chunk, first, j, lj)?;
                 }
                 let ln_pi = pi.ln();
-                for (r, u) in lj.chunks_exact(d).enumerate() {
-                    g[r * k + j] = ln_pi + comp.log_pdf_tangent(u);
-                }
+                comp.log_pdf_tangents(lj, |r, v| g[r * k + j] = ln_pi + v);
             }
             let mut s = EStats {
                 ll: 0.0,
@@ -544,16 +542,7 @@ fn residual_pass(
                     &mut s.s1[a * d..(a + 1) * d],
                     &mut s.s2[a * d * d..(a + 1) * d * d],
                 );
-                for (r, u) in lj.chunks_exact(d).enumerate() {
-                    let w = g[r * k + j];
-                    let mut sq = 0.0;
-                    for (acc, ui) in s1.iter_mut().zip(u) {
-                        *acc += w * ui;
-                        sq += ui * ui;
-                    }
-                    s.sq[a] += w * sq;
-                    accumulate_outer(s2, u, w);
-                }
+                s.sq[a] += la::accumulate_moments(lj, d, |r| g[r * k + j], s1, s2);
             }
             Ok(s)
         },

@@ -138,6 +138,16 @@ impl Gaussian {
         self.log_norm - 0.5 * la::whitened_sq_norm(&self.whiten, u)
     }
 
+    /// `out(r, ln N)` for the tangent vectors u_r = Log_μ(x_r) stored row by
+    /// row in `logs` (d numbers each).
+    #[inline]
+    pub(crate) fn log_pdf_tangents(&self, logs: &[f64], mut out: impl FnMut(usize, f64)) {
+        let ln_k = self.log_norm;
+        la::whitened_sq_norms(&self.whiten, logs, self.dim(), |r, q| {
+            out(r, ln_k - 0.5 * q)
+        });
+    }
+
     /// Squared Mahalanobis distance Log_μ(x)ᵀ Σ⁻¹ Log_μ(x).
     ///
     /// # Errors
@@ -187,9 +197,7 @@ impl Gaussian {
         self.manifold
             .log_batch(base, pts, BatchMut::new(&mut u, d).expect("sized above"))
             .map_err(|e| StatsError::at("points", e))?;
-        for (o, ui) in out.iter_mut().zip(u.chunks_exact(d)) {
-            *o = self.log_pdf_tangent(ui);
-        }
+        self.log_pdf_tangents(&u, |r, v| out[r] = v);
         Ok(())
     }
 

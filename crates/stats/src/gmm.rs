@@ -166,9 +166,7 @@ impl Gmm {
         for (j, (pi, g)) in self.priors.iter().zip(&self.components).enumerate() {
             log_map_rows(&**g.manifold(), g.mean(), chunk, first, j, logs)?;
             let ln_pi = pi.ln();
-            for (r, u) in logs.chunks_exact(d).enumerate() {
-                out[r * k + j] = ln_pi + g.log_pdf_tangent(u);
-            }
+            g.log_pdf_tangents(&logs[..rows * d], |r, v| out[r * k + j] = ln_pi + v);
         }
         Ok(())
     }

@@ -20,12 +20,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::condition::Conditioner;
 use crate::covariance::finish_lower;
-use crate::la::accumulate_outer;
 use crate::error::{Result, StatsError};
 use crate::gauss_newton::{self, GaussNewton, GnReport};
 use crate::gaussian::{Gaussian, data_batch};
 use crate::gmm::{Gmm, normalize_log_row};
 use crate::la;
+use crate::la::accumulate_outer;
 use crate::par;
 
 fn rows(data: &[f64], width: usize) -> Result<Batch<'_>> {

@@ -178,6 +178,85 @@ fn whitened_n<const N: usize>(p: &[f64], u: &[f64]) -> f64 {
     y.iter().map(|v| v * v).sum()
 }
 
+/// For every row u_r of `rows` (n numbers each): `out(r, ‖P u_r‖²)`, with
+/// the size dispatch done once for the whole block.
+#[inline]
+pub fn whitened_sq_norms(p: &[f64], rows: &[f64], n: usize, mut out: impl FnMut(usize, f64)) {
+    macro_rules! run {
+        ($n:literal) => {
+            for (r, u) in rows.chunks_exact($n).enumerate() {
+                out(r, whitened_n::<$n>(p, u))
+            }
+        };
+    }
+    match n {
+        1 => run!(1),
+        2 => run!(2),
+        3 => run!(3),
+        4 => run!(4),
+        5 => run!(5),
+        6 => run!(6),
+        7 => run!(7),
+        8 => run!(8),
+        _ => {
+            for (r, u) in rows.chunks_exact(n.max(1)).enumerate() {
+                out(r, whitened_sq_norm(p, u))
+            }
+        }
+    }
+}
+
+/// Weighted moments of the rows u_r of `rows` (n numbers each) with weights
+/// `weight(r)`: s1 += Σ w u, s2 += Σ w u uᵀ (lower triangle), and returns
+/// Σ w ‖u‖². The size dispatch is done once for the block.
+#[inline]
+pub fn accumulate_moments(
+    rows: &[f64],
+    n: usize,
+    weight: impl Fn(usize) -> f64,
+    s1: &mut [f64],
+    s2: &mut [f64],
+) -> f64 {
+    macro_rules! run {
+        ($n:literal) => {{
+            let mut sq_total = 0.0;
+            for (r, u) in rows.chunks_exact($n).enumerate() {
+                let w = weight(r);
+                let mut sq = 0.0;
+                for i in 0..$n {
+                    s1[i] += w * u[i];
+                    sq += u[i] * u[i];
+                }
+                sq_total += w * sq;
+                outer_n::<$n>(s2, u, w);
+            }
+            sq_total
+        }};
+    }
+    match n {
+        1 => run!(1),
+        2 => run!(2),
+        3 => run!(3),
+        4 => run!(4),
+        5 => run!(5),
+        6 => run!(6),
+        7 => run!(7),
+        8 => run!(8),
+        _ => {
+            let mut sq_total = 0.0;
+            for (r, u) in rows.chunks_exact(n.max(1)).enumerate() {
+                let w = weight(r);
+                for i in 0..n {
+                    s1[i] += w * u[i];
+                }
+                sq_total += w * u.iter().map(|x| x * x).sum::<f64>();
+                accumulate_outer(s2, u, w);
+            }
+            sq_total
+        }
+    }
+}
+
 /// Adds w·u uᵀ to the lower triangle of the n×n accumulator `acc`
 /// (n = `u.len()`, compiled for constant n ≤ 8).
 #[inline]

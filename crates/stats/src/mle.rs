@@ -14,11 +14,11 @@ use riepbd_manifold_core::{Batch, BatchMut, Manifold, SharedManifold};
 use serde::{Deserialize, Serialize};
 
 use crate::covariance::{Regularization, finish_lower};
-use crate::la::accumulate_outer;
 use crate::error::{Result, StatsError};
 use crate::gauss_newton::{self, GaussNewton, GnReport};
 use crate::gaussian::{Gaussian, data_batch};
 use crate::la;
+use crate::la::accumulate_outer;
 
 /// Options of [`fit`].
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]

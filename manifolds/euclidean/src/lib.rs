@@ -100,9 +100,9 @@ impl Euclidean {
     }
 
     /// [`combine`](Self::combine) over batches whose shapes are checked: one
-    /// tight loop over the rows, compiled for the row width when it is 1 to 4
-    /// (see [`with_small_size!`]), with a running finiteness flag; only if the
-    /// flag is raised are the rows re-run one by one to name the first bad one.
+    /// tight loop over the rows, compiled for the row width when it is 1 to 8,
+    /// with a running finiteness flag; only if the flag is raised are the rows
+    /// re-run one by one to name the first bad one.
     fn combine_rows(
         &self,
         operation: &'static str,
@@ -111,7 +111,15 @@ impl Euclidean {
         sign: f64,
         out: &mut BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
-        let finite = with_small_size!(self.n, k => combine_rows_of_width(k, a, b, sign, out));
+        // Widths up to 8 (poses, R⁷ feature vectors) are compiled for their
+        // constant size; `with_small_size!` covers 1–4.
+        let finite = match self.n {
+            5 => combine_rows_of_width(5, a, b, sign, out),
+            6 => combine_rows_of_width(6, a, b, sign, out),
+            7 => combine_rows_of_width(7, a, b, sign, out),
+            8 => combine_rows_of_width(8, a, b, sign, out),
+            n => with_small_size!(n, k => combine_rows_of_width(k, a, b, sign, out)),
+        };
         if !finite {
             let mut scratch = vec![0.0; self.n];
             for (i, (xa, xb)) in a.rows().zip(b.rows()).enumerate() {

@@ -164,13 +164,8 @@ pub fn em_with_progress(
     let mut gamma = vec![0.0; n * k];
     let mut cache = ResidualCache::new(n, k, m.dim(), opts.residual_cache_bytes);
     let mut report = EmReport {
-        iterations: 0,
-        converged: false,
         final_change: f64::INFINITY,
-        log_likelihood: Vec::new(),
-        floored: Vec::new(),
-        empty: Vec::new(),
-        mean_passes: 0,
+        ..EmReport::default()
     };
     for iteration in 1..=opts.max_iter {
         let stats = e_step(&gmm, points, &mut gamma, cache.as_mut())?;

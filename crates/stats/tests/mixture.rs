@@ -8,8 +8,8 @@ use common::*;
 use rand::RngExt;
 use riepbd_manifold_core::{ManifoldExt, SharedManifold, rotation};
 use riepbd_stats::{
-    EmOptions, Gaussian, Gmm, Init, KMeansOptions, Regularization, StatsError, em,
-    em_with_progress, fit, kbins, kmeans,
+    EmOptions, EmReport, EmWorkspace, Gaussian, Gmm, Init, KMeansOptions, Regularization,
+    StatsError, em, em_with_progress, fit, kbins, kmeans,
 };
 
 fn pose_truth() -> Gmm {
@@ -168,6 +168,16 @@ fn euclidean_em_iteration_is_textbook_em() {
     // The history's first entry is the average log-likelihood of the initial model.
     let ll0 = init.log_likelihood(&data).unwrap() / 2500.0;
     assert!((report.log_likelihood[0] - ll0).abs() < 1e-12);
+    // Driving the loop by hand gives the same iteration.
+    let mut ws = EmWorkspace::new();
+    let (by_hand, ll) = ws
+        .iterate(&data, &init, &opts, &mut EmReport::default())
+        .unwrap();
+    assert_eq!(ll, report.log_likelihood[0]);
+    assert_eq!(
+        serde_json::to_string(&by_hand).unwrap(),
+        serde_json::to_string(&model).unwrap()
+    );
 }
 
 #[test]

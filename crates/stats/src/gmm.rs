@@ -262,14 +262,22 @@ pub fn log_sum_exp(v: &[f64]) -> f64 {
     max + v.iter().map(|x| (x - max).exp()).sum::<f64>().ln()
 }
 
-/// Turns a row of log-weights into normalised weights in place; returns the
-/// log normaliser.
+/// Turns a row of log-weights into normalised weights in place (one `exp`
+/// per entry); returns the log normaliser ln Σ exp(v_i), −∞ if every entry
+/// is −∞ (the row is then left as it was).
 pub(crate) fn normalize_log_row(row: &mut [f64]) -> f64 {
-    let lse = log_sum_exp(row);
-    for v in row.iter_mut() {
-        *v = (*v - lse).exp();
+    let max = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !max.is_finite() {
+        return max;
     }
-    lse
+    let mut sum = 0.0;
+    for v in row.iter_mut() {
+        *v = (*v - max).exp();
+        sum += *v;
+    }
+    let inv = 1.0 / sum;
+    row.iter_mut().for_each(|v| *v *= inv);
+    max + sum.ln()
 }
 
 /// The serialised form of a [`Gmm`]: the manifold once, then the parameters.
@@ -343,4 +351,24 @@ pub(crate) fn check_k(k: usize, n: usize, what: &str) -> Result<()> {
         });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_rows_normalise_stably() {
+        let mut row = [1f64.ln(), 3f64.ln(), f64::NEG_INFINITY];
+        let lse = normalize_log_row(&mut row);
+        assert!((lse - 4f64.ln()).abs() < 1e-15);
+        assert!((row[0] - 0.25).abs() < 1e-15 && (row[1] - 0.75).abs() < 1e-15);
+        assert_eq!(row[2], 0.0);
+        let mut big = [1000.0, 1000.0];
+        assert!((normalize_log_row(&mut big) - (1000.0 + 2f64.ln())).abs() < 1e-12);
+        assert_eq!(big, [0.5, 0.5]);
+        assert!((log_sum_exp(&[-1000.0, -1000.0]) - (-1000.0 + 2f64.ln())).abs() < 1e-12);
+        let mut none = [f64::NEG_INFINITY; 2];
+        assert_eq!(normalize_log_row(&mut none), f64::NEG_INFINITY);
+    }
 }

@@ -18,6 +18,24 @@ pub const PIVOT_RATIO: f64 = 1e-14;
 /// covariances.
 pub const SYMMETRY_TOL: f64 = 1e-9;
 
+/// Evaluates `$body` with the constant `$N` equal to `$n` when 1 ≤ n ≤ 8 (every
+/// manifold dimension of robotics data), so kernels written for `[f64; N]`
+/// sizes unroll and drop their bounds checks; otherwise evaluates `$other`.
+macro_rules! with_const_dim {
+    ($n:expr, $N:ident => $body:expr, _ => $other:expr) => {
+        with_const_dim!(@arms $n, $N, $body, $other, 1 2 3 4 5 6 7 8)
+    };
+    (@arms $n:expr, $N:ident, $body:expr, $other:expr, $($k:literal)*) => {
+        match $n {
+            $($k => {
+                const $N: usize = $k;
+                $body
+            })*
+            _ => $other,
+        }
+    };
+}
+
 /// The Cholesky factor L (lower triangular, row-major) of an SPD matrix A = L Lᵀ.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cholesky {
@@ -141,69 +159,47 @@ pub fn inverse_from_whitening(p: &[f64], n: usize) -> Vec<f64> {
 
 /// ‖P u‖² for a lower-triangular n×n P (row-major) and n = `u.len()`: the
 /// Mahalanobis distance when P = L⁻¹. The product runs column by column so
-/// the n accumulators are independent (no chain of dependent additions);
-/// n ≤ 8 is compiled for its constant size.
+/// the n accumulators are independent (no chain of dependent additions).
 #[inline]
 pub fn whitened_sq_norm(p: &[f64], u: &[f64]) -> f64 {
-    match u.len() {
-        1 => whitened_n::<1>(p, u),
-        2 => whitened_n::<2>(p, u),
-        3 => whitened_n::<3>(p, u),
-        4 => whitened_n::<4>(p, u),
-        5 => whitened_n::<5>(p, u),
-        6 => whitened_n::<6>(p, u),
-        7 => whitened_n::<7>(p, u),
-        8 => whitened_n::<8>(p, u),
-        n => {
-            let mut q = 0.0;
-            for i in 0..n {
-                let y: f64 = (0..=i).map(|k| p[i * n + k] * u[k]).sum();
-                q += y * y;
-            }
-            q
-        }
-    }
+    with_const_dim!(u.len(), N => whiten_sq(p, u, N), _ => whiten_sq(p, u, u.len()))
 }
 
+/// The kernel of [`whitened_sq_norm`], inlined where n is a constant.
 #[inline(always)]
-fn whitened_n<const N: usize>(p: &[f64], u: &[f64]) -> f64 {
-    let (p, u) = (&p[..N * N], &u[..N]);
-    let mut y = [0.0; N];
-    for k in 0..N {
+fn whiten_sq(p: &[f64], u: &[f64], n: usize) -> f64 {
+    let (p, u) = (&p[..n * n], &u[..n]);
+    let mut y = [0.0; 8];
+    if n > 8 {
+        let mut q = 0.0;
+        for i in 0..n {
+            let yi: f64 = (0..=i).map(|k| p[i * n + k] * u[k]).sum();
+            q += yi * yi;
+        }
+        return q;
+    }
+    for k in 0..n {
         let uk = u[k];
-        for i in k..N {
-            y[i] += p[i * N + k] * uk;
+        for i in k..n {
+            y[i] += p[i * n + k] * uk;
         }
     }
-    y.iter().map(|v| v * v).sum()
+    y[..n].iter().map(|v| v * v).sum()
 }
 
 /// For every row u_r of `rows` (n numbers each): `out(r, ‖P u_r‖²)`, with
 /// the size dispatch done once for the whole block.
 #[inline]
 pub fn whitened_sq_norms(p: &[f64], rows: &[f64], n: usize, mut out: impl FnMut(usize, f64)) {
-    macro_rules! run {
-        ($n:literal) => {
-            for (r, u) in rows.chunks_exact($n).enumerate() {
-                out(r, whitened_n::<$n>(p, u))
-            }
-        };
-    }
-    match n {
-        1 => run!(1),
-        2 => run!(2),
-        3 => run!(3),
-        4 => run!(4),
-        5 => run!(5),
-        6 => run!(6),
-        7 => run!(7),
-        8 => run!(8),
-        _ => {
-            for (r, u) in rows.chunks_exact(n.max(1)).enumerate() {
-                out(r, whitened_sq_norm(p, u))
-            }
+    with_const_dim!(n, N => {
+        for (r, u) in rows.chunks_exact(N).enumerate() {
+            out(r, whiten_sq(p, u, N));
         }
-    }
+    }, _ => {
+        for (r, u) in rows.chunks_exact(n.max(1)).enumerate() {
+            out(r, whitened_sq_norm(p, u));
+        }
+    })
 }
 
 /// Weighted moments of the rows u_r of `rows` (n numbers each) with weights
@@ -217,77 +213,49 @@ pub fn accumulate_moments(
     s1: &mut [f64],
     s2: &mut [f64],
 ) -> f64 {
-    macro_rules! run {
-        ($n:literal) => {{
-            let mut sq_total = 0.0;
-            for (r, u) in rows.chunks_exact($n).enumerate() {
-                let w = weight(r);
-                let mut sq = 0.0;
-                for i in 0..$n {
-                    s1[i] += w * u[i];
-                    sq += u[i] * u[i];
-                }
-                sq_total += w * sq;
-                outer_n::<$n>(s2, u, w);
-            }
-            sq_total
-        }};
-    }
-    match n {
-        1 => run!(1),
-        2 => run!(2),
-        3 => run!(3),
-        4 => run!(4),
-        5 => run!(5),
-        6 => run!(6),
-        7 => run!(7),
-        8 => run!(8),
-        _ => {
-            let mut sq_total = 0.0;
-            for (r, u) in rows.chunks_exact(n.max(1)).enumerate() {
-                let w = weight(r);
-                for i in 0..n {
-                    s1[i] += w * u[i];
-                }
-                sq_total += w * u.iter().map(|x| x * x).sum::<f64>();
-                accumulate_outer(s2, u, w);
-            }
-            sq_total
+    with_const_dim!(n, N => moments(rows, N, &weight, s1, s2),
+        _ => moments(rows, n, &weight, s1, s2))
+}
+
+/// The body of [`accumulate_moments`] for rows of `n` numbers, inlined with a
+/// constant `n` where the caller has one.
+#[inline(always)]
+fn moments(
+    rows: &[f64],
+    n: usize,
+    weight: &impl Fn(usize) -> f64,
+    s1: &mut [f64],
+    s2: &mut [f64],
+) -> f64 {
+    let mut sq_total = 0.0;
+    for (r, u) in rows.chunks_exact(n.max(1)).enumerate() {
+        let w = weight(r);
+        let mut sq = 0.0;
+        for i in 0..n {
+            s1[i] += w * u[i];
+            sq += u[i] * u[i];
         }
+        sq_total += w * sq;
+        outer(s2, u, w, n);
     }
+    sq_total
 }
 
 /// Adds w·u uᵀ to the lower triangle of the n×n accumulator `acc`
-/// (n = `u.len()`, compiled for constant n ≤ 8).
+/// (n = `u.len()`).
 #[inline]
 pub fn accumulate_outer(acc: &mut [f64], u: &[f64], w: f64) {
-    match u.len() {
-        1 => outer_n::<1>(acc, u, w),
-        2 => outer_n::<2>(acc, u, w),
-        3 => outer_n::<3>(acc, u, w),
-        4 => outer_n::<4>(acc, u, w),
-        5 => outer_n::<5>(acc, u, w),
-        6 => outer_n::<6>(acc, u, w),
-        7 => outer_n::<7>(acc, u, w),
-        8 => outer_n::<8>(acc, u, w),
-        n => {
-            for i in 0..n {
-                let wi = w * u[i];
-                for j in 0..=i {
-                    acc[i * n + j] += wi * u[j];
-                }
-            }
-        }
-    }
+    with_const_dim!(u.len(), N => outer(acc, u, w, N), _ => outer(acc, u, w, u.len()))
 }
 
+/// The kernel of [`accumulate_outer`], inlined where n is a constant.
 #[inline(always)]
-fn outer_n<const N: usize>(acc: &mut [f64], u: &[f64], w: f64) {
-    let (acc, u) = (&mut acc[..N * N], &u[..N]);
-    for i in 0..N {
+fn outer(acc: &mut [f64], u: &[f64], w: f64, n: usize) {
+    let (acc, u) = (&mut acc[..n * n], &u[..n]);
+    for i in 0..n {
         let wi = w * u[i];
         for j in 0..=i {
-            acc[i * N + j] += wi * u[j];
+            acc[i * n + j] += wi * u[j];
         }
     }
 }
@@ -298,27 +266,13 @@ fn outer_n<const N: usize>(acc: &mut [f64], u: &[f64], w: f64) {
 /// # Errors
 /// `(pivot, value)` of the first non-positive pivot.
 pub fn factor_into(a: &[f64], n: usize, l: &mut [f64]) -> Result<(), (usize, f64)> {
-    match n {
-        1 => factor_n::<1>(a, l),
-        2 => factor_n::<2>(a, l),
-        3 => factor_n::<3>(a, l),
-        4 => factor_n::<4>(a, l),
-        5 => factor_n::<5>(a, l),
-        6 => factor_n::<6>(a, l),
-        7 => factor_n::<7>(a, l),
-        8 => factor_n::<8>(a, l),
-        _ => factor_dyn(a, n, l),
-    }
+    with_const_dim!(n, N => factor_dyn(a, N, l), _ => factor_dyn(a, n, l))
 }
 
-/// [`factor_into`] compiled for the constant size N.
-#[inline(always)]
-fn factor_n<const N: usize>(a: &[f64], l: &mut [f64]) -> Result<(), (usize, f64)> {
-    factor_dyn(&a[..N * N], N, &mut l[..N * N])
-}
-
+/// The kernel of [`factor_into`], inlined where n is a constant.
 #[inline(always)]
 fn factor_dyn(a: &[f64], n: usize, l: &mut [f64]) -> Result<(), (usize, f64)> {
+    let (a, l) = (&a[..n * n], &mut l[..n * n]);
     let scale = (0..n).map(|i| a[i * n + i].abs()).fold(0.0, f64::max);
     let floor = PIVOT_RATIO * scale;
     for i in 0..n {
@@ -375,17 +329,7 @@ pub fn mat_mul(a: &[f64], b: &[f64], m: usize, k: usize, n: usize, out: &mut [f6
 /// out = A B for n×n matrices, row-major. Sizes up to 8 (every manifold
 /// dimension of robotics data) run kernels compiled for their constant size.
 pub fn square_mul(a: &[f64], b: &[f64], n: usize, out: &mut [f64]) {
-    match n {
-        1 => square_mul_n::<1>(a, b, out),
-        2 => square_mul_n::<2>(a, b, out),
-        3 => square_mul_n::<3>(a, b, out),
-        4 => square_mul_n::<4>(a, b, out),
-        5 => square_mul_n::<5>(a, b, out),
-        6 => square_mul_n::<6>(a, b, out),
-        7 => square_mul_n::<7>(a, b, out),
-        8 => square_mul_n::<8>(a, b, out),
-        _ => mat_mul(a, b, n, n, n, out),
-    }
+    with_const_dim!(n, N => square_mul_n::<N>(a, b, out), _ => mat_mul(a, b, n, n, n, out))
 }
 
 #[inline(always)]
@@ -408,25 +352,15 @@ fn square_mul_n<const N: usize>(a: &[f64], b: &[f64], out: &mut [f64]) {
 /// symmetric.
 pub fn congruence(t: &[f64], s: &[f64], n: usize, scratch: &mut [f64], out: &mut [f64]) {
     square_mul(t, s, n, scratch);
-    match n {
-        1 => times_transpose_n::<1>(scratch, t, out),
-        2 => times_transpose_n::<2>(scratch, t, out),
-        3 => times_transpose_n::<3>(scratch, t, out),
-        4 => times_transpose_n::<4>(scratch, t, out),
-        5 => times_transpose_n::<5>(scratch, t, out),
-        6 => times_transpose_n::<6>(scratch, t, out),
-        7 => times_transpose_n::<7>(scratch, t, out),
-        8 => times_transpose_n::<8>(scratch, t, out),
-        _ => {
-            for i in 0..n {
-                for j in 0..=i {
-                    let v: f64 = (0..n).map(|k| scratch[i * n + k] * t[j * n + k]).sum();
-                    out[i * n + j] = v;
-                    out[j * n + i] = v;
-                }
+    with_const_dim!(n, N => times_transpose_n::<N>(scratch, t, out), _ => {
+        for i in 0..n {
+            for j in 0..=i {
+                let v: f64 = (0..n).map(|k| scratch[i * n + k] * t[j * n + k]).sum();
+                out[i * n + j] = v;
+                out[j * n + i] = v;
             }
         }
-    }
+    })
 }
 
 /// out = M Tᵀ where the result is known to be symmetric: the lower triangle
@@ -593,6 +527,60 @@ mod tests {
         let mut s = [0.0; 3];
         let m = c.mahalanobis_sq(&v, &mut s);
         assert!((y.iter().map(|x| x * x).sum::<f64>() - m).abs() < 1e-14);
+    }
+
+    /// The kernels compiled for constant sizes and the run-time fallback
+    /// (n > 8) agree with plain loops.
+    #[test]
+    fn every_size_path_matches_plain_loops() {
+        for n in [1, 2, 5, 8, 9, 12] {
+            let a: Vec<f64> = (0..n * n)
+                .map(|i| ((i * 7919) % 23) as f64 / 23.0 - 0.5)
+                .collect();
+            let mut spd = vec![0.0; n * n];
+            for i in 0..n {
+                for j in 0..n {
+                    spd[i * n + j] = (0..n).map(|k| a[i * n + k] * a[j * n + k]).sum::<f64>();
+                }
+                spd[i * n + i] += 1.0;
+            }
+            let c = Cholesky::new(&spd, n, || "spd".into()).unwrap();
+            let u: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+            let mut s = vec![0.0; n];
+            let m = c.mahalanobis_sq(&u, &mut s);
+            assert!((whitened_sq_norm(&c.inverse_lower(), &u) - m).abs() < 1e-12 * m.max(1.0));
+            // T S Tᵀ against explicit products.
+            let mut scratch = vec![0.0; n * n];
+            let mut out = vec![0.0; n * n];
+            congruence(&a, &spd, n, &mut scratch, &mut out);
+            for i in 0..n {
+                for j in 0..n {
+                    let v: f64 = (0..n)
+                        .map(|p| {
+                            (0..n)
+                                .map(|q| a[i * n + p] * spd[p * n + q] * a[j * n + q])
+                                .sum::<f64>()
+                        })
+                        .sum();
+                    assert!((out[i * n + j] - v).abs() < 1e-12, "n = {n}");
+                }
+            }
+            // Moments of two rows.
+            let rows: Vec<f64> = u.iter().chain(a[..n].iter()).copied().collect();
+            let (mut s1, mut s2) = (vec![0.0; n], vec![0.0; n * n]);
+            let sq = accumulate_moments(&rows, n, |r| [2.0, 0.5][r], &mut s1, &mut s2);
+            let (x, y) = (&rows[..n], &rows[n..]);
+            for i in 0..n {
+                assert!((s1[i] - (2.0 * x[i] + 0.5 * y[i])).abs() < 1e-14);
+                for j in 0..=i {
+                    let e = 2.0 * x[i] * x[j] + 0.5 * y[i] * y[j];
+                    assert!((s2[i * n + j] - e).abs() < 1e-14);
+                }
+            }
+            let e: f64 = 2.0 * x.iter().map(|v| v * v).sum::<f64>()
+                + 0.5 * y.iter().map(|v| v * v).sum::<f64>();
+            assert!((sq - e).abs() < 1e-13);
+        }
     }
 
     #[test]

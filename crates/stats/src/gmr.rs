@@ -154,7 +154,14 @@ impl Gmr {
                 .map_err(|e| StatsError::at(format!("GMR input against component {i}"), e))?;
             h[i] = self.ln_priors[i] + marg.log_pdf_tangent(ui);
         }
-        normalize_log_row(&mut h);
+        let lse = normalize_log_row(&mut h);
+        if !lse.is_finite() {
+            return Err(StatsError::NonFinite {
+                what: "GMR responsibilities (the input is improbable under every component)".into(),
+                index: 0,
+                value: lse,
+            });
+        }
         let active: Vec<usize> = (0..k)
             .filter(|&i| h[i] >= NEGLIGIBLE_RESPONSIBILITY)
             .collect();

@@ -85,6 +85,21 @@ fn gmr_on_rn_is_textbook_gmr() {
 }
 
 #[test]
+fn gmr_refuses_inputs_it_cannot_explain() {
+    let gmr = Gmr::new(&euclidean_gmm(), &[0], GmrOptions::default()).unwrap();
+    let err = gmr.predict(&[1e200]).unwrap_err().to_string();
+    assert!(err.contains("improbable"), "{err}");
+    let err = gmr.predict(&[f64::NAN]).unwrap_err().to_string();
+    assert!(err.contains("NaN"), "{err}");
+    let err = gmr
+        .predict_batch(&[0.5, f64::INFINITY])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("row 1"), "{err}");
+    assert!(Gmr::new(&euclidean_gmm(), &[0, 1], GmrOptions::default()).is_err());
+}
+
+#[test]
 fn gmr_with_one_component_is_conditioning() {
     let m = prod(vec![r(1), r(3), quat()]);
     let mut g = rng(32);

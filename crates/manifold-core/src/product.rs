@@ -468,12 +468,20 @@ impl Manifold for Product {
         self.check_lengths(&[(Arg::Base, x), (Arg::Target, y)], &[])?;
         validate::length(self, Arg::Output, d * d, out.len())?;
         out.fill(0.0);
-        let mut block = Vec::new();
+        // Parts up to 8-dimensional (every plugin's common sizes) use a stack
+        // block; larger ones a heap buffer.
+        let mut stack = [0.0; 64];
+        let mut heap = Vec::new();
         for (p, part) in self.parts.iter().enumerate() {
             let (r, t) = (self.point_range(p), self.tangent_range(p));
             let dp = t.len();
-            block.resize(dp * dp, 0.0);
-            part.transport_matrix_into(&x[r.clone()], &y[r], &mut block)
+            let block: &mut [f64] = if dp * dp <= stack.len() {
+                &mut stack[..dp * dp]
+            } else {
+                heap.resize(dp * dp, 0.0);
+                &mut heap
+            };
+            part.transport_matrix_into(&x[r.clone()], &y[r], block)
                 .map_err(self.wrap_err(p))?;
             for i in 0..dp {
                 let row = (t.start + i) * d + t.start;

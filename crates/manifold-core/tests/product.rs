@@ -67,6 +67,28 @@ fn operations_act_part_by_part() {
 }
 
 #[test]
+fn transport_matrix_of_a_part_larger_than_the_stack_block() {
+    // R^9 (81 entries, a heap block) before a quaternion (a stack block).
+    let m = Product::new(vec![r(9), Quaternion.shared()]).unwrap();
+    let g = quat_from_rotation_vector(&[0.1, -0.4, 0.3]);
+    let h = quat_from_rotation_vector(&[0.5, 0.2, 0.0]);
+    let x: Vec<f64> = (0..9).map(f64::from).chain(g).collect();
+    let y: Vec<f64> = (0..9).map(|i| -f64::from(i)).chain(h).collect();
+    let t = m.transport_matrix(&x, &y).unwrap();
+    let tq = Quaternion.transport_matrix(&g, &h).unwrap();
+    for i in 0..12 {
+        for j in 0..12 {
+            let want = match (i, j) {
+                (i, j) if i < 9 && j < 9 => f64::from(u8::from(i == j)),
+                (i, j) if i >= 9 && j >= 9 => tq[(i - 9) * 3 + (j - 9)],
+                _ => 0.0,
+            };
+            assert_eq!(t[i * 12 + j], want, "entry ({i}, {j})");
+        }
+    }
+}
+
+#[test]
 fn selections_gather_and_scatter_blocks() {
     let m = bimanual();
     let (input, output) = m.split(&[0], &[3, 4]).unwrap();

@@ -439,14 +439,7 @@ fn e_step(
             let chunk = points
                 .rows_range(first, rows)
                 .map_err(|e| StatsError::at("data", e))?;
-            for (j, (pi, comp)) in gmm.priors().iter().zip(gmm.components()).enumerate() {
-                let lj = &mut logs[j * rows * d..(j + 1) * rows * d];
-                if !reuse[j] {
-                    log_map_rows(&**comp.manifold(), comp.mean(), chunk, first, j, lj)?;
-                }
-                let ln_pi = pi.ln();
-                comp.log_pdf_tangents(lj, |r, v| g[r * k + j] = ln_pi + v);
-            }
+            gmm.joint_log_densities_chunk(chunk, first, &reuse, logs, g)?;
             let mut s = EStats {
                 ll: 0.0,
                 nk: vec![0.0; k],

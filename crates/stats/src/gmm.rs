@@ -135,16 +135,17 @@ impl Gmm {
         let points = data_batch(&*self.manifold, data, "data")?;
         let (n, k) = (points.len(), self.len());
         let mut out = vec![0.0; n * k];
+        let no_reuse = vec![false; k];
         let parts = par::map_chunks_mut(
             &mut out,
             par::CHUNK_ROWS * k,
-            Vec::new,
-            |scratch: &mut Vec<f64>, ci, block| {
+            || vec![0.0; par::CHUNK_ROWS * k * self.manifold.dim()],
+            |logs: &mut Vec<f64>, ci, block| {
                 let rows = block.len() / k;
                 let chunk = points
                     .rows_range(ci * par::CHUNK_ROWS, rows)
                     .map_err(|e| StatsError::at("data", e))?;
-                self.joint_log_densities_chunk(chunk, ci * par::CHUNK_ROWS, scratch, block)
+                self.joint_log_densities_chunk(chunk, ci * par::CHUNK_ROWS, &no_reuse, logs, block)
             },
         );
         parts.into_iter().collect::<Result<Vec<()>>>()?;
@@ -152,21 +153,25 @@ impl Gmm {
     }
 
     /// Fills `out` (rows × K) with ln π_k + ln N for the rows of `chunk`,
-    /// whose first row is data row `first`, using `scratch` for the logs.
+    /// whose first row is data row `first`. The residuals Log_μk(x) go to
+    /// `logs` (component by component, rows × d each); where `reuse[k]` is
+    /// set, `logs` already holds them and the log map is skipped.
     pub(crate) fn joint_log_densities_chunk(
         &self,
         chunk: Batch<'_>,
         first: usize,
-        scratch: &mut Vec<f64>,
+        reuse: &[bool],
+        logs: &mut [f64],
         out: &mut [f64],
     ) -> Result<()> {
         let (rows, k, d) = (chunk.len(), self.len(), self.manifold.dim());
-        scratch.resize(rows * d, 0.0);
-        let logs = &mut scratch[..];
         for (j, (pi, g)) in self.priors.iter().zip(&self.components).enumerate() {
-            log_map_rows(&**g.manifold(), g.mean(), chunk, first, j, logs)?;
+            let lj = &mut logs[j * rows * d..(j + 1) * rows * d];
+            if !reuse[j] {
+                log_map_rows(&**g.manifold(), g.mean(), chunk, first, j, lj)?;
+            }
             let ln_pi = pi.ln();
-            g.log_pdf_tangents(&logs[..rows * d], |r, v| out[r * k + j] = ln_pi + v);
+            g.log_pdf_tangents(lj, |r, v| out[r * k + j] = ln_pi + v);
         }
         Ok(())
     }

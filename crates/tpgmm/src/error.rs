@@ -1,0 +1,145 @@
+//! The error type of the task-parameterized layer.
+
+use riepbd_manifold_core::ManifoldError;
+use riepbd_stats::StatsError;
+
+/// Everything that can go wrong in `riepbd-tpgmm`. Each variant names the
+/// value and where it came from (which demonstration, frame or part).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TpGmmError {
+    /// A statistical operation failed; `context` says on which value.
+    #[error("{context}: {source}")]
+    Stats {
+        /// The value being processed, e.g. "frame 1 of demonstration 3".
+        context: String,
+        /// The statistics layer's error.
+        #[source]
+        source: StatsError,
+    },
+    /// A manifold operation failed; `context` says on which value.
+    #[error("{context}: {source}")]
+    Manifold {
+        /// The value being processed.
+        context: String,
+        /// The manifold's own error.
+        #[source]
+        source: ManifoldError,
+    },
+    /// The task manifold does not fit the roles given for its parts.
+    #[error("task space part {part} ({manifold}) cannot be a {role}: {reason}")]
+    Role {
+        /// Index of the part.
+        part: usize,
+        /// Its manifold's label.
+        manifold: String,
+        /// The role asked for.
+        role: &'static str,
+        /// Why not.
+        reason: String,
+    },
+    /// A value has the wrong size.
+    #[error("{what} has {got} numbers but {expected} are expected")]
+    Shape {
+        /// Which value.
+        what: String,
+        /// Expected length.
+        expected: usize,
+        /// Length received.
+        got: usize,
+    },
+    /// A value is NaN or infinite.
+    #[error("{what} holds the non-finite value {value} at index {index}")]
+    NonFinite {
+        /// Which value.
+        what: String,
+        /// Index of the first offending entry.
+        index: usize,
+        /// The entry.
+        value: f64,
+    },
+    /// A linear map that must be invertible is (numerically) singular.
+    #[error("{what} is singular (determinant {det:e}, reciprocal condition {rcond:e})")]
+    Singular {
+        /// Which matrix.
+        what: String,
+        /// Its determinant.
+        det: f64,
+        /// Smallest over largest singular value.
+        rcond: f64,
+    },
+    /// A matrix that must be a rotation is not.
+    #[error("{what} is not a rotation: {reason} (residual {residual:e})")]
+    NotARotation {
+        /// Which matrix.
+        what: String,
+        /// What fails: orthogonality or the determinant.
+        reason: &'static str,
+        /// ‖QQᵀ − I‖ or |det − 1|.
+        residual: f64,
+    },
+    /// Demonstrations or frames that must agree do not.
+    #[error("{what}: {reason}")]
+    Mismatch {
+        /// Which values.
+        what: String,
+        /// What differs.
+        reason: String,
+    },
+    /// A parameter is out of its range.
+    #[error("{name} = {value} is invalid: {reason}")]
+    InvalidParameter {
+        /// The parameter's name.
+        name: &'static str,
+        /// Its value, printed.
+        value: String,
+        /// What it must satisfy.
+        reason: &'static str,
+    },
+    /// A model file has a format this version cannot read.
+    #[error(
+        "TP-GMM file format_version {found} is not supported (this build reads {supported}); \
+         refit the model or use a matching riepbd version"
+    )]
+    FormatVersion {
+        /// Version in the file.
+        found: u32,
+        /// Version this build reads.
+        supported: u32,
+    },
+}
+
+impl TpGmmError {
+    /// Wraps a statistics error with the value it concerns.
+    #[cold]
+    pub(crate) fn stats(context: impl Into<String>, source: StatsError) -> Self {
+        TpGmmError::Stats {
+            context: context.into(),
+            source,
+        }
+    }
+
+    /// Wraps a manifold error with the value it concerns.
+    #[cold]
+    pub(crate) fn manifold(context: impl Into<String>, source: ManifoldError) -> Self {
+        TpGmmError::Manifold {
+            context: context.into(),
+            source,
+        }
+    }
+}
+
+/// Checks that every entry of `v` is finite.
+pub(crate) fn finite(v: &[f64], what: &dyn Fn() -> String) -> Result<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(TpGmmError::NonFinite {
+            what: what(),
+            index,
+            value: v[index],
+        }),
+    }
+}
+
+/// Shorthand for results of this crate.
+pub type Result<T, E = TpGmmError> = std::result::Result<T, E>;

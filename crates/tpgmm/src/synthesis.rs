@@ -1,0 +1,279 @@
+//! Motion synthesis in a new context (thesis §4.3.3, Alg. 4.2).
+//!
+//! Each frame's mixture is contextualised by its task parameters (4.5)–(4.6);
+//! GMR in each frame gives P views N(μ̂_p, Σ̂_p) of the output for the input
+//! (usually time), optionally shrunk toward their diagonals (eq. B.1); the
+//! views are fused by the Riemannian Gaussian product (2.46)–(2.49). Because
+//! the mixtures are contextualised first, a frame that scales time changes the
+//! execution speed.
+
+use riepbd_manifold_core::SharedManifold;
+use riepbd_stats::gauss_newton::GaussNewton;
+use riepbd_stats::{Gaussian, Gmr, GmrOptions, Regularization, product};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, TpGmmError};
+use crate::frame::Frame;
+use crate::model::TpGmm;
+use crate::task::Role;
+
+/// Options of synthesis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SynthesisOptions {
+    /// The task parts given as input; by default the time parts.
+    pub inputs: Option<Vec<usize>>,
+    /// GMR options (output covariance by moment matching by default).
+    pub gmr: GmrOptions,
+    /// λ of the covariance shrinkage (B.1) applied to each frame's GMR output
+    /// before the product; 0 (the default) keeps all correlations.
+    pub shrinkage: f64,
+    /// Stopping rule of the Gaussian product.
+    pub product: GaussNewton,
+}
+
+impl Default for SynthesisOptions {
+    fn default() -> Self {
+        SynthesisOptions {
+            inputs: None,
+            gmr: GmrOptions::default(),
+            shrinkage: 0.0,
+            product: GaussNewton::default(),
+        }
+    }
+}
+
+/// An input outside the range the model was trained on (a warning: the
+/// prediction is still returned, but it extrapolates).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OutOfRange {
+    /// Index of the query.
+    pub step: usize,
+    /// Index of the input coordinate (a time part).
+    pub input: usize,
+    /// The value given.
+    pub value: f64,
+    /// The contextualised training range [min, max].
+    pub range: [f64; 2],
+}
+
+/// A synthesised trajectory: one Gaussian per query, with warnings.
+#[derive(Debug, Clone)]
+pub struct Trajectory {
+    /// N(μ̂, Σ̂) of the output parts at each query.
+    pub steps: Vec<Gaussian>,
+    /// Queries outside the modelled time range.
+    pub warnings: Vec<OutOfRange>,
+}
+
+/// A TP-GMM contextualised in one context, ready to answer queries.
+#[derive(Debug, Clone)]
+pub struct Synthesizer {
+    gmrs: Vec<Gmr>,
+    input_dim: usize,
+    output: SharedManifold,
+    shrink: Regularization,
+    product: GaussNewton,
+    /// For each input coordinate that is time: (coordinate, contextualised range).
+    ranges: Vec<(usize, [f64; 2])>,
+}
+
+impl TpGmm {
+    /// Contextualises the model in `frames` (one per model frame) for
+    /// synthesis (Alg. 4.2, lines 2–5).
+    ///
+    /// # Errors
+    /// A wrong number of frames, frames on another manifold, invalid options,
+    /// or the contextualisation's and GMR's errors.
+    pub fn synthesizer(&self, frames: &[Frame], opts: &SynthesisOptions) -> Result<Synthesizer> {
+        if frames.len() != self.frame_count() {
+            return Err(TpGmmError::Mismatch {
+                what: "synthesis context".into(),
+                reason: format!(
+                    "{} frames given for a model of {} frames",
+                    frames.len(),
+                    self.frame_count()
+                ),
+            });
+        }
+        let shrink = Regularization {
+            diagonal: 0.0,
+            shrinkage: opts.shrinkage,
+        };
+        shrink
+            .validate()
+            .map_err(|e| TpGmmError::stats("synthesis shrinkage", e))?;
+        let task = self.task();
+        let time_parts = task.parts_with(Role::Time);
+        let inputs = opts.inputs.clone().unwrap_or_else(|| time_parts.clone());
+        if inputs.is_empty() {
+            return Err(TpGmmError::InvalidParameter {
+                name: "synthesis inputs",
+                value: "[]".into(),
+                reason: "the task space has no time part; name the input parts",
+            });
+        }
+        let product = task.product();
+        let gmrs = frames
+            .iter()
+            .enumerate()
+            .map(|(p, f)| {
+                let g = f.gmm(self.frame_model(p))?;
+                Gmr::new(&g, &inputs, opts.gmr.clone())
+                    .map_err(|e| TpGmmError::stats(format!("GMR in frame {p}"), e))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let output = gmrs[0].output_manifold().clone();
+        let input_dim = gmrs[0].input_manifold().ambient_dim();
+        // The time range seen through frame 0's time map: where every frame has data.
+        let mut ranges = Vec::new();
+        let mut offset = 0;
+        for &i in &inputs {
+            if let Some(t) = time_parts.iter().position(|&tp| tp == i) {
+                let [lo, hi] = self.time_range()[t];
+                let o = product.tangent_range(i).start;
+                let d = task.manifold().dim();
+                let f = &frames[0];
+                let (s, b) = (f.a()[o * d + o], f.b()[product.point_range(i).start]);
+                let (u, v) = (s * lo + b, s * hi + b);
+                ranges.push((offset, [u.min(v), u.max(v)]));
+            }
+            offset += product.part(i).map_or(0, |m| m.ambient_dim());
+        }
+        Ok(Synthesizer {
+            gmrs,
+            input_dim,
+            output,
+            shrink,
+            product: opts.product,
+            ranges,
+        })
+    }
+
+    /// Synthesises the outputs for every input row of `inputs` (N × input
+    /// ambient) in the context `frames`.
+    ///
+    /// # Errors
+    /// As [`synthesizer`](Self::synthesizer) and [`Synthesizer::trajectory`].
+    pub fn synthesize(
+        &self,
+        frames: &[Frame],
+        inputs: &[f64],
+        opts: &SynthesisOptions,
+    ) -> Result<Trajectory> {
+        self.synthesizer(frames, opts)?.trajectory(inputs)
+    }
+}
+
+impl Synthesizer {
+    /// The output manifold (the task parts that are not inputs).
+    #[must_use]
+    pub fn output_manifold(&self) -> &SharedManifold {
+        &self.output
+    }
+
+    /// The number of input coordinates per query.
+    #[must_use]
+    pub fn input_dim(&self) -> usize {
+        self.input_dim
+    }
+
+    /// The P per-frame GMR views for one input (Alg. 4.2, lines 8–9), shrunk.
+    ///
+    /// # Errors
+    /// GMR's errors (a wrong input size, an input improbable under every
+    /// component).
+    pub fn views(&self, x_in: &[f64]) -> Result<Vec<Gaussian>> {
+        self.gmrs
+            .iter()
+            .enumerate()
+            .map(|(p, gmr)| {
+                let g = gmr
+                    .predict(x_in)
+                    .map_err(|e| TpGmmError::stats(format!("GMR in frame {p}"), e))?;
+                if self.shrink.shrinkage == 0.0 {
+                    return Ok(g);
+                }
+                let mut cov = g.cov().to_vec();
+                self.shrink.apply(&mut cov, g.dim());
+                Gaussian::new(g.manifold().clone(), g.mean().to_vec(), cov)
+                    .map_err(|e| TpGmmError::stats(format!("shrunk GMR output of frame {p}"), e))
+            })
+            .collect()
+    }
+
+    /// The fused prediction N(μ̂, Σ̂) for one input (Alg. 4.2).
+    ///
+    /// # Errors
+    /// As [`views`](Self::views), and the product's errors.
+    pub fn predict(&self, x_in: &[f64]) -> Result<Gaussian> {
+        let views = self.views(x_in)?;
+        if views.len() == 1 {
+            return Ok(views.into_iter().next().expect("one view"));
+        }
+        let refs: Vec<&Gaussian> = views.iter().collect();
+        product::product(&refs, &self.product)
+            .map(|(g, _)| g)
+            .map_err(|e| TpGmmError::stats("product of the frame views", e))
+    }
+
+    /// Predictions for every row of `inputs` (N × input dim), in parallel
+    /// with the `parallel` feature; inputs outside the modelled time range are
+    /// listed as warnings.
+    ///
+    /// # Errors
+    /// A length that is not a whole number of inputs, or the first failing query.
+    pub fn trajectory(&self, inputs: &[f64]) -> Result<Trajectory> {
+        let w = self.input_dim;
+        if w == 0 || !inputs.len().is_multiple_of(w) {
+            return Err(TpGmmError::Shape {
+                what: format!("synthesis inputs (rows of {w} numbers)"),
+                expected: (inputs.len() / w.max(1) + 1) * w,
+                got: inputs.len(),
+            });
+        }
+        let rows: Vec<&[f64]> = inputs.chunks_exact(w).collect();
+        let steps = map_rows(&rows, |i, x| {
+            self.predict(x).map_err(|e| match e {
+                TpGmmError::Stats { context, source } => TpGmmError::Stats {
+                    context: format!("query {i}: {context}"),
+                    source,
+                },
+                other => other,
+            })
+        })?;
+        let mut warnings = Vec::new();
+        for (step, x) in rows.iter().enumerate() {
+            for &(input, [lo, hi]) in &self.ranges {
+                let value = x[input];
+                let span = (hi - lo).abs().max(f64::MIN_POSITIVE);
+                if value < lo - 1e-9 * span || value > hi + 1e-9 * span {
+                    warnings.push(OutOfRange {
+                        step,
+                        input,
+                        value,
+                        range: [lo, hi],
+                    });
+                }
+            }
+        }
+        Ok(Trajectory { steps, warnings })
+    }
+}
+
+#[cfg(feature = "parallel")]
+fn map_rows<T: Send>(
+    rows: &[&[f64]],
+    f: impl Fn(usize, &[f64]) -> Result<T> + Sync + Send,
+) -> Result<Vec<T>> {
+    use rayon::prelude::*;
+    rows.par_iter().enumerate().map(|(i, x)| f(i, x)).collect()
+}
+
+#[cfg(not(feature = "parallel"))]
+fn map_rows<T: Send>(
+    rows: &[&[f64]],
+    f: impl Fn(usize, &[f64]) -> Result<T> + Sync,
+) -> Result<Vec<T>> {
+    rows.iter().enumerate().map(|(i, x)| f(i, x)).collect()
+}

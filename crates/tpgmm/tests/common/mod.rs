@@ -1,0 +1,102 @@
+//! Helpers shared by the tpgmm integration tests.
+#![allow(dead_code, unreachable_pub)]
+
+use std::path::PathBuf;
+
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use riepbd_euclidean::Euclidean;
+use riepbd_manifold_core::{ManifoldExt, Product, SharedManifold};
+use riepbd_quaternion::Quaternion;
+use riepbd_tpgmm::{Role, TaskSpace};
+
+pub fn rng(seed: u64) -> StdRng {
+    StdRng::seed_from_u64(seed)
+}
+
+pub fn r(n: usize) -> SharedManifold {
+    Euclidean::new(n).unwrap().shared()
+}
+
+pub fn quat() -> SharedManifold {
+    Quaternion.shared()
+}
+
+pub fn prod(parts: Vec<SharedManifold>) -> SharedManifold {
+    Product::new(parts).unwrap().shared()
+}
+
+/// R¹ × R²: time and a planar position.
+pub fn planar_task() -> TaskSpace {
+    TaskSpace::new(prod(vec![r(1), r(2)]), vec![Role::Time, Role::Position]).unwrap()
+}
+
+/// R¹ × (R³ × Quat)²: time and two poses.
+pub fn bimanual_task() -> TaskSpace {
+    TaskSpace::new(
+        prod(vec![r(1), r(3), quat(), r(3), quat()]),
+        vec![
+            Role::Time,
+            Role::Position,
+            Role::Orientation,
+            Role::Position,
+            Role::Orientation,
+        ],
+    )
+    .unwrap()
+}
+
+/// Max |a − b| ≤ tol, with a message naming `what`.
+pub fn assert_close(a: &[f64], b: &[f64], tol: f64, what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}: lengths");
+    let worst = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        worst <= tol,
+        "{what}: max difference {worst:e} > {tol:e}\n{a:?}\n{b:?}"
+    );
+}
+
+pub fn normal(rng: &mut StdRng) -> f64 {
+    // Box–Muller from two uniforms.
+    let u: f64 = rng.random::<f64>().max(1e-300);
+    let v: f64 = rng.random();
+    (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+}
+
+/// The directory of the shared handwriting data, if present on this machine:
+/// `RIEPBD_LETTERS`, or `../shared/data/letters` beside the workspace.
+pub fn letters_dir() -> Option<PathBuf> {
+    let candidates = [
+        std::env::var_os("RIEPBD_LETTERS").map(PathBuf::from),
+        Some(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/letters")),
+        Some(PathBuf::from("/work/shared/data/letters")),
+    ];
+    candidates
+        .into_iter()
+        .flatten()
+        .find(|p| p.join("G.csv").is_file())
+}
+
+/// One letter: per demonstration the rows (t, x, y).
+pub fn letter(dir: &std::path::Path, name: &str) -> Vec<Vec<[f64; 3]>> {
+    let text = std::fs::read_to_string(dir.join(format!("{name}.csv"))).unwrap();
+    let mut demos: Vec<Vec<[f64; 3]>> = Vec::new();
+    for line in text.lines().skip(1) {
+        let v: Vec<f64> = line.split(',').map(|s| s.trim().parse().unwrap()).collect();
+        let d = v[0] as usize;
+        if demos.len() <= d {
+            demos.resize(d + 1, Vec::new());
+        }
+        demos[d].push([v[1], v[2], v[3]]);
+    }
+    demos
+}
+
+pub const LETTERS: [&str; 20] = [
+    "G", "H", "I", "J", "K", "L", "M", "N", "O", "P", "Q", "R", "S", "T", "U", "V", "W", "X", "Y",
+    "Z",
+];

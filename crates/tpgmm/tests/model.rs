@@ -323,27 +323,7 @@ fn invariance_report_finds_the_frame_each_phase_follows() {
     // Start near frame a, end near frame b (a two-frame reaching task): early
     // components are invariant in a, late ones in b.
     let task = planar_task();
-    let demos: Vec<Demonstration> = (0..6)
-        .map(|i| {
-            let mut g = rng(40 + i);
-            let a = Transform::se2(0.4 * i as f64, [i as f64, 0.0]).unwrap();
-            let b = Transform::se2(-0.3 * i as f64, [8.0, 3.0 - i as f64]).unwrap();
-            let n = 60;
-            let mut pts = Vec::new();
-            for k in 0..n {
-                let s = k as f64 / (n - 1) as f64;
-                let pa = a.apply(&[2.0 * s, 0.0]);
-                let pb = b.apply(&[-2.0 * (1.0 - s), 0.0]);
-                let w = s * s * (3.0 - 2.0 * s);
-                pts.extend([
-                    s,
-                    (1.0 - w) * pa[0] + w * pb[0] + 0.01 * normal(&mut g),
-                    (1.0 - w) * pa[1] + w * pb[1] + 0.01 * normal(&mut g),
-                ]);
-            }
-            Demonstration::new(pts, vec![task.frame(&a).unwrap(), task.frame(&b).unwrap()])
-        })
-        .collect();
+    let (demos, _) = reaching_demos(&task, 6, 60);
     let (model, _) = TpGmm::fit(&task, &demos, &FitOptions::new(4)).unwrap();
     let inv = model.invariance();
     let best = inv.most_invariant_frame();

@@ -100,3 +100,60 @@ pub const LETTERS: [&str; 20] = [
     "G", "H", "I", "J", "K", "L", "M", "N", "O", "P", "Q", "R", "S", "T", "U", "V", "W", "X", "Y",
     "Z",
 ];
+
+/// A two-frame planar reaching motion (a peg-in-hole like task, thesis
+/// §4.4.2): it leaves frame a along a's x axis and enters frame b along b's
+/// x axis, with a smooth blend between; `noise` is the position noise.
+pub fn reach(
+    a: &riepbd_tpgmm::Transform,
+    b: &riepbd_tpgmm::Transform,
+    n: usize,
+    noise: f64,
+    g: &mut StdRng,
+) -> Vec<f64> {
+    let mut pts = Vec::with_capacity(3 * n);
+    for k in 0..n {
+        let s = k as f64 / (n - 1) as f64;
+        let pa = a.apply(&[3.0 * s, 0.0]);
+        let pb = b.apply(&[-3.0 * (1.0 - s), 0.0]);
+        let w = s * s * (3.0 - 2.0 * s);
+        pts.extend([
+            s,
+            (1.0 - w) * pa[0] + w * pb[0] + noise * normal(g),
+            (1.0 - w) * pa[1] + w * pb[1] + noise * normal(g),
+        ]);
+    }
+    pts
+}
+
+/// Demonstrations of [`reach`] in `count` contexts: frame a turns and moves a
+/// little, frame b more.
+pub fn reaching_demos(
+    task: &TaskSpace,
+    count: u64,
+    n: usize,
+) -> (
+    Vec<riepbd_tpgmm::Demonstration>,
+    Vec<Vec<riepbd_tpgmm::Transform>>,
+) {
+    use riepbd_tpgmm::{Demonstration, Transform};
+    let mut demos = Vec::new();
+    let mut contexts = Vec::new();
+    for i in 0..count {
+        let mut g = rng(40 + i);
+        let u = i as f64 / (count.max(2) - 1) as f64 - 0.5;
+        let a = Transform::se2(0.6 * u + 0.1 * normal(&mut g), [u, 0.3 * normal(&mut g)]).unwrap();
+        let b = Transform::se2(
+            -0.8 * u + 0.1 * normal(&mut g),
+            [8.0 + normal(&mut g), 3.0 - 4.0 * u],
+        )
+        .unwrap();
+        let pts = reach(&a, &b, n, 0.01, &mut g);
+        demos.push(Demonstration::new(
+            pts,
+            vec![task.frame(&a).unwrap(), task.frame(&b).unwrap()],
+        ));
+        contexts.push(vec![a, b]);
+    }
+    (demos, contexts)
+}

@@ -1,0 +1,320 @@
+//! Context inference: the M-step gradient against finite differences, and
+//! recovery of known contexts.
+
+mod common;
+
+use common::*;
+use rand::RngExt;
+use riepbd_manifold_core::rotation;
+use riepbd_tpgmm::inference::testing::objective_and_gradient;
+use riepbd_tpgmm::*;
+
+fn planar_model(frames: usize) -> (TaskSpace, TpGmm) {
+    let task = planar_task();
+    let demos: Vec<Demonstration> = (0..5)
+        .map(|i| {
+            let mut g = rng(i);
+            let ctx: Vec<Transform> = (0..frames)
+                .map(|p| Transform::se2(0.3 * (i + p as u64) as f64, [i as f64, p as f64]).unwrap())
+                .collect();
+            let n = 80;
+            let mut pts = Vec::new();
+            for k in 0..n {
+                let s = k as f64 / (n - 1) as f64;
+                let local = [
+                    8.0 * s - 4.0 + 0.05 * normal(&mut g),
+                    2.0 * (std::f64::consts::TAU * s).sin() + 0.05 * normal(&mut g),
+                ];
+                let x = ctx[0].apply(&local);
+                pts.extend([s, x[0], x[1]]);
+            }
+            Demonstration::new(pts, ctx.iter().map(|t| task.frame(t).unwrap()).collect())
+        })
+        .collect();
+    let (m, _) = TpGmm::fit(&task, &demos, &FitOptions::new(5)).unwrap();
+    (task, m)
+}
+
+fn check_gradient(
+    model: &TpGmm,
+    data: &[f64],
+    opts: &InferenceOptions,
+    theta: &[Transform],
+    seed: u64,
+) {
+    let k = model.len();
+    let n = data.len() / data.len().div_ceil(1).max(1);
+    let _ = n;
+    let width: usize = match &opts.observed {
+        None => model.task().manifold().ambient_dim(),
+        Some(parts) => parts
+            .iter()
+            .map(|&i| model.task().product().part(i).unwrap().ambient_dim())
+            .sum(),
+    };
+    let samples = data.len() / width;
+    let mut g = rng(seed);
+    let gamma: Vec<f64> = (0..samples * k).map(|_| g.random::<f64>()).collect();
+    let (_, grad) = objective_and_gradient(model, data, opts, theta, &gamma).unwrap();
+    let gp = opts.group.params(theta[0].dim());
+    let h = 1e-5;
+    let mut worst = 0.0f64;
+    let scale = grad.iter().map(|v| v.abs()).fold(1.0, f64::max);
+    for j in 0..grad.len() {
+        let step = |s: f64| -> Vec<Transform> {
+            theta
+                .iter()
+                .enumerate()
+                .map(|(p, t)| {
+                    let mut d = vec![0.0; gp];
+                    if j / gp == p {
+                        d[j % gp] = s;
+                    }
+                    t.retract(&d).unwrap()
+                })
+                .collect()
+        };
+        let (fp, _) = objective_and_gradient(model, data, opts, &step(h), &gamma).unwrap();
+        let (fm, _) = objective_and_gradient(model, data, opts, &step(-h), &gamma).unwrap();
+        let fd = (fp - fm) / (2.0 * h);
+        worst = worst.max((fd - grad[j]).abs() / scale);
+    }
+    assert!(
+        worst < 1e-6,
+        "{:?}: gradient vs central differences {worst:e}",
+        opts.group
+    );
+}
+
+#[test]
+fn m_step_gradient_matches_finite_differences() {
+    let (task, model) = planar_model(2);
+    let truth = [
+        Transform::se2(0.4, [1.0, -2.0]).unwrap(),
+        Transform::se2(-0.2, [0.5, 1.0]).unwrap(),
+    ];
+    let ctx: Vec<Frame> = truth.iter().map(|t| task.frame(t).unwrap()).collect();
+    let grid: Vec<f64> = (0..60).map(|i| i as f64 / 59.0).collect();
+    let traj = model
+        .synthesize(&ctx, &grid, &SynthesisOptions::default())
+        .unwrap();
+    let data: Vec<f64> = grid
+        .iter()
+        .zip(&traj.steps)
+        .flat_map(|(t, g)| [*t, g.mean()[0], g.mean()[1]])
+        .collect();
+    // Away from the optimum, so the gradient is not zero.
+    let theta = [
+        Transform::se2(0.1, [0.3, -1.0]).unwrap(),
+        Transform::se2(0.3, [0.0, 0.2]).unwrap(),
+    ];
+    check_gradient(
+        &model,
+        &data,
+        &InferenceOptions::new(Group::Rigid),
+        &theta,
+        1,
+    );
+    let aff: Vec<Transform> = theta
+        .iter()
+        .map(|t| {
+            Transform::affine(
+                &[
+                    1.1 * t.linear()[0],
+                    t.linear()[1],
+                    t.linear()[2],
+                    0.9 * t.linear()[3],
+                ],
+                t.translation_part(),
+            )
+            .unwrap()
+        })
+        .collect();
+    check_gradient(
+        &model,
+        &data,
+        &InferenceOptions::new(Group::Affine),
+        &aff,
+        2,
+    );
+    let tr = [
+        Transform::translation(&[0.3, -1.0]).unwrap(),
+        Transform::translation(&[0.1, 0.4]).unwrap(),
+    ];
+    check_gradient(
+        &model,
+        &data,
+        &InferenceOptions::new(Group::Translation),
+        &tr,
+        3,
+    );
+    // Spatial data only (no time).
+    let spatial: Vec<f64> = data.chunks_exact(3).flat_map(|r| [r[1], r[2]]).collect();
+    let opts = InferenceOptions {
+        observed: Some(vec![1]),
+        ..InferenceOptions::new(Group::Rigid)
+    };
+    check_gradient(&model, &spatial, &opts, &theta, 4);
+}
+
+#[test]
+fn m_step_gradient_matches_finite_differences_with_orientations() {
+    let task = bimanual_task();
+    let m = task.manifold();
+    let mut g = rng(9);
+    // Demonstrations: a smooth bimanual motion, one frame.
+    let demos: Vec<Demonstration> = (0..4)
+        .map(|i| {
+            let place = Transform::se3(
+                &rotation::quat_exp(&[0.1 * i as f64, 0.2, 0.0]),
+                [0.2 * i as f64, 0.0, 0.1],
+            )
+            .unwrap();
+            let f = task.frame(&place).unwrap();
+            let mut pts = Vec::new();
+            for k in 0..50 {
+                let s = k as f64 / 49.0;
+                pts.push(s);
+                pts.extend([s, (2.0 * s).sin(), 0.3 + 0.01 * normal(&mut g)]);
+                pts.extend(rotation::quat_exp(&[0.5 * s, 0.01 * normal(&mut g), 0.1]));
+                pts.extend([0.5, -s, s * s + 0.01 * normal(&mut g)]);
+                pts.extend(rotation::quat_exp(&[
+                    0.0,
+                    -0.4 * s,
+                    0.2 * s + 0.01 * normal(&mut g),
+                ]));
+            }
+            let mut moved = vec![0.0; pts.len()];
+            f.apply_batch(&pts, &mut moved).unwrap();
+            Demonstration::new(moved, vec![f])
+        })
+        .collect();
+    let (model, _) = TpGmm::fit(&task, &demos, &FitOptions::new(3)).unwrap();
+    let mut data = Vec::new();
+    for _ in 0..30 {
+        data.extend(riepbd_manifold_core::ManifoldExt::sample_point(&**m, &mut g).unwrap());
+    }
+    // Keep the sampled times inside [0, 1] and the points near the motion.
+    let d0 = &demos[1].points;
+    let amb = m.ambient_dim();
+    data.clear();
+    for k in (0..50).step_by(2) {
+        data.extend_from_slice(&d0[k * amb..(k + 1) * amb]);
+    }
+    let theta = [Transform::se3(&rotation::quat_exp(&[0.2, -0.1, 0.3]), [0.1, 0.2, -0.1]).unwrap()];
+    check_gradient(
+        &model,
+        &data,
+        &InferenceOptions::new(Group::Rigid),
+        &theta,
+        5,
+    );
+    let q = rotation::mat3_mul(
+        &rotation::quat_to_matrix(&rotation::quat_exp(&[0.2, -0.1, 0.3])),
+        &[1.2, 0.1, 0.0, 0.0, 0.9, 0.0, 0.05, 0.0, 1.1],
+    );
+    let aff = [Transform::affine(&q, &[0.1, 0.2, -0.1]).unwrap()];
+    check_gradient(
+        &model,
+        &data,
+        &InferenceOptions::new(Group::Affine),
+        &aff,
+        6,
+    );
+}
+
+#[test]
+fn inference_recovers_a_two_frame_rigid_context_from_the_synthesised_motion() {
+    let task = planar_task();
+    let (demos, contexts) = reaching_demos(&task, 6, 80);
+    let (model, _) = TpGmm::fit(&task, &demos, &FitOptions::new(6)).unwrap();
+    let truth = [
+        Transform::se2(0.2, [0.3, -0.2]).unwrap(),
+        Transform::se2(-0.3, [8.5, 2.0]).unwrap(),
+    ];
+    let ctx: Vec<Frame> = truth.iter().map(|t| task.frame(t).unwrap()).collect();
+    let grid: Vec<f64> = (0..100).map(|i| i as f64 / 99.0).collect();
+    let traj = model
+        .synthesize(&ctx, &grid, &SynthesisOptions::default())
+        .unwrap();
+    let data: Vec<f64> = grid
+        .iter()
+        .zip(&traj.steps)
+        .flat_map(|(t, g)| [*t, g.mean()[0], g.mean()[1]])
+        .collect();
+    let at_truth = infer(
+        &model,
+        &data,
+        &InferenceOptions {
+            starts: Starts::Given(vec![truth.to_vec()]),
+            max_iter: 1,
+            ..InferenceOptions::new(Group::Rigid)
+        },
+    )
+    .unwrap();
+    // Plain maximum likelihood from 8 rotations.
+    let got = infer(&model, &data, &InferenceOptions::new(Group::Rigid)).unwrap();
+    assert!(got.converged);
+    assert!(got.log_likelihood >= at_truth.log_likelihood - 1e-9);
+    // Two frames can trade a little rotation between them: the maximum of
+    // the likelihood is near, not at, the context that produced the motion.
+    for (t, g) in truth.iter().zip(&got.transforms) {
+        assert!(
+            (t.angle() - g.angle()).abs() < 0.15,
+            "angle {} vs {}",
+            t.angle(),
+            g.angle()
+        );
+        let dv: f64 = t
+            .translation_part()
+            .iter()
+            .zip(g.translation_part())
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(dv < 0.3, "translation off by {dv}");
+    }
+    // From a single poor start (the first demonstration's context), the
+    // E-step regularisation (4.15) leads EM to a likelihood at least that of
+    // the truth (thesis Fig. 4.2).
+    let single = |lambda: f64| {
+        let o = InferenceOptions {
+            starts: Starts::Given(vec![contexts[0].clone()]),
+            lambda,
+            regularized_steps: 3,
+            ..InferenceOptions::new(Group::Rigid)
+        };
+        infer(&model, &data, &o).unwrap().log_likelihood
+    };
+    let (plain, regularised) = (single(0.0), single(1.0));
+    eprintln!(
+        "single start: λ = 0 → {plain:.3}, λ = 1 → {regularised:.3}, truth {:.3}",
+        at_truth.log_likelihood
+    );
+    assert!(regularised >= at_truth.log_likelihood);
+}
+
+#[test]
+fn bad_inference_input_is_an_error() {
+    let (_, model) = planar_model(1);
+    let e = infer(&model, &[0.0, 1.0], &InferenceOptions::new(Group::Rigid)).unwrap_err();
+    assert!(e.to_string().contains("rows of 3"), "{e}");
+    let e = infer(
+        &model,
+        &[0.0, 1.0, f64::NAN],
+        &InferenceOptions::new(Group::Rigid),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("sample 0"), "{e}");
+    let opts = InferenceOptions {
+        starts: Starts::Given(vec![vec![Transform::identity(Group::Affine, 2).unwrap()]]),
+        ..InferenceOptions::new(Group::Rigid)
+    };
+    let e = infer(&model, &[0.0, 1.0, 2.0], &opts).unwrap_err();
+    assert!(e.to_string().contains("start 0"), "{e}");
+    let opts = InferenceOptions {
+        lambda: -1.0,
+        ..InferenceOptions::new(Group::Rigid)
+    };
+    assert!(infer(&model, &[0.0, 1.0, 2.0], &opts).is_err());
+}

@@ -15,7 +15,7 @@ pub enum TpGmmError {
         context: String,
         /// The statistics layer's error.
         #[source]
-        source: StatsError,
+        source: Box<StatsError>,
     },
     /// A manifold operation failed; `context` says on which value.
     #[error("{context}: {source}")]
@@ -24,7 +24,7 @@ pub enum TpGmmError {
         context: String,
         /// The manifold's own error.
         #[source]
-        source: ManifoldError,
+        source: Box<ManifoldError>,
     },
     /// The task manifold does not fit the roles given for its parts.
     #[error("task space part {part} ({manifold}) cannot be a {role}: {reason}")]
@@ -115,7 +115,7 @@ impl TpGmmError {
     pub(crate) fn stats(context: impl Into<String>, source: StatsError) -> Self {
         TpGmmError::Stats {
             context: context.into(),
-            source,
+            source: Box::new(source),
         }
     }
 
@@ -124,7 +124,7 @@ impl TpGmmError {
     pub(crate) fn manifold(context: impl Into<String>, source: ManifoldError) -> Self {
         TpGmmError::Manifold {
             context: context.into(),
-            source,
+            source: Box::new(source),
         }
     }
 }

@@ -90,7 +90,7 @@ impl InferenceOptions {
             starts: Starts::Grid { rotations: 8 },
             max_iter: 100,
             tol: 1e-10,
-            m_step_iterations: 3,
+            m_step_iterations: 1,
         }
     }
 
@@ -152,6 +152,9 @@ pub(crate) struct Problem<'a> {
     samples: usize,
     positions: usize,
     has_orientation: bool,
+    /// Every stacked part is Euclidean (residuals are differences).
+    flat: bool,
+    ln_priors: Vec<f64>,
 }
 
 /// The per-frame quantities of a context used by the projection.
@@ -246,7 +249,17 @@ impl<'a> Problem<'a> {
         let has_orientation = observed
             .iter()
             .any(|&i| task.roles()[i] == Role::Orientation);
+        let flat = match sp.as_product() {
+            Some(pr) => pr
+                .parts()
+                .iter()
+                .all(|q| crate::task::euclidean_dim(&**q).is_some()),
+            None => crate::task::euclidean_dim(&*sp).is_some(),
+        };
+        let ln_priors = gmm.priors().iter().map(|p| p.ln()).collect();
         Ok(Problem {
+            flat,
+            ln_priors,
             gmm,
             whiten,
             entries,
@@ -316,70 +329,90 @@ impl<'a> Problem<'a> {
         (y, vol)
     }
 
-    /// ln π_k + ln N_k(Y_n) (N × K) for `gmm`.
-    fn log_densities(&self, gmm: &Gmm, y: &[f64]) -> Result<Vec<f64>> {
-        gmm.joint_log_densities(y)
-            .map_err(|e| TpGmmError::stats("densities of the projected observation", e))
-    }
-
-    /// The residuals Log_{μ_k}(Y_n), component by component (K × N × D).
-    fn residuals(&self, y: &[f64]) -> Result<Vec<f64>> {
-        let m: &dyn Manifold = &**self.gmm.manifold();
-        let (amb, d, ns) = (m.ambient_dim(), m.dim(), self.samples);
-        let mut out = vec![0.0; self.gmm.len() * ns * d];
-        let err = |e| TpGmmError::manifold("residual of the projected observation", e);
-        for (g, block) in self
-            .gmm
-            .components()
-            .iter()
-            .zip(out.chunks_exact_mut(ns * d))
-        {
-            m.log_batch(
-                Batch::broadcast(g.mean(), ns).map_err(err)?,
-                Batch::new(y, amb).map_err(err)?,
-                BatchMut::new(block, d).map_err(err)?,
-            )
-            .map_err(err)?;
-        }
-        Ok(out)
-    }
-
-    /// Φ(θ) = ½ Σ γ ‖L⁻¹ Log_μk(Y_n)‖² + N vol(θ), the M-step objective (to minimise).
-    fn objective(&self, theta: &[Transform], gamma: &[f64]) -> Result<f64> {
+    /// Everything the E-step, the objective and the gradient need at θ.
+    fn evaluate(&self, theta: &[Transform]) -> Result<Eval> {
         let maps = theta
             .iter()
             .map(|t| self.maps(t))
             .collect::<Result<Vec<_>>>()?;
         let (y, vol) = self.project(theta, &maps);
-        let res = self.residuals(&y)?;
-        let (d, ns, k) = (self.gmm.manifold().dim(), self.samples, self.gmm.len());
+        let m: &dyn Manifold = &**self.gmm.manifold();
+        let (amb, d, ns, k) = (m.ambient_dim(), m.dim(), self.samples, self.gmm.len());
+        let mut res = vec![0.0; k * ns * d];
+        if self.flat {
+            for (g, block) in self
+                .gmm
+                .components()
+                .iter()
+                .zip(res.chunks_exact_mut(ns * d))
+            {
+                let mu = g.mean();
+                for (yi, ri) in y.chunks_exact(amb).zip(block.chunks_exact_mut(d)) {
+                    for a in 0..d {
+                        ri[a] = yi[a] - mu[a];
+                    }
+                }
+            }
+        } else {
+            let err = |e| TpGmmError::manifold("residual of the projected observation", e);
+            for (g, block) in self
+                .gmm
+                .components()
+                .iter()
+                .zip(res.chunks_exact_mut(ns * d))
+            {
+                m.log_batch(
+                    Batch::broadcast(g.mean(), ns).map_err(err)?,
+                    Batch::new(&y, amb).map_err(err)?,
+                    BatchMut::new(block, d).map_err(err)?,
+                )
+                .map_err(err)?;
+            }
+        }
+        // Whitened residuals r = L⁻¹ u and ln π_k + ln N_k(Y_n).
+        let mut white = vec![0.0; k * ns * d];
+        let mut lp = vec![0.0; ns * k];
+        for c in 0..k {
+            let p = &self.whiten[c];
+            let base = self.ln_priors[c] + self.gmm.components()[c].log_normalizer();
+            for i in 0..ns {
+                let o = (c * ns + i) * d;
+                whiten(p, &res[o..o + d], &mut white[o..o + d]);
+                let q: f64 = white[o..o + d].iter().map(|x| x * x).sum();
+                lp[i * k + c] = base - 0.5 * q;
+            }
+        }
+        let ll = lp.chunks_exact(k).map(log_sum_exp).sum::<f64>() / ns as f64 - vol;
+        Ok(Eval {
+            y,
+            vol,
+            white,
+            lp,
+            ll,
+            maps,
+        })
+    }
+
+    /// Φ(θ) = ½ Σ γ ‖L⁻¹ Log_μk(Y_n)‖² + N vol(θ), the M-step objective (to minimise).
+    fn objective(&self, ev: &Eval, gamma: &[f64]) -> f64 {
+        let (ns, k) = (self.samples, self.gmm.len());
+        let d = ev.white.len() / (ns * k);
         let mut phi = 0.0;
-        let mut w = vec![0.0; d];
         for c in 0..k {
             for i in 0..ns {
                 let g = gamma[i * k + c];
-                if g == 0.0 {
-                    continue;
+                if g != 0.0 {
+                    let o = (c * ns + i) * d;
+                    phi += 0.5 * g * ev.white[o..o + d].iter().map(|x| x * x).sum::<f64>();
                 }
-                whiten(
-                    &self.whiten[c],
-                    &res[(c * ns + i) * d..(c * ns + i + 1) * d],
-                    &mut w,
-                );
-                phi += 0.5 * g * w.iter().map(|x| x * x).sum::<f64>();
             }
         }
-        Ok(phi + ns as f64 * vol)
+        phi + ns as f64 * ev.vol
     }
 
     /// Gradient and Gauss–Newton matrix of Φ at θ.
-    fn gradient(&self, theta: &[Transform], gamma: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
-        let maps = theta
-            .iter()
-            .map(|t| self.maps(t))
-            .collect::<Result<Vec<_>>>()?;
-        let (y, _) = self.project(theta, &maps);
-        let res = self.residuals(&y)?;
+    fn gradient(&self, ev: &Eval, gamma: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
+        let (maps, y) = (&ev.maps, &ev.y);
         let sm: &dyn Manifold = &**self.gmm.manifold();
         let (amb, d, ns, k) = (sm.ambient_dim(), sm.dim(), self.samples, self.gmm.len());
         let g_total = self.gp * self.frames;
@@ -464,7 +497,7 @@ impl<'a> Problem<'a> {
                     }
                 }
                 let p = &self.whiten[c];
-                whiten(p, &res[(c * ns + i) * d..(c * ns + i + 1) * d], &mut r);
+                r.copy_from_slice(&ev.white[(c * ns + i) * d..(c * ns + i + 1) * d]);
                 // J = L⁻¹ dLog (lower-triangular L⁻¹).
                 for a in 0..d {
                     for col in 0..g_total {
@@ -507,18 +540,6 @@ impl<'a> Problem<'a> {
         Ok((grad, hess))
     }
 
-    /// The average log-likelihood per sample at θ.
-    fn log_likelihood(&self, theta: &[Transform]) -> Result<f64> {
-        let maps = theta
-            .iter()
-            .map(|t| self.maps(t))
-            .collect::<Result<Vec<_>>>()?;
-        let (y, vol) = self.project(theta, &maps);
-        let lp = self.log_densities(&self.gmm, &y)?;
-        let k = self.gmm.len();
-        Ok(lp.chunks_exact(k).map(log_sum_exp).sum::<f64>() / self.samples as f64 - vol)
-    }
-
     /// θ moved by the stacked local step δ.
     fn retract(&self, theta: &[Transform], delta: &[f64]) -> Result<Vec<Transform>> {
         theta
@@ -528,17 +549,19 @@ impl<'a> Problem<'a> {
             .collect()
     }
 
-    /// Gauss–Newton iterations of the M-step with an Armijo line search.
+    /// Gauss–Newton iterations of the M-step with an Armijo line search,
+    /// from θ with its evaluation; returns the new θ and its evaluation.
     fn m_step(
         &self,
         mut theta: Vec<Transform>,
+        mut ev: Eval,
         gamma: &[f64],
         iterations: usize,
-    ) -> Result<Vec<Transform>> {
+    ) -> Result<(Vec<Transform>, Eval)> {
         let g_total = self.gp * self.frames;
         for _ in 0..iterations {
-            let phi = self.objective(&theta, gamma)?;
-            let (grad, mut h) = self.gradient(&theta, gamma)?;
+            let phi = self.objective(&ev, gamma);
+            let (grad, mut h) = self.gradient(&ev, gamma)?;
             let trace: f64 = (0..g_total).map(|a| h[a * g_total + a]).sum();
             let damping = 1e-10 * trace.max(1e-300) / g_total as f64;
             for a in 0..g_total {
@@ -548,7 +571,7 @@ impl<'a> Problem<'a> {
                 break;
             };
             let slope: f64 = -grad.iter().zip(&step).map(|(g, s)| g * s).sum::<f64>();
-            if !(slope < 0.0) {
+            if slope.is_nan() || slope >= 0.0 {
                 break;
             }
             let mut alpha = 1.0;
@@ -556,24 +579,25 @@ impl<'a> Problem<'a> {
             for _ in 0..30 {
                 let delta: Vec<f64> = step.iter().map(|s| -alpha * s).collect();
                 if let Ok(cand) = self.retract(&theta, &delta)
-                    && let Ok(v) = self.objective(&cand, gamma)
-                    && v <= phi + 1e-4 * alpha * slope
+                    && let Ok(e) = self.evaluate(&cand)
+                    && self.objective(&e, gamma) <= phi + 1e-4 * alpha * slope
                 {
-                    accepted = Some((cand, alpha));
+                    accepted = Some((cand, e, alpha));
                     break;
                 }
                 alpha *= 0.5;
             }
-            let Some((cand, alpha)) = accepted else {
+            let Some((cand, e, alpha)) = accepted else {
                 break;
             };
             theta = cand;
+            ev = e;
             let size = alpha * step.iter().map(|s| s * s).sum::<f64>().sqrt();
             if size < 1e-13 {
                 break;
             }
         }
-        Ok(theta)
+        Ok((theta, ev))
     }
 
     /// EM from one start.
@@ -585,38 +609,33 @@ impl<'a> Problem<'a> {
     ) -> Result<Run> {
         let k = self.gmm.len();
         let mut theta = start;
+        let mut ev = self.evaluate(&theta)?;
         let mut last = f64::NEG_INFINITY;
         let mut iterations = 0;
         let mut converged = false;
         for it in 0..opts.max_iter {
             iterations = it + 1;
-            let maps = theta
-                .iter()
-                .map(|t| self.maps(t))
-                .collect::<Result<Vec<_>>>()?;
-            let (y, vol) = self.project(&theta, &maps);
-            let lp = self.log_densities(&self.gmm, &y)?;
-            let ll = lp.chunks_exact(k).map(log_sum_exp).sum::<f64>() / self.samples as f64 - vol;
             let regularised = it < opts.regularized_steps && inflated.is_some();
-            if !regularised && it > opts.regularized_steps && (ll - last).abs() < opts.tol {
+            if !regularised && it > opts.regularized_steps && (ev.ll - last).abs() < opts.tol {
                 converged = true;
                 break;
             }
-            last = ll;
+            last = ev.ll;
             let mut gamma = match (regularised, inflated) {
-                (true, Some(g)) => self.log_densities(g, &y)?,
-                _ => lp,
+                (true, Some(g)) => g
+                    .joint_log_densities(&ev.y)
+                    .map_err(|e| TpGmmError::stats("regularised E-step", e))?,
+                _ => ev.lp.clone(),
             };
             for row in gamma.chunks_exact_mut(k) {
                 let s = log_sum_exp(row);
                 row.iter_mut().for_each(|v| *v = (*v - s).exp());
             }
-            theta = self.m_step(theta, &gamma, opts.m_step_iterations)?;
+            (theta, ev) = self.m_step(theta, ev, &gamma, opts.m_step_iterations)?;
         }
-        let log_likelihood = self.log_likelihood(&theta)?;
         Ok(Run {
             theta,
-            log_likelihood,
+            log_likelihood: ev.ll,
             iterations,
             converged,
         })
@@ -727,6 +746,19 @@ impl<'a> Problem<'a> {
         }
         (Some(dc), Some(mc))
     }
+}
+
+/// The observation projected at one context, with its residuals.
+struct Eval {
+    y: Vec<f64>,
+    vol: f64,
+    /// L_k⁻¹ Log_{μ_k}(Y_n), K × N × D.
+    white: Vec<f64>,
+    /// ln π_k + ln N_k(Y_n), N × K.
+    lp: Vec<f64>,
+    /// Average log-likelihood per sample.
+    ll: f64,
+    maps: Vec<FrameMaps>,
 }
 
 struct Run {
@@ -933,6 +965,7 @@ pub mod testing {
         gamma: &[f64],
     ) -> Result<(f64, Vec<f64>)> {
         let p = Problem::new(model, data, opts)?;
-        Ok((p.objective(theta, gamma)?, p.gradient(theta, gamma)?.0))
+        let ev = p.evaluate(theta)?;
+        Ok((p.objective(&ev, gamma), p.gradient(&ev, gamma)?.0))
     }
 }

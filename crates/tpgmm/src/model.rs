@@ -225,7 +225,7 @@ impl TpGmm {
                     reason: "K-bins needs a time part in the task space; use K-means",
                 });
             }
-            (InitMethod::KMeans(o), _) => Init::KMeans(o.clone()),
+            (InitMethod::KMeans(o), _) => Init::KMeans(*o),
         };
         let (stacked, em) = match opts.kind {
             ModelKind::Joint => {
@@ -377,7 +377,7 @@ impl TpGmm {
 /// Per component, per frame: the generalised variance of the frame-moved parts.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Invariance {
-    /// variance[k][p].
+    /// `variance[k][p]`: component k, frame p.
     pub variance: Vec<Vec<f64>>,
 }
 
@@ -668,7 +668,7 @@ fn classic_em(
             }
         }
         for (c, &w) in priors.iter().enumerate() {
-            if !(w > 0.0) {
+            if w.is_nan() || w <= 0.0 {
                 return Err(TpGmmError::stats(
                     "M-step of the classic TP-GMM",
                     riepbd_stats::StatsError::EmptyComponent {

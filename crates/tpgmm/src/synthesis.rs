@@ -119,7 +119,7 @@ impl TpGmm {
             .enumerate()
             .map(|(p, f)| {
                 let g = f.gmm(self.frame_model(p))?;
-                Gmr::new(&g, &inputs, opts.gmr.clone())
+                Gmr::new(&g, &inputs, opts.gmr)
                     .map_err(|e| TpGmmError::stats(format!("GMR in frame {p}"), e))
             })
             .collect::<Result<Vec<_>>>()?;

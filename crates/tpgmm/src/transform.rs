@@ -187,7 +187,7 @@ impl Transform {
     /// A quaternion that is not of unit norm, or non-finite entries.
     pub fn se3(q: &Quat, v: [f64; 3]) -> Result<Self> {
         let norm = q.iter().map(|x| x * x).sum::<f64>().sqrt();
-        if !((norm - 1.0).abs() <= 1e-9) {
+        if (norm - 1.0).abs().is_nan() || (norm - 1.0).abs() > 1e-9 {
             return Err(TpGmmError::InvalidParameter {
                 name: "rotation quaternion norm",
                 value: norm.to_string(),
@@ -409,7 +409,7 @@ fn check_rotation(r: &[f64], n: usize) -> Result<()> {
             worst = worst.max((dot - f64::from(u8::from(i == j))).abs());
         }
     }
-    if !(worst <= ROTATION_TOL) {
+    if worst.is_nan() || worst > ROTATION_TOL {
         return Err(TpGmmError::NotARotation {
             what: "rotation matrix".into(),
             reason: "Q Qᵀ is not the identity",
@@ -417,7 +417,7 @@ fn check_rotation(r: &[f64], n: usize) -> Result<()> {
         });
     }
     let det = DMatrix::from_row_slice(n, n, r).determinant();
-    if !((det - 1.0).abs() <= ROTATION_TOL) {
+    if det.is_nan() || (det - 1.0).abs() > ROTATION_TOL {
         return Err(TpGmmError::NotARotation {
             what: "rotation matrix".into(),
             reason: "its determinant is not 1 (a reflection)",
@@ -467,7 +467,7 @@ pub(crate) fn linear_inverse(m: &[f64], n: usize, what: &str) -> Result<(Vec<f64
     });
     let rcond = if smax > 0.0 { smin / smax } else { 0.0 };
     let det = a.determinant();
-    if !(rcond > MIN_RCOND) {
+    if rcond.is_nan() || rcond <= MIN_RCOND {
         return Err(TpGmmError::Singular {
             what: what.to_string(),
             det,

@@ -89,7 +89,7 @@ impl InferenceOptions {
             regularized_steps: 0,
             starts: Starts::Grid { rotations: 8 },
             max_iter: 100,
-            tol: 1e-10,
+            tol: 1e-8,
             m_step_iterations: 1,
         }
     }
@@ -154,6 +154,8 @@ pub(crate) struct Problem<'a> {
     has_orientation: bool,
     /// Every stacked part is Euclidean (residuals are differences).
     flat: bool,
+    /// Λ_k = Σ_k⁻¹ of every component.
+    precision: Vec<Vec<f64>>,
     ln_priors: Vec<f64>,
 }
 
@@ -257,8 +259,10 @@ impl<'a> Problem<'a> {
             None => crate::task::euclidean_dim(&*sp).is_some(),
         };
         let ln_priors = gmm.priors().iter().map(|p| p.ln()).collect();
+        let precision = gmm.components().iter().map(Gaussian::precision).collect();
         Ok(Problem {
             flat,
+            precision,
             ln_priors,
             gmm,
             whiten,
@@ -277,7 +281,14 @@ impl<'a> Problem<'a> {
 
     fn maps(&self, t: &Transform) -> Result<FrameMaps> {
         let n = self.n;
-        let (q_inv, log_det) = linear_inverse(t.linear(), n, "linear part of a context")?;
+        let (q_inv, log_det) = match t.group() {
+            // Q⁻¹ = Qᵀ and det Q = 1 on SO(n).
+            Group::Rotation | Group::Rigid => {
+                let q = t.linear();
+                ((0..n * n).map(|i| q[(i % n) * n + i / n]).collect(), 0.0)
+            }
+            _ => linear_inverse(t.linear(), n, "linear part of a context")?,
+        };
         let (b, s) = if self.has_orientation {
             let q3 = embed3(t.linear(), n);
             let r = rotation::closest_rotation(&q3)
@@ -434,6 +445,7 @@ impl<'a> Problem<'a> {
         let mut dlog = vec![0.0; d * g_total];
         let mut jac = vec![0.0; d * g_total];
         let mut r = vec![0.0; d];
+        let (mut gv, mut hm, mut hd) = (vec![0.0; d], vec![0.0; d * d], vec![0.0; d * g_total]);
         let parts = sm.as_product();
         for i in 0..ns {
             let yi = &y[i * amb..(i + 1) * amb];
@@ -471,6 +483,44 @@ impl<'a> Problem<'a> {
                     }
                     Role::Time | Role::Extra => {}
                 }
+            }
+            if self.flat {
+                // dLog = I: Σ_k γ J_kᵀ r_k = dYᵀ Σ_k γ Λ_k u_k with Λ_k u_k = P_kᵀ r_k,
+                // and Σ_k γ J_kᵀ J_k = dYᵀ (Σ_k γ Λ_k) dY.
+                gv.iter_mut().for_each(|v| *v = 0.0);
+                hm.iter_mut().for_each(|v| *v = 0.0);
+                for c in 0..k {
+                    let gam = gamma[i * k + c];
+                    if gam < 1e-300 {
+                        continue;
+                    }
+                    let p = &self.whiten[c];
+                    let w = &ev.white[(c * ns + i) * d..(c * ns + i + 1) * d];
+                    for b in 0..d {
+                        let s: f64 = (b..d).map(|a| p[a * d + b] * w[a]).sum();
+                        gv[b] += gam * s;
+                    }
+                    for (h, l) in hm.iter_mut().zip(&self.precision[c]) {
+                        *h += gam * l;
+                    }
+                }
+                for col in 0..g_total {
+                    grad[col] += (0..d).map(|a| dy[a * g_total + col] * gv[a]).sum::<f64>();
+                }
+                for a in 0..d {
+                    for col in 0..g_total {
+                        hd[a * g_total + col] =
+                            (0..d).map(|b| hm[a * d + b] * dy[b * g_total + col]).sum();
+                    }
+                }
+                for ca in 0..g_total {
+                    for cb in ca..g_total {
+                        hess[ca * g_total + cb] += (0..d)
+                            .map(|a| dy[a * g_total + ca] * hd[a * g_total + cb])
+                            .sum::<f64>();
+                    }
+                }
+                continue;
             }
             for c in 0..k {
                 let gam = gamma[i * k + c];

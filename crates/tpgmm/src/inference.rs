@@ -76,6 +76,9 @@ pub struct InferenceOptions {
     pub tol: f64,
     /// Gauss–Newton iterations per M-step.
     pub m_step_iterations: usize,
+    /// Use the model's state order as an HMM: forward–backward posteriors
+    /// in the E-step and the HMM likelihood for convergence and the result.
+    pub hmm: bool,
 }
 
 impl InferenceOptions {
@@ -91,6 +94,7 @@ impl InferenceOptions {
             max_iter: 100,
             tol: 1e-8,
             m_step_iterations: 1,
+            hmm: false,
         }
     }
 
@@ -156,6 +160,8 @@ pub(crate) struct Problem<'a> {
     flat: bool,
     /// Λ_k = Σ_k⁻¹ of every component.
     precision: Vec<Vec<f64>>,
+    /// The state order, when inference runs as an HMM.
+    order: Option<crate::hmm::StateOrder>,
     ln_priors: Vec<f64>,
 }
 
@@ -260,7 +266,9 @@ impl<'a> Problem<'a> {
         };
         let ln_priors = gmm.priors().iter().map(|p| p.ln()).collect();
         let precision = gmm.components().iter().map(Gaussian::precision).collect();
+        let order = opts.hmm.then(|| model.state_order().clone());
         Ok(Problem {
+            order,
             flat,
             precision,
             ln_priors,
@@ -393,7 +401,18 @@ impl<'a> Problem<'a> {
                 lp[i * k + c] = base - 0.5 * q;
             }
         }
-        let ll = lp.chunks_exact(k).map(log_sum_exp).sum::<f64>() / ns as f64 - vol;
+        let ll = match &self.order {
+            Some(order) => {
+                let mut e = lp.clone();
+                for row in e.chunks_exact_mut(k) {
+                    for (v, lnp) in row.iter_mut().zip(&self.ln_priors) {
+                        *v -= lnp;
+                    }
+                }
+                order.posteriors(&mut e) / ns as f64 - vol
+            }
+            None => lp.chunks_exact(k).map(log_sum_exp).sum::<f64>() / ns as f64 - vol,
+        };
         Ok(Eval {
             y,
             vol,
@@ -590,6 +609,28 @@ impl<'a> Problem<'a> {
         Ok((grad, hess))
     }
 
+    /// Turns ln π_k + ln N_k (N × K) into the E-step posteriors: independent
+    /// responsibilities (4.11), or forward–backward ones with the HMM.
+    fn posteriors(&self, lp: &mut [f64]) {
+        let k = self.gmm.len();
+        match &self.order {
+            Some(order) => {
+                for row in lp.chunks_exact_mut(k) {
+                    for (v, lnp) in row.iter_mut().zip(&self.ln_priors) {
+                        *v -= lnp;
+                    }
+                }
+                order.posteriors(lp);
+            }
+            None => {
+                for row in lp.chunks_exact_mut(k) {
+                    let s = log_sum_exp(row);
+                    row.iter_mut().for_each(|v| *v = (*v - s).exp());
+                }
+            }
+        }
+    }
+
     /// θ moved by the stacked local step δ.
     fn retract(&self, theta: &[Transform], delta: &[f64]) -> Result<Vec<Transform>> {
         theta
@@ -657,7 +698,6 @@ impl<'a> Problem<'a> {
         opts: &InferenceOptions,
         inflated: &Option<Gmm>,
     ) -> Result<Run> {
-        let k = self.gmm.len();
         let mut theta = start;
         let mut ev = self.evaluate(&theta)?;
         let mut last = f64::NEG_INFINITY;
@@ -677,10 +717,7 @@ impl<'a> Problem<'a> {
                     .map_err(|e| TpGmmError::stats("regularised E-step", e))?,
                 _ => ev.lp.clone(),
             };
-            for row in gamma.chunks_exact_mut(k) {
-                let s = log_sum_exp(row);
-                row.iter_mut().for_each(|v| *v = (*v - s).exp());
-            }
+            self.posteriors(&mut gamma);
             (theta, ev) = self.m_step(theta, ev, &gamma, opts.m_step_iterations)?;
         }
         Ok(Run {

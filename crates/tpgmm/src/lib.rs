@@ -12,12 +12,14 @@
 //! | modeling, Alg. 4.1 | [`TpGmm::fit`], [`ModelKind`] |
 //! | synthesis, Alg. 4.2 | [`TpGmm::synthesizer`], [`Synthesizer`] |
 //! | context inference (4.11)–(4.15) | [`infer`], [`InferenceOptions`] |
+//! | state order as an HMM (§4.6, §6.2.1) | [`StateOrder`], [`InferenceOptions::hmm`] |
 //! | recognition (Table 4.1) | [`recognize`] |
 //! | context likelihood (§4.4.2) | [`ContextDistribution`] |
 #![warn(missing_docs)]
 
 mod error;
 pub mod frame;
+pub mod hmm;
 pub mod inference;
 pub mod model;
 pub mod recognition;
@@ -27,6 +29,7 @@ pub mod transform;
 
 pub use error::{Result, TpGmmError};
 pub use frame::Frame;
+pub use hmm::StateOrder;
 pub use inference::{InferenceOptions, Inferred, Starts, infer};
 pub use model::{
     DemoFrames, Demonstration, FORMAT_VERSION, FitOptions, FitReport, InitMethod, Invariance,

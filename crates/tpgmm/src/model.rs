@@ -24,6 +24,7 @@ use std::sync::Arc;
 
 use crate::error::{Result, TpGmmError};
 use crate::frame::Frame;
+use crate::hmm::StateOrder;
 use crate::task::{Role, TaskSpace};
 
 /// Version of the TP-GMM file format written by this build.
@@ -169,6 +170,7 @@ pub struct TpGmm {
     stacked: Gmm,
     local: Vec<Gmm>,
     time_range: Vec<[f64; 2]>,
+    order: StateOrder,
 }
 
 impl fmt::Debug for TpGmm {
@@ -203,7 +205,7 @@ impl TpGmm {
         demos: &[Demonstration],
         opts: &FitOptions,
     ) -> Result<(Self, FitReport)> {
-        let (frames, data) = project_demos(task, demos, opts.kind)?;
+        let (frames, data, lengths) = project_demos(task, demos, opts.kind)?;
         let layout = Layout::new(task, frames, opts.kind)?;
         let amb = layout.manifold.ambient_dim();
         let samples = data.len() / amb;
@@ -234,7 +236,12 @@ impl TpGmm {
             }
             ModelKind::Classic => classic_em(task, &layout, frames, &data, opts.k, init, &opts.em)?,
         };
-        let model = TpGmm::from_stacked(task.clone(), opts.kind, frames, stacked, time_range)?;
+        let resp = stacked
+            .responsibilities(&data)
+            .map_err(|e| TpGmmError::stats("responsibilities for the state order", e))?;
+        let order = StateOrder::estimate(&resp, stacked.len(), &lengths)?;
+        let model =
+            TpGmm::from_stacked(task.clone(), opts.kind, frames, stacked, time_range, order)?;
         Ok((model, FitReport { em, samples }))
     }
 
@@ -244,7 +251,19 @@ impl TpGmm {
         frames: usize,
         stacked: Gmm,
         time_range: Vec<[f64; 2]>,
+        order: StateOrder,
     ) -> Result<Self> {
+        if order.len() != stacked.len() || order.transitions.len() != order.len() * order.len() {
+            return Err(TpGmmError::Mismatch {
+                what: "state order".into(),
+                reason: format!(
+                    "{} states and {} transitions for {} components",
+                    order.len(),
+                    order.transitions.len(),
+                    stacked.len()
+                ),
+            });
+        }
         let layout = Layout::new(&task, frames, kind)?;
         if stacked.manifold().label() != layout.manifold.label() {
             return Err(TpGmmError::Mismatch {
@@ -269,6 +288,7 @@ impl TpGmm {
             stacked,
             local,
             time_range,
+            order,
         })
     }
 
@@ -327,6 +347,13 @@ impl TpGmm {
     #[must_use]
     pub fn time_range(&self) -> &[[f64; 2]] {
         &self.time_range
+    }
+
+    /// The state activation order (initial distribution and transitions)
+    /// estimated from the demonstrations, used by HMM inference.
+    #[must_use]
+    pub fn state_order(&self) -> &StateOrder {
+        &self.order
     }
 
     pub(crate) fn layout(&self) -> &Layout {
@@ -412,12 +439,13 @@ fn marginal(stacked: &Gmm, parts: &[usize], what: &str) -> Result<Gmm> {
 }
 
 /// Projects every demonstration into its frames and stacks the views
-/// (Alg. 4.1, lines 2–8). Returns P and the stacked data.
+/// (Alg. 4.1, lines 2–8). Returns P, the stacked data and the length of
+/// every demonstration.
 fn project_demos(
     task: &TaskSpace,
     demos: &[Demonstration],
     kind: ModelKind,
-) -> Result<(usize, Vec<f64>)> {
+) -> Result<(usize, Vec<f64>, Vec<usize>)> {
     let Some(first) = demos.first() else {
         return Err(TpGmmError::InvalidParameter {
             name: "demonstrations",
@@ -438,6 +466,7 @@ fn project_demos(
     let amb = m.ambient_dim();
     let samb = layout.manifold.ambient_dim();
     let mut data = Vec::new();
+    let mut lengths = Vec::with_capacity(demos.len());
     for (di, demo) in demos.iter().enumerate() {
         if demo.frame_count() != frames {
             return Err(TpGmmError::Mismatch {
@@ -459,6 +488,7 @@ fn project_demos(
             });
         }
         let n = demo.points.len() / amb;
+        lengths.push(n);
         for (i, row) in demo.points.chunks_exact(amb).enumerate() {
             m.check(row).map_err(|e| {
                 TpGmmError::manifold(format!("sample {i} of demonstration {di}"), e)
@@ -516,7 +546,7 @@ fn project_demos(
             );
         }
     }
-    Ok((frames, data))
+    Ok((frames, data, lengths))
 }
 
 fn check_frame(task: &TaskSpace, f: &Frame, demo: usize, p: usize) -> Result<()> {
@@ -744,6 +774,8 @@ struct TpGmmFile {
     time_range: Vec<[f64; 2]>,
     /// The mixture over the stacked frame data; the frame mixtures are its marginals.
     stacked: Gmm,
+    /// The state activation order.
+    state_order: StateOrder,
 }
 
 impl From<TpGmm> for TpGmmFile {
@@ -755,6 +787,7 @@ impl From<TpGmm> for TpGmmFile {
             frames: m.frames,
             time_range: m.time_range,
             stacked: m.stacked,
+            state_order: m.order,
         }
     }
 }
@@ -768,6 +801,13 @@ impl TryFrom<TpGmmFile> for TpGmm {
                 supported: FORMAT_VERSION,
             });
         }
-        TpGmm::from_stacked(f.task, f.kind, f.frames, f.stacked, f.time_range)
+        TpGmm::from_stacked(
+            f.task,
+            f.kind,
+            f.frames,
+            f.stacked,
+            f.time_range,
+            f.state_order,
+        )
     }
 }

@@ -198,7 +198,8 @@ fn inference_recovers_random_rigid_motions_of_every_letter() {
     let Some(letters) = fit_letters() else { return };
     let mut g = rng(2026);
     let times = grid(200);
-    let (mut ok, mut thesis_ok) = (0, 0);
+    let (mut ok, mut thesis_ok, mut thesis_hmm_ok) = (0, 0, 0);
+    let (mut partial_ok, mut partial_hmm_ok) = (0, 0);
     let (mut worst_a, mut worst_v): (f64, f64) = (0.0, 0.0);
     let mut held_out = Vec::new();
     for l in &letters {
@@ -237,6 +238,33 @@ fn inference_recovers_random_rigid_motions_of_every_letter() {
         if ta < 0.05 && tv < 0.02 * l.size {
             thesis_ok += 1;
         }
+        let thesis_hmm = InferenceOptions {
+            hmm: true,
+            ..InferenceOptions::thesis(Group::Rigid, 10.0, 3)
+        };
+        let r = infer(&l.model, &data, &thesis_hmm).unwrap();
+        let (ta, tv) = errors(&truth, &r.transforms[0]);
+        if ta < 0.05 && tv < 0.02 * l.size {
+            thesis_hmm_ok += 1;
+        }
+        // Partially observed and untimed: positions of the first 60 %.
+        let partial: Vec<f64> = data
+            .chunks_exact(3)
+            .take(120)
+            .flat_map(|r| [r[1], r[2]])
+            .collect();
+        for (hmm, count) in [(false, &mut partial_ok), (true, &mut partial_hmm_ok)] {
+            let o = InferenceOptions {
+                observed: Some(vec![1]),
+                hmm,
+                ..InferenceOptions::new(Group::Rigid)
+            };
+            let r = infer(&l.model, &partial, &o).unwrap();
+            let (pa, pv) = errors(&truth, &r.transforms[0]);
+            if pa < 0.05 && pv < 0.02 * l.size {
+                *count += 1;
+            }
+        }
         // The held-out demonstrations, moved likewise.
         for d in &l.demos[TRAIN..] {
             let got = infer(
@@ -256,13 +284,17 @@ fn inference_recovers_random_rigid_motions_of_every_letter() {
     let max_v = held_out.iter().map(|e| e.1).fold(0.0, f64::max);
     eprintln!(
         "inference of the model's own motion: {ok}/20 (8 starts; worst {worst_a:.4} rad, {:.2} %), \
-         thesis procedure (identity start, λ = 10 for 3 steps): {thesis_ok}/20; \
+         thesis procedure (identity start, λ = 10 for 3 steps): {thesis_ok}/20, with the HMM \
+         {thesis_hmm_ok}/20; first 60 % without time: {partial_ok}/20, with the HMM {partial_hmm_ok}/20; \
          held-out demos: mean {mean_a:.3} rad / {:.1} %, worst {max_a:.3} rad / {:.1} %",
         100.0 * worst_v,
         100.0 * mean_v,
         100.0 * max_v
     );
     assert_eq!(ok, 20, "every letter's context recovered");
+    // Reported, not asserted: on this data the state order does not change
+    // the success rates much (see the closing note of the tpgmm issue).
+    let _ = (thesis_hmm_ok, partial_ok, partial_hmm_ok);
 }
 
 #[test]

@@ -1,0 +1,115 @@
+//! The two-frame peg-in-hole task of thesis §4.4.2: a context distribution
+//! over the demonstrated contexts, synthesis and inference for contexts on
+//! the 1σ, 2σ and 3σ contours, inference from spatial data only.
+
+mod common;
+
+use common::*;
+use riepbd_manifold_core::ManifoldExt;
+use riepbd_sphere::Sphere;
+use riepbd_tpgmm::*;
+
+fn context_manifold() -> riepbd_manifold_core::SharedManifold {
+    let s1 = Sphere::new(1).unwrap().shared();
+    prod(vec![s1.clone(), r(2), s1, r(2)])
+}
+
+fn context_error(truth: &[Transform], got: &[Transform]) -> (f64, f64) {
+    let mut angle: f64 = 0.0;
+    let mut shift: f64 = 0.0;
+    for (t, g) in truth.iter().zip(got) {
+        let da = (t.angle() - g.angle() + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+        angle = angle.max(da.abs());
+        let dv = t
+            .translation_part()
+            .iter()
+            .zip(g.translation_part())
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        shift = shift.max(dv);
+    }
+    (angle, shift)
+}
+
+#[test]
+fn inference_error_grows_with_the_sigma_distance_of_the_context() {
+    let task = planar_task();
+    let (demos, contexts) = reaching_demos(&task, 8, 80);
+    // The classic TP-GMM (independent frames): the joint model of Alg. 4.1
+    // also learns how the demonstrated contexts correlate the frames, which
+    // biases the inference of a context outside them (reported below).
+    let classic = FitOptions {
+        kind: ModelKind::Classic,
+        ..FitOptions::new(6)
+    };
+    let (model, _) = TpGmm::fit(&task, &demos, &classic).unwrap();
+    let (joint, _) = TpGmm::fit(&task, &demos, &FitOptions::new(6)).unwrap();
+    let dist = ContextDistribution::fit(context_manifold(), &contexts, 1e-4).unwrap();
+    // The demonstrated contexts lie within a few σ of their mean.
+    for c in &contexts {
+        assert!(dist.sigma_distance(c).unwrap() < 3.5);
+    }
+    let mean = dist.mean().unwrap();
+    assert!(dist.sigma_distance(&mean).unwrap() < 1e-6);
+    let grid: Vec<f64> = (0..100).map(|i| i as f64 / 99.0).collect();
+    let mut mean_errors = Vec::new();
+    for sigma in [1.0, 2.0, 3.0] {
+        let ring = dist.contour(sigma, 6).unwrap();
+        let mut errs = Vec::new();
+        let mut joint_errs = Vec::new();
+        for truth in &ring {
+            // On the contour.
+            assert!((dist.sigma_distance(truth).unwrap() - sigma).abs() < 1e-6);
+            assert_eq!(dist.needs_demonstration(truth, 2.5).unwrap(), sigma > 2.5);
+            let frames: Vec<Frame> = truth.iter().map(|t| task.frame(t).unwrap()).collect();
+            let traj = model
+                .synthesize(&frames, &grid, &SynthesisOptions::default())
+                .unwrap();
+            let spatial: Vec<f64> = traj
+                .steps
+                .iter()
+                .flat_map(|g| [g.mean()[0], g.mean()[1]])
+                .collect();
+            // The thesis's procedure: spatial data only, from the mean
+            // context, λ = 0.1 for the first three steps.
+            let opts = InferenceOptions {
+                observed: Some(vec![1]),
+                lambda: 0.1,
+                regularized_steps: 3,
+                starts: Starts::Given(vec![mean.clone()]),
+                ..InferenceOptions::new(Group::Rigid)
+            };
+            let got = infer(&model, &spatial, &opts).unwrap();
+            errs.push(context_error(truth, &got.transforms));
+            let j = infer(&joint, &spatial, &opts).unwrap();
+            joint_errs.push(context_error(truth, &j.transforms).1);
+        }
+        let ma = errs.iter().map(|e| e.0).sum::<f64>() / errs.len() as f64;
+        let mv = errs.iter().map(|e| e.1).sum::<f64>() / errs.len() as f64;
+        let mj = joint_errs.iter().sum::<f64>() / joint_errs.len() as f64;
+        eprintln!(
+            "σ = {sigma}: mean angle error {ma:.3} rad, mean translation error {mv:.3} \
+             (joint model: {mj:.3})"
+        );
+        mean_errors.push((ma, mv));
+    }
+    // Small at 1σ (the hole spacing is about 8 units), and larger further out.
+    assert!(
+        mean_errors[0].0 < 0.15 && mean_errors[0].1 < 0.5,
+        "{mean_errors:?}"
+    );
+    assert!(
+        mean_errors[0].1 < mean_errors[1].1 && mean_errors[1].1 < mean_errors[2].1,
+        "{mean_errors:?}"
+    );
+}
+
+#[test]
+fn a_context_manifold_that_does_not_match_the_frames_is_an_error() {
+    let task = planar_task();
+    let (_, contexts) = reaching_demos(&task, 3, 20);
+    let e = ContextDistribution::fit(prod(vec![r(2), r(2)]), &contexts, 1e-4).unwrap_err();
+    assert!(e.to_string().contains("S^1 × R^2 × S^1 × R^2"), "{e}");
+}

@@ -353,9 +353,15 @@ fn square_mul_n<const N: usize>(a: &[f64], b: &[f64], out: &mut [f64]) {
 pub fn congruence(t: &[f64], s: &[f64], n: usize, scratch: &mut [f64], out: &mut [f64]) {
     square_mul(t, s, n, scratch);
     with_const_dim!(n, N => times_transpose_n::<N>(scratch, t, out), _ => {
-        for i in 0..n {
-            for j in 0..=i {
-                let v: f64 = (0..n).map(|k| scratch[i * n + k] * t[j * n + k]).sum();
+        // Larger T are mostly the block-diagonal transports of products:
+        // visit only the non-zeros of each row of T.
+        let mut nz: Vec<(usize, f64)> = Vec::with_capacity(n);
+        for j in 0..n {
+            nz.clear();
+            nz.extend((0..n).map(|k| (k, t[j * n + k])).filter(|&(_, v)| v != 0.0));
+            for i in j..n {
+                let row = &scratch[i * n..(i + 1) * n];
+                let v: f64 = nz.iter().map(|&(k, tj)| row[k] * tj).sum();
                 out[i * n + j] = v;
                 out[j * n + i] = v;
             }

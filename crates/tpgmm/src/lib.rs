@@ -36,6 +36,6 @@ pub use model::{
     ModelKind, TpGmm,
 };
 pub use recognition::{ContextDistribution, Recognition, recognize};
-pub use synthesis::{OutOfRange, SynthesisOptions, Synthesizer, Trajectory};
+pub use synthesis::{Constraints, OutOfRange, SynthesisOptions, Synthesizer, Trajectory};
 pub use task::{Role, TaskSpace};
 pub use transform::{Group, Transform};

@@ -3,13 +3,14 @@
 //! Each frame's mixture is contextualised by its task parameters (4.5)–(4.6);
 //! GMR in each frame gives P views N(μ̂_p, Σ̂_p) of the output for the input
 //! (usually time), optionally shrunk toward their diagonals (eq. B.1); the
-//! views are fused by the Riemannian Gaussian product (2.46)–(2.49). Because
+//! views are fused by the Riemannian Gaussian product (2.46)–(2.49), optionally
+//! after the discrete context constraints of §6.2.1 ([`Constraints`]). Because
 //! the mixtures are contextualised first, a frame that scales time changes the
 //! execution speed.
 
 use riepbd_manifold_core::SharedManifold;
 use riepbd_stats::gauss_newton::GaussNewton;
-use riepbd_stats::{Gaussian, Gmr, GmrOptions, Regularization, product};
+use riepbd_stats::{Gaussian, Gmr, GmrOptions, Regularization, product, spectrum};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, TpGmmError};
@@ -30,6 +31,8 @@ pub struct SynthesisOptions {
     pub shrinkage: f64,
     /// Stopping rule of the Gaussian product.
     pub product: GaussNewton,
+    /// Discrete context constraints (§6.2.1); off by default.
+    pub constraints: Option<Constraints>,
 }
 
 impl Default for SynthesisOptions {
@@ -39,7 +42,97 @@ impl Default for SynthesisOptions {
             gmr: GmrOptions::default(),
             shrinkage: 0.0,
             product: GaussNewton::default(),
+            constraints: None,
         }
+    }
+}
+
+/// Discrete context constraints (thesis §6.2.1): the product of the frame
+/// views trades their variances off continuously, which lets a frame that
+/// is strongly invariant in some direction (a hole's axis) be pulled off it
+/// by the other frames in unseen contexts (Fig. 4.11c). With constraints,
+/// before the product each view is decomposed Σ_p = V diag(λ) Vᵀ and
+///
+/// - directions with λ < `hard_below` become hard: their variance is set to
+///   `hard_below` · `stiffness`, so the fused mean follows them;
+/// - a view whose smallest variance exceeds `drop_above` carries no
+///   constraint at this step and is left out of the product (unless it is
+///   the only one).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Constraints {
+    /// Variance below which a direction of a view is a hard constraint.
+    pub hard_below: f64,
+    /// Smallest variance above which a view is uninformative and dropped.
+    pub drop_above: f64,
+    /// Factor applied to `hard_below` for the variance of a hard direction.
+    pub stiffness: f64,
+}
+
+impl Constraints {
+    /// Hard below `hard_below`, dropped above `drop_above`, stiffness 1e-6.
+    #[must_use]
+    pub fn new(hard_below: f64, drop_above: f64) -> Self {
+        Constraints {
+            hard_below,
+            drop_above,
+            stiffness: 1e-6,
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        let ok = self.hard_below > 0.0
+            && self.hard_below.is_finite()
+            && self.drop_above > self.hard_below
+            && self.stiffness > 0.0
+            && self.stiffness <= 1.0;
+        if ok {
+            Ok(())
+        } else {
+            Err(TpGmmError::InvalidParameter {
+                name: "constraints",
+                value: format!("{self:?}"),
+                reason: "need 0 < hard_below < drop_above and 0 < stiffness ≤ 1",
+            })
+        }
+    }
+
+    /// The views after the constraint rules.
+    fn apply(&self, views: Vec<Gaussian>) -> Result<Vec<Gaussian>> {
+        let spectra: Vec<(Vec<f64>, Vec<f64>)> =
+            views.iter().map(|g| spectrum(g.cov(), g.dim())).collect();
+        let keep: Vec<bool> = spectra
+            .iter()
+            .map(|(values, _)| values.last().is_some_and(|&m| m <= self.drop_above))
+            .collect();
+        let any_kept = keep.iter().any(|&k| k);
+        views
+            .into_iter()
+            .zip(spectra)
+            .zip(keep)
+            .filter(|(_, k)| *k || !any_kept)
+            .map(|((g, (values, vectors)), _)| {
+                if values.iter().all(|&v| v >= self.hard_below) {
+                    return Ok(g);
+                }
+                let d = g.dim();
+                let mut cov = vec![0.0; d * d];
+                for (i, &v) in values.iter().enumerate() {
+                    let lam = if v < self.hard_below {
+                        self.hard_below * self.stiffness
+                    } else {
+                        v
+                    };
+                    let e = &vectors[i * d..(i + 1) * d];
+                    for a in 0..d {
+                        for b in 0..d {
+                            cov[a * d + b] += lam * e[a] * e[b];
+                        }
+                    }
+                }
+                Gaussian::new(g.manifold().clone(), g.mean().to_vec(), cov)
+                    .map_err(|e| TpGmmError::stats("constrained frame view", e))
+            })
+            .collect()
     }
 }
 
@@ -74,6 +167,7 @@ pub struct Synthesizer {
     output: SharedManifold,
     shrink: Regularization,
     product: GaussNewton,
+    constraints: Option<Constraints>,
     /// For each input coordinate that is time: (coordinate, contextualised range).
     ranges: Vec<(usize, [f64; 2])>,
 }
@@ -103,6 +197,9 @@ impl TpGmm {
         shrink
             .validate()
             .map_err(|e| TpGmmError::stats("synthesis shrinkage", e))?;
+        if let Some(c) = &opts.constraints {
+            c.validate()?;
+        }
         let task = self.task();
         let time_parts = task.parts_with(Role::Time);
         let inputs = opts.inputs.clone().unwrap_or_else(|| time_parts.clone());
@@ -146,6 +243,7 @@ impl TpGmm {
             output,
             shrink,
             product: opts.product,
+            constraints: opts.constraints,
             ranges,
         })
     }
@@ -207,7 +305,10 @@ impl Synthesizer {
     /// # Errors
     /// As [`views`](Self::views), and the product's errors.
     pub fn predict(&self, x_in: &[f64]) -> Result<Gaussian> {
-        let views = self.views(x_in)?;
+        let mut views = self.views(x_in)?;
+        if let Some(c) = &self.constraints {
+            views = c.apply(views)?;
+        }
         if views.len() == 1 {
             return Ok(views.into_iter().next().expect("one view"));
         }

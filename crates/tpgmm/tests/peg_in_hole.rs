@@ -113,3 +113,61 @@ fn a_context_manifold_that_does_not_match_the_frames_is_an_error() {
     let e = ContextDistribution::fit(prod(vec![r(2), r(2)]), &contexts, 1e-4).unwrap_err();
     assert!(e.to_string().contains("S^1 × R^2 × S^1 × R^2"), "{e}");
 }
+
+/// The largest distance of the motion from the hole axes: from the start
+/// frame's x axis over the first 15 % of the motion and from the goal frame's
+/// over the last 15 % (the border crossings of thesis Fig. 4.11c).
+fn axis_deviation(ctx: &[Transform], traj: &[riepbd_stats::Gaussian]) -> f64 {
+    let n = traj.len();
+    let window = n * 15 / 100;
+    let lateral = |t: &Transform, x: &[f64]| {
+        let q = t.linear();
+        let v = t.translation_part();
+        let (dx, dy) = (x[0] - v[0], x[1] - v[1]);
+        // y coordinate in the frame: second row of Qᵀ.
+        (q[1] * dx + q[3] * dy).abs()
+    };
+    let start = traj[..window]
+        .iter()
+        .map(|g| lateral(&ctx[0], g.mean()))
+        .fold(0.0, f64::max);
+    let end = traj[n - window..]
+        .iter()
+        .map(|g| lateral(&ctx[1], g.mean()))
+        .fold(0.0, f64::max);
+    start.max(end)
+}
+
+#[test]
+fn discrete_constraints_keep_the_motion_on_the_hole_axes_at_3_sigma() {
+    let task = planar_task();
+    let (demos, contexts) = reaching_demos(&task, 8, 80);
+    let (model, _) = TpGmm::fit(&task, &demos, &FitOptions::new(6)).unwrap();
+    let dist = ContextDistribution::fit(context_manifold(), &contexts, 1e-4).unwrap();
+    let grid: Vec<f64> = (0..100).map(|i| i as f64 / 99.0).collect();
+    let constrained = SynthesisOptions {
+        constraints: Some(Constraints::new(1e-2, 0.5)),
+        ..SynthesisOptions::default()
+    };
+    let (mut plain_dev, mut hard_dev) = (0.0f64, 0.0f64);
+    for ctx in dist.contour(3.0, 6).unwrap() {
+        let frames: Vec<Frame> = ctx.iter().map(|t| task.frame(t).unwrap()).collect();
+        let plain = model
+            .synthesize(&frames, &grid, &SynthesisOptions::default())
+            .unwrap();
+        let hard = model.synthesize(&frames, &grid, &constrained).unwrap();
+        plain_dev = plain_dev.max(axis_deviation(&ctx, &plain.steps));
+        hard_dev = hard_dev.max(axis_deviation(&ctx, &hard.steps));
+    }
+    eprintln!(
+        "3σ contexts: largest distance from the hole axes {plain_dev:.3} without, {hard_dev:.3} with constraints"
+    );
+    assert!(hard_dev < 0.5 * plain_dev, "{hard_dev} vs {plain_dev}");
+    // Bad thresholds are refused.
+    let bad = SynthesisOptions {
+        constraints: Some(Constraints::new(1.0, 0.5)),
+        ..SynthesisOptions::default()
+    };
+    let f: Vec<Frame> = contexts[0].iter().map(|t| task.frame(t).unwrap()).collect();
+    assert!(model.synthesizer(&f, &bad).is_err());
+}

@@ -729,7 +729,7 @@ impl<'a> Problem<'a> {
     }
 
     /// The starting contexts of `starts`.
-    fn starts(&self, model: &TpGmm, starts: &Starts) -> Result<Vec<Vec<Transform>>> {
+    fn starts(&self, starts: &Starts) -> Result<Vec<Vec<Transform>>> {
         let n = self.n;
         match starts {
             Starts::Identity => Ok(vec![vec![Transform::identity(self.group, n)?; self.frames]]),
@@ -757,7 +757,7 @@ impl<'a> Problem<'a> {
             }
             Starts::Grid { rotations } => {
                 let count = (*rotations).max(1);
-                let (data_c, model_c) = self.centroids(model);
+                let (data_c, model_c) = self.centroids();
                 let rotates = !matches!(self.group, Group::Translation | Group::UniformScale);
                 let count = if rotates { count } else { 1 };
                 (0..count)
@@ -810,7 +810,7 @@ impl<'a> Problem<'a> {
 
     /// The mean of the first observed position part in the data, and the
     /// prior-weighted mean of that part in frame 0 of the model.
-    fn centroids(&self, _model: &TpGmm) -> (Option<Vec<f64>>, Option<Vec<f64>>) {
+    fn centroids(&self) -> (Option<Vec<f64>>, Option<Vec<f64>>) {
         let Some(e) = self
             .entries
             .iter()
@@ -877,7 +877,7 @@ pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inf
     } else {
         None
     };
-    let starts = problem.starts(model, &opts.starts)?;
+    let starts = problem.starts(&opts.starts)?;
     let runs = map_starts(&starts, |s| problem.run(s.clone(), opts, &inflated));
     let start_log_likelihoods: Vec<f64> = runs
         .iter()
@@ -937,19 +937,10 @@ fn marginal_gmm(stacked: &Gmm, parts: &[usize]) -> Result<Gmm> {
         .as_product()
         .is_some_and(|p| p.len() == parts.len() && parts.iter().enumerate().all(|(i, &q)| i == q));
     if all {
-        return Ok(stacked.clone());
+        Ok(stacked.clone())
+    } else {
+        crate::model::marginal(stacked, parts, "observed marginal")
     }
-    let comps = stacked
-        .components()
-        .iter()
-        .enumerate()
-        .map(|(k, g)| {
-            g.marginal(parts)
-                .map_err(|e| TpGmmError::stats(format!("observed marginal of component {k}"), e))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    Gmm::new(stacked.priors().to_vec(), comps)
-        .map_err(|e| TpGmmError::stats("observed marginal mixture", e))
 }
 
 /// The mixture with Σ_k + λI (eq. 4.15).

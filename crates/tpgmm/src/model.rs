@@ -210,7 +210,7 @@ impl TpGmm {
         let amb = layout.manifold.ambient_dim();
         let samples = data.len() / amb;
         let time_parts = task.parts_with(Role::Time);
-        let time_range = time_ranges(task, &layout, &data, &time_parts);
+        let time_range = time_ranges(&layout, &data, &time_parts);
         let labels: Vec<f64> = match time_parts.first() {
             Some(&tp) => {
                 let o = layout.product().point_range(layout.slot[0][tp]).start;
@@ -423,8 +423,8 @@ impl Invariance {
     }
 }
 
-/// The marginal mixture over the stacked parts `parts` (in task order).
-fn marginal(stacked: &Gmm, parts: &[usize], what: &str) -> Result<Gmm> {
+/// The marginal mixture over the stacked parts `parts` (in the given order).
+pub(crate) fn marginal(stacked: &Gmm, parts: &[usize], what: &str) -> Result<Gmm> {
     let comps = stacked
         .components()
         .iter()
@@ -601,14 +601,8 @@ fn check_shared_unmoved(
     Ok(())
 }
 
-fn time_ranges(
-    task: &TaskSpace,
-    layout: &Layout,
-    data: &[f64],
-    time_parts: &[usize],
-) -> Vec<[f64; 2]> {
+fn time_ranges(layout: &Layout, data: &[f64], time_parts: &[usize]) -> Vec<[f64; 2]> {
     let amb = layout.manifold.ambient_dim();
-    let _ = task;
     time_parts
         .iter()
         .map(|&tp| {

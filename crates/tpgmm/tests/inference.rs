@@ -95,14 +95,7 @@ fn m_step_gradient_matches_finite_differences() {
     ];
     let ctx: Vec<Frame> = truth.iter().map(|t| task.frame(t).unwrap()).collect();
     let grid: Vec<f64> = (0..60).map(|i| i as f64 / 59.0).collect();
-    let traj = model
-        .synthesize(&ctx, &grid, &SynthesisOptions::default())
-        .unwrap();
-    let data: Vec<f64> = grid
-        .iter()
-        .zip(&traj.steps)
-        .flat_map(|(t, g)| [*t, g.mean()[0], g.mean()[1]])
-        .collect();
+    let data = synthesised_motion(&model, &ctx, &grid);
     // Away from the optimum, so the gradient is not zero.
     let theta = [
         Transform::se2(0.1, [0.3, -1.0]).unwrap(),
@@ -234,14 +227,7 @@ fn inference_recovers_a_two_frame_rigid_context_from_the_synthesised_motion() {
     ];
     let ctx: Vec<Frame> = truth.iter().map(|t| task.frame(t).unwrap()).collect();
     let grid: Vec<f64> = (0..100).map(|i| i as f64 / 99.0).collect();
-    let traj = model
-        .synthesize(&ctx, &grid, &SynthesisOptions::default())
-        .unwrap();
-    let data: Vec<f64> = grid
-        .iter()
-        .zip(&traj.steps)
-        .flat_map(|(t, g)| [*t, g.mean()[0], g.mean()[1]])
-        .collect();
+    let data = synthesised_motion(&model, &ctx, &grid);
     let at_truth = infer(
         &model,
         &data,
@@ -267,13 +253,7 @@ fn inference_recovers_a_two_frame_rigid_context_from_the_synthesised_motion() {
             t.angle(),
             g.angle()
         );
-        let dv: f64 = t
-            .translation_part()
-            .iter()
-            .zip(g.translation_part())
-            .map(|(a, b)| (a - b).powi(2))
-            .sum::<f64>()
-            .sqrt();
+        let (_, dv) = rigid_error(t, g);
         assert!(dv < 0.4, "translation off by {dv}");
     }
     // From a single poor start (the first demonstration's context), the

@@ -170,19 +170,6 @@ fn random_motion(g: &mut rand::rngs::StdRng) -> Transform {
     Transform::se2(theta, v).unwrap()
 }
 
-fn errors(truth: &Transform, got: &Transform) -> (f64, f64) {
-    let da = (truth.angle() - got.angle() + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-        - std::f64::consts::PI;
-    let dv = truth
-        .translation_part()
-        .iter()
-        .zip(got.translation_part())
-        .map(|(a, b)| (a - b).powi(2))
-        .sum::<f64>()
-        .sqrt();
-    (da.abs(), dv)
-}
-
 fn moved(points: &[[f64; 3]], t: &Transform) -> Vec<f64> {
     points
         .iter()
@@ -216,7 +203,7 @@ fn inference_recovers_random_rigid_motions_of_every_letter() {
             .collect();
         let data = moved(&own, &truth);
         let got = infer(&l.model, &data, &InferenceOptions::new(Group::Rigid)).unwrap();
-        let (da, dv) = errors(&truth, &got.transforms[0]);
+        let (da, dv) = rigid_error(&truth, &got.transforms[0]);
         worst_a = worst_a.max(da);
         worst_v = worst_v.max(dv / l.size);
         if da < 0.05 && dv < 0.02 * l.size {
@@ -234,7 +221,7 @@ fn inference_recovers_random_rigid_motions_of_every_letter() {
             &InferenceOptions::thesis(Group::Rigid, 10.0, 3),
         )
         .unwrap();
-        let (ta, tv) = errors(&truth, &thesis.transforms[0]);
+        let (ta, tv) = rigid_error(&truth, &thesis.transforms[0]);
         if ta < 0.05 && tv < 0.02 * l.size {
             thesis_ok += 1;
         }
@@ -243,7 +230,7 @@ fn inference_recovers_random_rigid_motions_of_every_letter() {
             ..InferenceOptions::thesis(Group::Rigid, 10.0, 3)
         };
         let r = infer(&l.model, &data, &thesis_hmm).unwrap();
-        let (ta, tv) = errors(&truth, &r.transforms[0]);
+        let (ta, tv) = rigid_error(&truth, &r.transforms[0]);
         if ta < 0.05 && tv < 0.02 * l.size {
             thesis_hmm_ok += 1;
         }
@@ -260,7 +247,7 @@ fn inference_recovers_random_rigid_motions_of_every_letter() {
                 ..InferenceOptions::new(Group::Rigid)
             };
             let r = infer(&l.model, &partial, &o).unwrap();
-            let (pa, pv) = errors(&truth, &r.transforms[0]);
+            let (pa, pv) = rigid_error(&truth, &r.transforms[0]);
             if pa < 0.05 && pv < 0.02 * l.size {
                 *count += 1;
             }
@@ -273,7 +260,7 @@ fn inference_recovers_random_rigid_motions_of_every_letter() {
                 &InferenceOptions::new(Group::Rigid),
             )
             .unwrap();
-            let (a, v) = errors(&truth, &got.transforms[0]);
+            let (a, v) = rigid_error(&truth, &got.transforms[0]);
             held_out.push((a, v / l.size));
         }
     }

@@ -186,43 +186,6 @@ fn two_frame_synthesis_on_rn_is_the_information_fusion_of_the_frame_views() {
     }
 }
 
-/// Demonstrations on R¹ × (R³ × Quat)² for two frames.
-fn bimanual_demos(task: &TaskSpace, count: u64, n: usize) -> Vec<Demonstration> {
-    (0..count)
-        .map(|i| {
-            let mut g = rng(100 + i);
-            let fa = Transform::se3(
-                &rotation::quat_exp(&[0.1 * i as f64, 0.0, 0.2]),
-                [0.1 * i as f64, 0.0, 0.5],
-            )
-            .unwrap();
-            let fb = Transform::se3(
-                &rotation::quat_exp(&[0.0, -0.15 * i as f64, 0.1]),
-                [1.0, 0.2 * i as f64, 0.0],
-            )
-            .unwrap();
-            let frames = vec![task.frame(&fa).unwrap(), task.frame(&fb).unwrap()];
-            let mut pts = Vec::new();
-            for k in 0..n {
-                let s = k as f64 / (n - 1) as f64;
-                let noise = |g: &mut rand::rngs::StdRng| 0.01 * normal(g);
-                let q1 = rotation::quat_exp(&[0.5 * s, noise(&mut g), 0.1]);
-                let q2 = rotation::quat_exp(&[noise(&mut g), -0.4 * s, 0.2 * s]);
-                pts.push(s);
-                pts.extend([s + noise(&mut g), (2.0 * s).sin(), 0.3]);
-                pts.extend(q1);
-                pts.extend([0.5, -s + noise(&mut g), s * s]);
-                pts.extend(q2);
-            }
-            // Move the demonstration into frame a's placement so that both frames see variation.
-            let fa_frame = &frames[0];
-            let mut moved = vec![0.0; pts.len()];
-            fa_frame.apply_batch(&pts, &mut moved).unwrap();
-            Demonstration::new(moved, frames)
-        })
-        .collect()
-}
-
 #[test]
 fn serde_round_trip_of_a_bimanual_two_frame_model() {
     let task = bimanual_task();
@@ -231,16 +194,7 @@ fn serde_round_trip_of_a_bimanual_two_frame_model() {
     let json = serde_json::to_string(&model).unwrap();
     let back: TpGmm = serde_json::from_str(&json).unwrap();
     assert_eq!(serde_json::to_string(&back).unwrap(), json);
-    let ctx = [
-        task.frame(
-            &Transform::se3(&rotation::quat_exp(&[0.1, 0.2, 0.0]), [0.2, 0.1, 0.4]).unwrap(),
-        )
-        .unwrap(),
-        task.frame(
-            &Transform::se3(&rotation::quat_exp(&[0.0, -0.2, 0.1]), [1.1, 0.3, 0.0]).unwrap(),
-        )
-        .unwrap(),
-    ];
+    let ctx = bimanual_context(&task);
     let grid: Vec<f64> = (0..5).map(|i| 0.1 + 0.2 * i as f64).collect();
     let a = model
         .synthesize(&ctx, &grid, &SynthesisOptions::default())

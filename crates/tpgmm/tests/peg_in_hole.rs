@@ -15,22 +15,13 @@ fn context_manifold() -> riepbd_manifold_core::SharedManifold {
 }
 
 fn context_error(truth: &[Transform], got: &[Transform]) -> (f64, f64) {
-    let mut angle: f64 = 0.0;
-    let mut shift: f64 = 0.0;
-    for (t, g) in truth.iter().zip(got) {
-        let da = (t.angle() - g.angle() + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-            - std::f64::consts::PI;
-        angle = angle.max(da.abs());
-        let dv = t
-            .translation_part()
-            .iter()
-            .zip(g.translation_part())
-            .map(|(a, b)| (a - b).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        shift = shift.max(dv);
-    }
-    (angle, shift)
+    truth
+        .iter()
+        .zip(got)
+        .map(|(t, g)| rigid_error(t, g))
+        .fold((0.0, 0.0), |(a, v), (da, dv)| {
+            (f64::max(a, da), f64::max(v, dv))
+        })
 }
 
 #[test]

@@ -157,3 +157,83 @@ pub fn reaching_demos(
     }
     (demos, contexts)
 }
+
+/// The angle (wrapped to [−π, π]) and translation distance between two planar transforms.
+pub fn rigid_error(truth: &riepbd_tpgmm::Transform, got: &riepbd_tpgmm::Transform) -> (f64, f64) {
+    use std::f64::consts::{PI, TAU};
+    let da = (truth.angle() - got.angle() + PI).rem_euclid(TAU) - PI;
+    let dv = truth
+        .translation_part()
+        .iter()
+        .zip(got.translation_part())
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    (da.abs(), dv)
+}
+
+/// The synthesised mean motion of a planar model in `frames` over `grid`,
+/// as rows (t, x, y).
+pub fn synthesised_motion(
+    model: &riepbd_tpgmm::TpGmm,
+    frames: &[riepbd_tpgmm::Frame],
+    grid: &[f64],
+) -> Vec<f64> {
+    let traj = model
+        .synthesize(frames, grid, &riepbd_tpgmm::SynthesisOptions::default())
+        .unwrap();
+    grid.iter()
+        .zip(&traj.steps)
+        .flat_map(|(t, g)| [*t, g.mean()[0], g.mean()[1]])
+        .collect()
+}
+
+/// Demonstrations on R¹ × (R³ × Quat)² for two frames.
+pub fn bimanual_demos(task: &TaskSpace, count: u64, n: usize) -> Vec<riepbd_tpgmm::Demonstration> {
+    (0..count)
+        .map(|i| {
+            let mut g = rng(100 + i);
+            let fa = riepbd_tpgmm::Transform::se3(
+                &riepbd_manifold_core::rotation::quat_exp(&[0.1 * i as f64, 0.0, 0.2]),
+                [0.1 * i as f64, 0.0, 0.5],
+            )
+            .unwrap();
+            let fb = riepbd_tpgmm::Transform::se3(
+                &riepbd_manifold_core::rotation::quat_exp(&[0.0, -0.15 * i as f64, 0.1]),
+                [1.0, 0.2 * i as f64, 0.0],
+            )
+            .unwrap();
+            let frames = vec![task.frame(&fa).unwrap(), task.frame(&fb).unwrap()];
+            let mut pts = Vec::new();
+            for k in 0..n {
+                let s = k as f64 / (n - 1) as f64;
+                let noise = |g: &mut rand::rngs::StdRng| 0.01 * normal(g);
+                let q1 = riepbd_manifold_core::rotation::quat_exp(&[0.5 * s, noise(&mut g), 0.1]);
+                let q2 =
+                    riepbd_manifold_core::rotation::quat_exp(&[noise(&mut g), -0.4 * s, 0.2 * s]);
+                pts.push(s);
+                pts.extend([s + noise(&mut g), (2.0 * s).sin(), 0.3]);
+                pts.extend(q1);
+                pts.extend([0.5, -s + noise(&mut g), s * s]);
+                pts.extend(q2);
+            }
+            // Move the demonstration into frame a's placement so that both frames see variation.
+            let fa_frame = &frames[0];
+            let mut moved = vec![0.0; pts.len()];
+            fa_frame.apply_batch(&pts, &mut moved).unwrap();
+            riepbd_tpgmm::Demonstration::new(moved, frames)
+        })
+        .collect()
+}
+
+/// A new two-frame context for the bimanual task.
+pub fn bimanual_context(task: &TaskSpace) -> Vec<riepbd_tpgmm::Frame> {
+    use riepbd_manifold_core::rotation::quat_exp;
+    use riepbd_tpgmm::Transform;
+    vec![
+        task.frame(&Transform::se3(&quat_exp(&[0.1, 0.2, 0.0]), [0.2, 0.1, 0.4]).unwrap())
+            .unwrap(),
+        task.frame(&Transform::se3(&quat_exp(&[0.0, -0.2, 0.1]), [1.1, 0.3, 0.0]).unwrap())
+            .unwrap(),
+    ]
+}

@@ -17,6 +17,7 @@
 //! | `so3` | [`so3`] | rotation matrices |
 //! | `spd` | [`spd`] | SPD(n) with the affine-invariant metric |
 //! | (always; `parallel` for rayon) | [`stats`] | Gaussians, GMM/EM, GMR, model selection, cross-validation |
+//! | `kinematics` | [`kinematics`] | URDF robots (Baxter, WAM, LWA4P): FK, Jacobians on R³ × Quat, gravity and task-space torques, IK |
 //!
 //! Naming a plugin crate here is also what links it, so every binary, test and
 //! example that uses this facade knows the wire names of the enabled plugins.
@@ -40,6 +41,8 @@ pub use riepbd_stats as stats;
 
 #[cfg(feature = "euclidean")]
 pub use riepbd_euclidean as euclidean;
+#[cfg(feature = "kinematics")]
+pub use riepbd_kinematics as kinematics;
 #[cfg(feature = "quaternion")]
 pub use riepbd_quaternion as quaternion;
 #[cfg(feature = "so3")]

@@ -39,7 +39,10 @@ fn kinematics(c: &mut Criterion) {
     let mut jb: Jacobian<PoseTangent> = Jacobian::zeros(12, 14);
     let mut poses = Vec::with_capacity(2);
     c.bench_function("baxter/bimanual tangent_jacobian 12x14", |b| {
-        b.iter(|| both.tangent_jacobian_into(black_box(&q14), &mut jb, &mut poses).unwrap())
+        b.iter(|| {
+            both.tangent_jacobian_into(black_box(&q14), &mut jb, &mut poses)
+                .unwrap()
+        })
     });
 
     let target = IkTarget::new(wam.pose(&[0.5, 0.4, -0.3, 1.2, 0.6, -0.4, 0.3]).unwrap());

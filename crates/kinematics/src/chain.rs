@@ -300,8 +300,16 @@ impl Chain {
         self.limits
             .iter()
             .map(|l| {
-                let lo = if l.lower.is_finite() { l.lower } else { -std::f64::consts::PI };
-                let hi = if l.upper.is_finite() { l.upper } else { std::f64::consts::PI };
+                let lo = if l.lower.is_finite() {
+                    l.lower
+                } else {
+                    -std::f64::consts::PI
+                };
+                let hi = if l.upper.is_finite() {
+                    l.upper
+                } else {
+                    std::f64::consts::PI
+                };
                 lo + (hi - lo) * rng.random::<f64>()
             })
             .collect()
@@ -574,7 +582,8 @@ impl Chain {
         let g = self.gravity;
         let mut v = 0.0;
         self.sweep(q, |i, f| {
-            let h = riepbd_manifold_core::rotation::mat3_vec(&f.rotation, &self.bodies[i].first_moment);
+            let h =
+                riepbd_manifold_core::rotation::mat3_vec(&f.rotation, &self.bodies[i].first_moment);
             let m = self.bodies[i].mass;
             for k in 0..3 {
                 v -= g[k] * (h[k] + m * f.translation[k]);

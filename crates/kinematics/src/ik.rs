@@ -308,8 +308,16 @@ fn halton_configuration(chain: &Chain, index: usize) -> Vec<f64> {
                 r += f * (i % base) as f64;
                 i /= base;
             }
-            let lo = if l.lower.is_finite() { l.lower } else { -std::f64::consts::PI };
-            let hi = if l.upper.is_finite() { l.upper } else { std::f64::consts::PI };
+            let lo = if l.lower.is_finite() {
+                l.lower
+            } else {
+                -std::f64::consts::PI
+            };
+            let hi = if l.upper.is_finite() {
+                l.upper
+            } else {
+                std::f64::consts::PI
+            };
             lo + (hi - lo) * r
         })
         .collect()
@@ -401,7 +409,8 @@ fn iterate(
             for r in 0..3 {
                 jx[r * n + c] = jt.get(r, c);
             }
-            let col = apply_inverse_right_jacobian(&phi, &[jt.get(3, c), jt.get(4, c), jt.get(5, c)]);
+            let col =
+                apply_inverse_right_jacobian(&phi, &[jt.get(3, c), jt.get(4, c), jt.get(5, c)]);
             for r in 0..3 {
                 jx[(3 + r) * n + c] = col[r];
             }
@@ -449,7 +458,11 @@ fn iterate(
                     let trial = chain.clamp_to_limits(&combined);
                     let (tx, tc) = target.error(&chain.pose(&trial)?);
                     if tc <= cost.max(band) {
-                        let moved = trial.iter().zip(&q).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                        let moved = trial
+                            .iter()
+                            .zip(&q)
+                            .map(|(a, b)| (a - b).abs())
+                            .fold(0.0, f64::max);
                         settled = moved < 1e-10;
                         q = trial;
                         xi = tx;
@@ -511,7 +524,7 @@ fn cholesky(a: &mut [f64], n: usize) -> Result<(), usize> {
         for k in 0..j {
             d -= a[j * n + k] * a[j * n + k];
         }
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return Err(j);
         }
         let d = d.sqrt();

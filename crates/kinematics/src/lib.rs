@@ -46,7 +46,7 @@ pub mod ik;
 mod model;
 mod multi;
 pub mod robots;
-mod tangent;
+pub mod tangent;
 mod transform;
 
 pub use chain::{Chain, STANDARD_GRAVITY};

@@ -207,7 +207,10 @@ impl Robot {
             links[parent].child_joints.push(ji);
             joints.push(joint);
         }
-        let mut roots = links.iter().enumerate().filter(|(_, l)| l.parent_joint.is_none());
+        let mut roots = links
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| l.parent_joint.is_none());
         let Some((root, _)) = roots.next() else {
             return Err(KinematicsError::Cycle {
                 link: links[0].name.clone(),
@@ -253,7 +256,12 @@ impl Robot {
             if std::mem::replace(&mut seen[l], true) {
                 continue;
             }
-            stack.extend(self.links[l].child_joints.iter().map(|&j| self.joints[j].child));
+            stack.extend(
+                self.links[l]
+                    .child_joints
+                    .iter()
+                    .map(|&j| self.joints[j].child),
+            );
         }
         match seen.iter().position(|s| !s) {
             Some(l) => Err(KinematicsError::Cycle {
@@ -359,7 +367,9 @@ fn inertial_of(l: &urdf_rs::Link) -> Result<Option<Inertial>, KinematicsError> {
     let mass = i.mass.value;
     finite(element, "mass value", &[mass])?;
     let t = &i.inertia;
-    let tensor = [t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz];
+    let tensor = [
+        t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
+    ];
     finite(element, "inertia", &tensor)?;
     if mass < 0.0 {
         return Err(KinematicsError::NegativeMass {

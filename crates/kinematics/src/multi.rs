@@ -26,7 +26,11 @@ impl MultiChain {
                 if ca.robot_name() != cb.robot_name() {
                     continue;
                 }
-                if let Some(joint) = ca.joint_names().iter().find(|j| cb.joint_names().contains(j)) {
+                if let Some(joint) = ca
+                    .joint_names()
+                    .iter()
+                    .find(|j| cb.joint_names().contains(j))
+                {
                     return Err(KinematicsError::SharedJoint {
                         first: a,
                         second: b,
@@ -154,7 +158,10 @@ impl MultiChain {
         self.check(q)?;
         let mut tau = vec![0.0; self.dof()];
         for (i, c) in self.chains.iter().enumerate() {
-            c.gravity_torques_into(self.part(q, i), &mut tau[self.offsets[i]..self.offsets[i + 1]])?;
+            c.gravity_torques_into(
+                self.part(q, i),
+                &mut tau[self.offsets[i]..self.offsets[i + 1]],
+            )?;
         }
         Ok(JointTorques(tau))
     }

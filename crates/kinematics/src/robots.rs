@@ -25,7 +25,13 @@ pub const WAM7_URDF: &str = include_str!("../../../robots/wam7.urdf");
 pub const SCHUNK_LWA4P_URDF: &str = include_str!("../../../robots/schunk_lwa4p.urdf");
 
 /// The names of the built-in chains.
-pub const CHAIN_NAMES: [&str; 5] = ["baxter/left", "baxter/right", "baxter/bimanual", "wam", "lwa4p"];
+pub const CHAIN_NAMES: [&str; 5] = [
+    "baxter/left",
+    "baxter/right",
+    "baxter/bimanual",
+    "wam",
+    "lwa4p",
+];
 
 fn cached(
     cell: &'static OnceLock<Result<Robot, KinematicsError>>,

@@ -22,14 +22,26 @@
 //! let u = TangentForce::new([0.0; 3], [0.0; 3]);
 //! let _ = j.transpose_mul(&[u]); // a tangent force against the geometric Jacobian
 //! ```
+//!
+//! while the matching pairs compile:
+//!
+//! ```
+//! use riepbd_kinematics::{BaseTwist, Jacobian, PoseTangent, TangentForce, Wrench};
+//! let j: Jacobian<PoseTangent> = Jacobian::zeros(6, 7);
+//! let u = TangentForce::new([0.0; 3], [0.0; 3]);
+//! assert_eq!(j.transpose_mul(&[u]).unwrap().as_slice(), &[0.0; 7]);
+//! let jg: Jacobian<BaseTwist> = Jacobian::zeros(6, 7);
+//! let w = Wrench::new([0.0; 3], [0.0; 3]);
+//! assert_eq!(jg.transpose_mul(&[w]).unwrap().as_slice(), &[0.0; 7]);
+//! ```
 
 use std::fmt::Debug;
 use std::marker::PhantomData;
 
 use riepbd_manifold_core::nalgebra;
 use riepbd_manifold_core::rotation::{
-    Quat, mat3_transpose, mat3_vec, quat_conj_mul, quat_exp, quat_from_matrix, quat_log,
-    quat_mul, quat_to_matrix,
+    Quat, mat3_transpose, mat3_vec, quat_conj_mul, quat_exp, quat_from_matrix, quat_log, quat_mul,
+    quat_to_matrix,
 };
 
 use crate::KinematicsError;

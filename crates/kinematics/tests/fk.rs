@@ -5,18 +5,30 @@
 mod common;
 
 use common::{max_abs_diff, reference_dir, rng, serial_chains};
-use riepbd_manifold_core::nalgebra::Matrix4;
 use riepbd_kinematics::{Robot, Transform, robots};
+use riepbd_manifold_core::nalgebra::Matrix4;
 
 /// The standard DH transform Rz(θ) Tz(d) Tx(a) Rx(α), with nalgebra.
 fn dh(theta: f64, d: f64, a: f64, alpha: f64) -> Matrix4<f64> {
     let (st, ct) = theta.sin_cos();
     let (sa, ca) = alpha.sin_cos();
     Matrix4::new(
-        ct, -st * ca, st * sa, a * ct, //
-        st, ct * ca, -ct * sa, a * st, //
-        0.0, sa, ca, d, //
-        0.0, 0.0, 0.0, 1.0,
+        ct,
+        -st * ca,
+        st * sa,
+        a * ct, //
+        st,
+        ct * ca,
+        -ct * sa,
+        a * st, //
+        0.0,
+        sa,
+        ca,
+        d, //
+        0.0,
+        0.0,
+        0.0,
+        1.0,
     )
 }
 
@@ -69,7 +81,10 @@ fn wam_at_zero_and_hand_computed_configurations() {
     let turned = wam.fk(&[h, 0.0, 0.0, h, 0.0, 0.0, 0.0]).unwrap();
     assert!(max_abs_diff(&turned.translation, &[0.0, 0.405, 0.941]) < 1e-12);
     // The world mounting adds 1 m.
-    let world = robots::wam().unwrap().chain("world", "wam/wrist_palm_stump_link").unwrap();
+    let world = robots::wam()
+        .unwrap()
+        .chain("world", "wam/wrist_palm_stump_link")
+        .unwrap();
     let t = world.fk(&[0.0; 7]).unwrap();
     assert!((t.translation[2] - 2.256).abs() < 1e-12);
 }
@@ -90,9 +105,29 @@ fn wam_matches_its_dh_parameters_everywhere() {
 fn models_match_the_published_descriptions() {
     let Some(dir) = reference_dir() else { return };
     let cases = [
-        ("baxter.urdf", robots::BAXTER_URDF, vec![("base", "left_gripper"), ("base", "right_gripper"), ("base", "head"), ("left_arm_mount", "left_hand_camera")]),
-        ("wam7.urdf", robots::WAM7_URDF, vec![("world", "wam/wrist_palm_stump_link"), ("wam/base_link", "wam/forearm_link")]),
-        ("schunk_lwa4p.urdf", robots::SCHUNK_LWA4P_URDF, vec![("world", "arm_6_link"), ("arm_base_link", "arm_3_link")]),
+        (
+            "baxter.urdf",
+            robots::BAXTER_URDF,
+            vec![
+                ("base", "left_gripper"),
+                ("base", "right_gripper"),
+                ("base", "head"),
+                ("left_arm_mount", "left_hand_camera"),
+            ],
+        ),
+        (
+            "wam7.urdf",
+            robots::WAM7_URDF,
+            vec![
+                ("world", "wam/wrist_palm_stump_link"),
+                ("wam/base_link", "wam/forearm_link"),
+            ],
+        ),
+        (
+            "schunk_lwa4p.urdf",
+            robots::SCHUNK_LWA4P_URDF,
+            vec![("world", "arm_6_link"), ("arm_base_link", "arm_3_link")],
+        ),
     ];
     let mut g = rng(2);
     for (file, ours, pairs) in cases {
@@ -109,9 +144,18 @@ fn models_match_the_published_descriptions() {
             for _ in 0..50 {
                 let q = a.random_configuration(&mut g);
                 let (ta, tb) = (a.fk(&q).unwrap(), b.fk(&q).unwrap());
-                assert!(max_abs_diff(&ta.to_homogeneous(), &tb.to_homogeneous()) < 1e-12, "{file} {tip}");
-                let (ga, gb) = (a.gravity_torques(&q).unwrap(), b.gravity_torques(&q).unwrap());
-                assert!(max_abs_diff(ga.as_slice(), gb.as_slice()) < 1e-12, "{file} {tip}");
+                assert!(
+                    max_abs_diff(&ta.to_homogeneous(), &tb.to_homogeneous()) < 1e-12,
+                    "{file} {tip}"
+                );
+                let (ga, gb) = (
+                    a.gravity_torques(&q).unwrap(),
+                    b.gravity_torques(&q).unwrap(),
+                );
+                assert!(
+                    max_abs_diff(ga.as_slice(), gb.as_slice()) < 1e-12,
+                    "{file} {tip}"
+                );
             }
         }
     }
@@ -139,16 +183,28 @@ fn every_chain_link_matches_k() {
             // Every joint of the tree at 0 except the chain's.
             let positions: Vec<f64> = k_chain
                 .iter_joints()
-                .map(|j| chain.joint_names().iter().position(|n| *n == j.name).map_or(0.0, |i| q[i]))
+                .map(|j| {
+                    chain
+                        .joint_names()
+                        .iter()
+                        .position(|n| *n == j.name)
+                        .map_or(0.0, |i| q[i])
+                })
                 .collect();
             k_chain.set_joint_positions_unchecked(&positions);
             k_chain.update_transforms();
-            let root = k_chain.find_link(chain.root()).unwrap().world_transform().unwrap();
+            let root = k_chain
+                .find_link(chain.root())
+                .unwrap()
+                .world_transform()
+                .unwrap();
             for link in chain.link_names() {
                 let node = k_chain.find_link(link).unwrap();
                 let theirs = root.inverse() * node.world_transform().unwrap();
                 let ours = chain.link_fk(&q, link).unwrap().to_isometry();
-                let d = (ours.to_homogeneous() - theirs.to_homogeneous()).abs().max();
+                let d = (ours.to_homogeneous() - theirs.to_homogeneous())
+                    .abs()
+                    .max();
                 assert!(d < 1e-12, "{name} {link}: {d:e}");
             }
         }
@@ -200,7 +256,9 @@ fn pose_exp_and_log_match_the_manifold_plugins() {
         let a = wam.pose(&wam.random_configuration(&mut g)).unwrap();
         let b = wam.pose(&wam.random_configuration(&mut g)).unwrap();
         let ours = a.log(&b);
-        let Ok(theirs) = pose_manifold.log(&a.to_point(), &b.to_point()) else { continue };
+        let Ok(theirs) = pose_manifold.log(&a.to_point(), &b.to_point()) else {
+            continue;
+        };
         assert!(max_abs_diff(&ours, &theirs) < 1e-12);
         let back = pose_manifold.exp(&a.to_point(), &ours).unwrap();
         assert!(max_abs_diff(&a.exp(&ours).to_point(), &back) < 1e-12);

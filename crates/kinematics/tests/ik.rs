@@ -29,7 +29,11 @@ fn converges_from_random_reachable_targets_on_every_robot() {
             iterations += sol.iterations;
             restarts += sol.restarts;
         }
-        println!("{name}: {:.1} iterations and {:.2} restarts per target", iterations as f64 / trials as f64, restarts as f64 / trials as f64);
+        println!(
+            "{name}: {:.1} iterations and {:.2} restarts per target",
+            iterations as f64 / trials as f64,
+            restarts as f64 / trials as f64
+        );
     }
 }
 
@@ -47,14 +51,37 @@ fn precision_decides_which_directions_are_matched() {
     w[7] = 1e-2;
     w[14] = 1e4;
     let t = IkTarget::with_precision(target, &w).unwrap();
-    let sol = ik::solve_best(&wam, &t, &[0.0; 7], &IkOptions { restarts: 2, ..IkOptions::default() }).unwrap();
+    let sol = ik::solve_best(
+        &wam,
+        &t,
+        &[0.0; 7],
+        &IkOptions {
+            restarts: 2,
+            ..IkOptions::default()
+        },
+    )
+    .unwrap();
     assert!(!sol.converged);
     let e = sol.error;
     // At the weighted optimum the z error is about the precision ratio 1e-6
     // times the others.
-    assert!(e[2].abs() < 1e-4 && e[2].abs() < 1e-3 * e[0].abs().max(e[1].abs()), "{e:?}");
+    assert!(
+        e[2].abs() < 1e-4 && e[2].abs() < 1e-3 * e[0].abs().max(e[1].abs()),
+        "{e:?}"
+    );
     assert!(e[0].abs() > 0.5 || e[1].abs() > 0.5, "{e:?}");
-    assert!(matches!(ik::solve(&wam, &t, &[0.0; 7], &IkOptions { restarts: 0, ..IkOptions::default() }), Err(KinematicsError::IkNotConverged { .. })));
+    assert!(matches!(
+        ik::solve(
+            &wam,
+            &t,
+            &[0.0; 7],
+            &IkOptions {
+                restarts: 0,
+                ..IkOptions::default()
+            }
+        ),
+        Err(KinematicsError::IkNotConverged { .. })
+    ));
     // Orientation-only precision on a reachable target: only the orientation is matched.
     let q_target = [0.3, 0.5, -0.2, 1.0, 0.4, -0.3, 0.6];
     let target = wam.pose(&q_target).unwrap();
@@ -62,13 +89,22 @@ fn precision_decides_which_directions_are_matched() {
     for i in 3..6 {
         w[7 * i] = 1.0;
     }
-    let sol = ik::solve(&wam, &IkTarget::with_precision(target, &w).unwrap(), &[0.0; 7], &IkOptions::default()).unwrap();
+    let sol = ik::solve(
+        &wam,
+        &IkTarget::with_precision(target, &w).unwrap(),
+        &[0.0; 7],
+        &IkOptions::default(),
+    )
+    .unwrap();
     assert!(sol.error[3..].iter().all(|b| b.abs() < 1e-9));
 }
 
 #[test]
 fn covariance_targets_equal_precision_targets() {
-    let pose = Pose { position: [0.4, 0.1, 0.8], orientation: [1.0, 0.0, 0.0, 0.0] };
+    let pose = Pose {
+        position: [0.4, 0.1, 0.8],
+        orientation: [1.0, 0.0, 0.0, 0.0],
+    };
     let mut sigma = [0.0; 36];
     for i in 0..6 {
         sigma[7 * i] = 0.01 * (i + 1) as f64;
@@ -86,11 +122,20 @@ fn covariance_targets_equal_precision_targets() {
     }
     let mut bad = sigma;
     bad[0] = -1.0;
-    assert!(matches!(IkTarget::with_covariance(pose, &bad), Err(KinematicsError::InvalidWeight { .. })));
+    assert!(matches!(
+        IkTarget::with_covariance(pose, &bad),
+        Err(KinematicsError::InvalidWeight { .. })
+    ));
     let mut asym = [0.0; 36];
     asym[1] = 1.0;
-    assert!(matches!(IkTarget::with_precision(pose, &asym), Err(KinematicsError::InvalidWeight { .. })));
-    assert!(matches!(IkTarget::with_precision(pose, &[1.0; 5]), Err(KinematicsError::Shape { .. })));
+    assert!(matches!(
+        IkTarget::with_precision(pose, &asym),
+        Err(KinematicsError::InvalidWeight { .. })
+    ));
+    assert!(matches!(
+        IkTarget::with_precision(pose, &[1.0; 5]),
+        Err(KinematicsError::Shape { .. })
+    ));
 }
 
 #[test]
@@ -102,7 +147,8 @@ fn null_space_objective_moves_toward_the_rest_posture_without_losing_the_task() 
     for _ in 0..trials {
         let q_target = wam.random_configuration(&mut g);
         let target = IkTarget::new(wam.pose(&q_target).unwrap());
-        let rest: Vec<f64> = wam.clamp_to_limits(&q_target.iter().map(|q| q + 0.3).collect::<Vec<_>>());
+        let rest: Vec<f64> =
+            wam.clamp_to_limits(&q_target.iter().map(|q| q + 0.3).collect::<Vec<_>>());
         let plain = ik::solve(&wam, &target, &[0.0; 7], &IkOptions::default()).unwrap();
         // From the plain solution the objective can only move along the
         // self-motion manifold, toward the rest posture.
@@ -111,28 +157,61 @@ fn null_space_objective_moves_toward_the_rest_posture_without_losing_the_task() 
             &target,
             &plain.q,
             &IkOptions {
-                rest_posture: Some(RestPosture { rest: rest.clone(), gain: 0.5 }),
+                rest_posture: Some(RestPosture {
+                    rest: rest.clone(),
+                    gain: 0.5,
+                }),
                 max_iterations: 300,
                 ..IkOptions::default()
             },
         )
         .unwrap();
         assert!(with_rest.weighted_error <= 1e-9);
-        let dist = |q: &[f64]| q.iter().zip(&rest).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+        let dist = |q: &[f64]| {
+            q.iter()
+                .zip(&rest)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
         if dist(&with_rest.q) < dist(&plain.q) - 1e-6 {
             closer += 1;
         }
     }
-    assert_eq!(closer, trials, "closer to the rest posture in {closer} of {trials}");
+    assert_eq!(
+        closer, trials,
+        "closer to the rest posture in {closer} of {trials}"
+    );
 }
 
 #[test]
 fn bad_options_are_errors() {
     let wam = robots::chain("wam").unwrap();
     let t = IkTarget::new(wam.pose(&[0.0; 7]).unwrap());
-    let o = IkOptions { tolerance: -1.0, ..IkOptions::default() };
-    assert!(matches!(ik::solve(&wam, &t, &[0.0; 7], &o), Err(KinematicsError::InvalidOption { option: "tolerance", .. })));
-    let o = IkOptions { rest_posture: Some(RestPosture { rest: vec![0.0; 3], gain: 0.5 }), ..IkOptions::default() };
-    assert!(matches!(ik::solve(&wam, &t, &[0.0; 7], &o), Err(KinematicsError::Shape { .. })));
-    assert!(matches!(ik::solve(&wam, &t, &[f64::NAN; 7], &IkOptions::default()), Err(KinematicsError::NonFiniteInput { .. })));
+    let o = IkOptions {
+        tolerance: -1.0,
+        ..IkOptions::default()
+    };
+    assert!(matches!(
+        ik::solve(&wam, &t, &[0.0; 7], &o),
+        Err(KinematicsError::InvalidOption {
+            option: "tolerance",
+            ..
+        })
+    ));
+    let o = IkOptions {
+        rest_posture: Some(RestPosture {
+            rest: vec![0.0; 3],
+            gain: 0.5,
+        }),
+        ..IkOptions::default()
+    };
+    assert!(matches!(
+        ik::solve(&wam, &t, &[0.0; 7], &o),
+        Err(KinematicsError::Shape { .. })
+    ));
+    assert!(matches!(
+        ik::solve(&wam, &t, &[f64::NAN; 7], &IkOptions::default()),
+        Err(KinematicsError::NonFiniteInput { .. })
+    ));
 }

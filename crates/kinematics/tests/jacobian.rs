@@ -22,8 +22,17 @@ fn fd_geometric(chain: &Chain, q: &[f64]) -> Vec<[f64; 6]> {
             // ω = R₀ Log(R₋ᵀ R₊) / 2h (body-frame increment mapped to the base).
             let wb = rotation_matrix_log(&mat3_transpose_mul(&tm.rotation, &tp.rotation));
             let w = riepbd_manifold_core::rotation::mat3_vec(&t0.rotation, &wb);
-            let v: Vec<f64> = (0..3).map(|k| (tp.translation[k] - tm.translation[k]) / (2.0 * H)).collect();
-            [v[0], v[1], v[2], w[0] / (2.0 * H), w[1] / (2.0 * H), w[2] / (2.0 * H)]
+            let v: Vec<f64> = (0..3)
+                .map(|k| (tp.translation[k] - tm.translation[k]) / (2.0 * H))
+                .collect();
+            [
+                v[0],
+                v[1],
+                v[2],
+                w[0] / (2.0 * H),
+                w[1] / (2.0 * H),
+                w[2] / (2.0 * H),
+            ]
         })
         .collect()
 }
@@ -54,18 +63,30 @@ fn geometric_and_tangent_jacobians_match_finite_differences() {
             let (pose, jt) = chain.tangent_jacobian(&q).unwrap();
             assert_eq!((j.rows(), j.cols()), (6, chain.dof()));
             assert_eq!(pose, chain.pose(&q).unwrap());
-            for (c, (fd, fdt)) in fd_geometric(&chain, &q).iter().zip(fd_tangent(&chain, &q)).enumerate() {
+            for (c, (fd, fdt)) in fd_geometric(&chain, &q)
+                .iter()
+                .zip(fd_tangent(&chain, &q))
+                .enumerate()
+            {
                 for r in 0..6 {
                     let e = (j.get(r, c) - fd[r]).abs();
                     let et = (jt.get(r, c) - fdt[r]).abs();
                     assert!(e <= 1e-7, "{name} J[{r},{c}] {} vs {}", j.get(r, c), fd[r]);
-                    assert!(et <= 1e-7, "{name} J_T[{r},{c}] {} vs {}", jt.get(r, c), fdt[r]);
+                    assert!(
+                        et <= 1e-7,
+                        "{name} J_T[{r},{c}] {} vs {}",
+                        jt.get(r, c),
+                        fdt[r]
+                    );
                     worst = (worst.0.max(e), worst.1.max(et));
                 }
             }
         }
     }
-    println!("largest finite-difference error: geometric {:.2e}, tangent {:.2e}", worst.0, worst.1);
+    println!(
+        "largest finite-difference error: geometric {:.2e}, tangent {:.2e}",
+        worst.0, worst.1
+    );
 }
 
 #[test]
@@ -78,7 +99,10 @@ fn tangent_jacobian_is_half_the_body_frame_angular_jacobian() {
         let r = pose.to_transform().rotation;
         for c in 0..chain.dof() {
             let w = [j.get(3, c), j.get(4, c), j.get(5, c)];
-            let body = riepbd_manifold_core::rotation::mat3_vec(&riepbd_manifold_core::rotation::mat3_transpose(&r), &w);
+            let body = riepbd_manifold_core::rotation::mat3_vec(
+                &riepbd_manifold_core::rotation::mat3_transpose(&r),
+                &w,
+            );
             for k in 0..3 {
                 assert!((jt.get(k, c) - j.get(k, c)).abs() < 1e-15);
                 assert!((jt.get(3 + k, c) - 0.5 * body[k]).abs() < 1e-14);
@@ -92,13 +116,20 @@ fn jacobian_of_a_link_on_the_chain_via_a_shorter_chain() {
     // The Jacobian of a mid-chain link equals the first columns of the chain
     // ending there (zero columns beyond).
     let robot = robots::wam().unwrap();
-    let full = robot.chain("wam/base_link", "wam/wrist_palm_stump_link").unwrap();
+    let full = robot
+        .chain("wam/base_link", "wam/wrist_palm_stump_link")
+        .unwrap();
     let part = robot.chain("wam/base_link", "wam/forearm_link").unwrap();
     let mut g = rng(12);
     let q = full.random_configuration(&mut g);
     let jp = part.jacobian(&q[..part.dof()]).unwrap();
     let t = full.link_fk(&q, "wam/forearm_link").unwrap();
-    assert!(max_abs_diff(&t.to_homogeneous(), &part.fk(&q[..4]).unwrap().to_homogeneous()) < 1e-14);
+    assert!(
+        max_abs_diff(
+            &t.to_homogeneous(),
+            &part.fk(&q[..4]).unwrap().to_homogeneous()
+        ) < 1e-14
+    );
     assert_eq!(jp.cols(), 4);
 }
 
@@ -116,7 +147,10 @@ fn bimanual_baxter_block_jacobian() {
         let q: Vec<f64> = ql.iter().chain(&qr).copied().collect();
         let (poses, j) = both.tangent_jacobian(&q).unwrap();
         assert_eq!((j.rows(), j.cols()), (12, 14));
-        assert_eq!(poses, vec![left.pose(&ql).unwrap(), right.pose(&qr).unwrap()]);
+        assert_eq!(
+            poses,
+            vec![left.pose(&ql).unwrap(), right.pose(&qr).unwrap()]
+        );
         let (_, jl) = left.tangent_jacobian(&ql).unwrap();
         let (_, jr) = right.tangent_jacobian(&qr).unwrap();
         for r in 0..12 {
@@ -152,7 +186,8 @@ fn bimanual_baxter_block_jacobian() {
     // Buffers are reused without reallocation.
     let mut buf = riepbd_kinematics::Jacobian::zeros(12, 14);
     let mut poses = Vec::new();
-    both.tangent_jacobian_into(&[0.1; 14], &mut buf, &mut poses).unwrap();
+    both.tangent_jacobian_into(&[0.1; 14], &mut buf, &mut poses)
+        .unwrap();
     assert_eq!(poses.len(), 2);
 }
 
@@ -197,7 +232,13 @@ fn general_axes_and_prismatic_joints() {
         for link in ["b", "c", "d", "e"] {
             let theirs = k_chain.find_link(link).unwrap().world_transform().unwrap();
             let ours = chain.link_fk(&q, link).unwrap().to_isometry();
-            assert!((ours.to_homogeneous() - theirs.to_homogeneous()).abs().max() < 1e-12, "{link}");
+            assert!(
+                (ours.to_homogeneous() - theirs.to_homogeneous())
+                    .abs()
+                    .max()
+                    < 1e-12,
+                "{link}"
+            );
         }
     }
 }

@@ -21,7 +21,9 @@ fn gravity_torques_are_the_gradient_of_the_potential_energy() {
                     let (mut qp, mut qm) = (q.clone(), q.clone());
                     qp[i] += h;
                     qm[i] -= h;
-                    let fd = (chain.potential_energy(&qp).unwrap() - chain.potential_energy(&qm).unwrap()) / (2.0 * h);
+                    let fd = (chain.potential_energy(&qp).unwrap()
+                        - chain.potential_energy(&qm).unwrap())
+                        / (2.0 * h);
                     let e = (tau.as_slice()[i] - fd).abs();
                     worst = worst.max(e);
                     assert!(e <= 1e-6, "{name} joint {i}: {} vs {fd}", tau.as_slice()[i]);
@@ -68,18 +70,35 @@ fn gravity_torques_equal_the_sum_over_links_of_com_jacobians() {
 
 /// The frame of joint i: the child link of the i-th moving joint (all Baxter
 /// axes are z in their joint frames).
-fn joint_frame(chain: &riepbd_kinematics::Chain, q: &[f64], i: usize) -> riepbd_kinematics::Transform {
+fn joint_frame(
+    chain: &riepbd_kinematics::Chain,
+    q: &[f64],
+    i: usize,
+) -> riepbd_kinematics::Transform {
     let robot = robots::baxter().unwrap();
-    let joint = robot.joints().iter().find(|j| j.name == chain.joint_names()[i]).unwrap();
+    let joint = robot
+        .joints()
+        .iter()
+        .find(|j| j.name == chain.joint_names()[i])
+        .unwrap();
     let child = &robot.links()[joint.child].name;
     chain.link_fk(q, child).unwrap()
 }
 
 #[test]
 fn zero_gravity_gives_zero_torques_and_pure_task_torques() {
-    let wam = robots::chain("wam").unwrap().with_gravity([0.0; 3]).unwrap();
+    let wam = robots::chain("wam")
+        .unwrap()
+        .with_gravity([0.0; 3])
+        .unwrap();
     let q = [0.2, -0.4, 0.1, 1.1, -0.3, 0.5, 0.2];
-    assert!(wam.gravity_torques(&q).unwrap().as_slice().iter().all(|&t| t == 0.0));
+    assert!(
+        wam.gravity_torques(&q)
+            .unwrap()
+            .as_slice()
+            .iter()
+            .all(|&t| t == 0.0)
+    );
     let u = TangentForce::new([1.0, -2.0, 0.5], [0.3, 0.1, -0.2]);
     let tau = wam.task_space_torques(&q, &u).unwrap();
     let (_, jt) = wam.tangent_jacobian(&q).unwrap();
@@ -96,16 +115,31 @@ fn tangent_forces_and_wrenches_do_the_same_work() {
         for _ in 0..20 {
             let q = chain.random_configuration(&mut g);
             let pose = chain.pose(&q).unwrap();
-            let u = TangentForce::from_slice(&std::array::from_fn::<f64, 6, _>(|k| (k as f64 - 2.5) * 0.7)).unwrap();
+            let u = TangentForce::from_slice(&std::array::from_fn::<f64, 6, _>(|k| {
+                (k as f64 - 2.5) * 0.7
+            }))
+            .unwrap();
             let via_tangent = chain.task_space_torques(&q, &u).unwrap();
             let w = u.to_wrench(&pose);
             let via_wrench = chain.wrench_torques(&q, &w).unwrap();
-            assert!(max_abs_diff(via_tangent.as_slice(), via_wrench.as_slice()) < 1e-12, "{name}");
+            assert!(
+                max_abs_diff(via_tangent.as_slice(), via_wrench.as_slice()) < 1e-12,
+                "{name}"
+            );
             // The factor ½ matters: the plain body-frame moment R u_β differs.
             let r = pose.to_transform().rotation;
-            let wrong = Wrench::new(w.force(), riepbd_manifold_core::rotation::mat3_vec(&r, &[u.as_ref()[3], u.as_ref()[4], u.as_ref()[5]]));
+            let wrong = Wrench::new(
+                w.force(),
+                riepbd_manifold_core::rotation::mat3_vec(
+                    &r,
+                    &[u.as_ref()[3], u.as_ref()[4], u.as_ref()[5]],
+                ),
+            );
             let wrong_tau = chain.wrench_torques(&q, &wrong).unwrap();
-            assert!(max_abs_diff(wrong_tau.as_slice(), via_tangent.as_slice()) > 1e-3, "{name}");
+            assert!(
+                max_abs_diff(wrong_tau.as_slice(), via_tangent.as_slice()) > 1e-3,
+                "{name}"
+            );
             // Round trip and power.
             let back = w.to_tangent_force(&pose);
             assert!(max_abs_diff(back.as_ref(), u.as_ref()) < 1e-14);
@@ -146,5 +180,9 @@ fn masses_of_the_models() {
     assert!((m - 13.23).abs() < 0.005, "{m}");
     // Baxter arm: 19.7 kg of real links (plus the off-path placeholders).
     let left = robots::chain("baxter/left").unwrap();
-    assert!(left.moving_mass() > 19.0 && left.moving_mass() < 20.5, "{}", left.moving_mass());
+    assert!(
+        left.moving_mass() > 19.0 && left.moving_mass() < 20.5,
+        "{}",
+        left.moving_mass()
+    );
 }

@@ -52,7 +52,9 @@ fn truncated_file() {
 #[test]
 fn missing_file_names_the_path() {
     let err = Robot::from_urdf_file("/nonexistent/robot.urdf").unwrap_err();
-    assert!(matches!(err, KinematicsError::Io { ref path, .. } if path == "/nonexistent/robot.urdf"));
+    assert!(
+        matches!(err, KinematicsError::Io { ref path, .. } if path == "/nonexistent/robot.urdf")
+    );
 }
 
 #[test]
@@ -116,7 +118,9 @@ fn continuous_and_revolute_joints_without_limits() {
         }
     );
     let bad = GOOD.replace(r#"lower="-1" upper="1""#, r#"lower="1" upper="-1""#);
-    assert!(matches!(load(&bad), Err(KinematicsError::InvalidLimits { ref joint, .. }) if joint == "j1"));
+    assert!(
+        matches!(load(&bad), Err(KinematicsError::InvalidLimits { ref joint, .. }) if joint == "j1")
+    );
 }
 
 #[test]
@@ -141,22 +145,31 @@ fn structural_errors() {
         Err(KinematicsError::MultipleParents { ref link, .. }) if link == "l1"
     ));
     let zero_axis = GOOD.replace(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="0 0 0"/>"#);
-    assert!(matches!(load(&zero_axis), Err(KinematicsError::ZeroAxis { ref joint }) if joint == "j2"));
+    assert!(
+        matches!(load(&zero_axis), Err(KinematicsError::ZeroAxis { ref joint }) if joint == "j2")
+    );
     let negative = GOOD.replace(r#"<mass value="1"/>"#, r#"<mass value="-2"/>"#);
-    assert!(matches!(load(&negative), Err(KinematicsError::NegativeMass { ref link, .. }) if link == "l1"));
+    assert!(
+        matches!(load(&negative), Err(KinematicsError::NegativeMass { ref link, .. }) if link == "l1")
+    );
     let cycle = GOOD.replace(
         "</robot>",
         r#"<joint name="back" type="fixed"><parent link="l2"/><child link="base"/></joint></robot>"#,
     );
     assert!(matches!(load(&cycle), Err(KinematicsError::Cycle { .. })));
     let island = GOOD.replace("</robot>", r#"<link name="lost"/></robot>"#);
-    assert!(matches!(load(&island), Err(KinematicsError::SeveralRoots { .. })));
+    assert!(matches!(
+        load(&island),
+        Err(KinematicsError::SeveralRoots { .. })
+    ));
 }
 
 #[test]
 fn chain_selection_errors() {
     let r = load(GOOD).unwrap();
-    assert!(matches!(r.chain("base", "l9"), Err(KinematicsError::LinkNotFound { ref link, .. }) if link == "l9"));
+    assert!(
+        matches!(r.chain("base", "l9"), Err(KinematicsError::LinkNotFound { ref link, .. }) if link == "l9")
+    );
     assert!(matches!(
         r.chain("l2", "base"),
         Err(KinematicsError::TipNotUnderRoot { ref tip, .. }) if tip == "base"
@@ -167,8 +180,14 @@ fn chain_selection_errors() {
         baxter.chain("left_arm_mount", "right_gripper"),
         Err(KinematicsError::TipNotUnderRoot { .. })
     ));
-    assert!(matches!(robots::chain("ur5"), Err(KinematicsError::UnknownChain { .. })));
-    assert!(matches!(robots::chain("baxter/bimanual"), Err(KinematicsError::UnknownChain { .. })));
+    assert!(matches!(
+        robots::chain("ur5"),
+        Err(KinematicsError::UnknownChain { .. })
+    ));
+    assert!(matches!(
+        robots::chain("baxter/bimanual"),
+        Err(KinematicsError::UnknownChain { .. })
+    ));
 }
 
 #[test]
@@ -176,7 +195,11 @@ fn bad_configurations_are_errors_not_panics() {
     let wam = robots::chain("wam").unwrap();
     assert!(matches!(
         wam.fk(&[0.0; 6]),
-        Err(KinematicsError::Shape { expected: 7, got: 6, .. })
+        Err(KinematicsError::Shape {
+            expected: 7,
+            got: 6,
+            ..
+        })
     ));
     let mut q = [0.0; 7];
     q[3] = f64::NAN;
@@ -184,6 +207,9 @@ fn bad_configurations_are_errors_not_panics() {
         wam.gravity_torques(&q),
         Err(KinematicsError::NonFiniteInput { index: 3, .. })
     ));
-    assert!(matches!(wam.link_fk(&[0.0; 7], "left_hand"), Err(KinematicsError::LinkNotOnChain { .. })));
+    assert!(matches!(
+        wam.link_fk(&[0.0; 7], "left_hand"),
+        Err(KinematicsError::LinkNotOnChain { .. })
+    ));
     assert!(wam.clone().with_gravity([0.0, f64::INFINITY, 0.0]).is_err());
 }

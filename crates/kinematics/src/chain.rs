@@ -96,6 +96,18 @@ fn rotation_only(r: Mat3) -> Transform {
     }
 }
 
+/// Runs `f` on n rows of zeroed scratch space, on the stack for chains up to
+/// [`STACK_DOF`] joints.
+#[inline(always)]
+fn with_scratch<const W: usize, R>(n: usize, f: impl FnOnce(&mut [[f64; W]]) -> R) -> R {
+    if n <= STACK_DOF {
+        let mut stack = [[0.0; W]; STACK_DOF];
+        f(&mut stack[..n])
+    } else {
+        f(&mut vec![[0.0; W]; n])
+    }
+}
+
 pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<(), KinematicsError> {
     match v.iter().position(|x| !x.is_finite()) {
         Some(index) => Err(KinematicsError::NonFiniteInput {
@@ -300,16 +312,7 @@ impl Chain {
         self.limits
             .iter()
             .map(|l| {
-                let lo = if l.lower.is_finite() {
-                    l.lower
-                } else {
-                    -std::f64::consts::PI
-                };
-                let hi = if l.upper.is_finite() {
-                    l.upper
-                } else {
-                    std::f64::consts::PI
-                };
+                let (lo, hi) = l.sampling_range();
                 lo + (hi - lo) * rng.random::<f64>()
             })
             .collect()
@@ -526,50 +529,44 @@ impl Chain {
         col: usize,
     ) -> Result<Pose, KinematicsError> {
         self.check_configuration(q)?;
-        let mut axes = [[0.0f64; 6]; STACK_DOF];
-        let mut heap;
-        let buf: &mut [[f64; 6]] = if self.dof() <= STACK_DOF {
-            &mut axes[..self.dof()]
-        } else {
-            heap = vec![[0.0; 6]; self.dof()];
-            &mut heap
-        };
-        let last = self.sweep(q, |i, f| {
-            let r = &f.rotation;
-            buf[i] = [
-                r[2],
-                r[5],
-                r[8],
-                f.translation[0],
-                f.translation[1],
-                f.translation[2],
-            ];
-        });
-        let tip = last.then(&self.tip_offset);
-        let p = tip.translation;
-        let r = &tip.rotation;
-        for (i, a) in buf.iter().enumerate() {
-            let z = [a[0], a[1], a[2]];
-            let (v, w) = if self.prismatic[i] {
-                (z, [0.0; 3])
-            } else {
-                (cross(&z, &[p[0] - a[3], p[1] - a[4], p[2] - a[5]]), z)
-            };
-            // ½ Rᵀ ω: the body-frame half angular velocity.
-            let b = [
-                0.5 * (r[0] * w[0] + r[3] * w[1] + r[6] * w[2]),
-                0.5 * (r[1] * w[0] + r[4] * w[1] + r[7] * w[2]),
-                0.5 * (r[2] * w[0] + r[5] * w[1] + r[8] * w[2]),
-            ];
-            let c = col + i;
-            d[c] = v[0];
-            d[stride + c] = v[1];
-            d[2 * stride + c] = v[2];
-            d[3 * stride + c] = b[0];
-            d[4 * stride + c] = b[1];
-            d[5 * stride + c] = b[2];
-        }
-        Ok(Pose::from_transform(&tip))
+        Ok(with_scratch(self.dof(), |buf: &mut [[f64; 6]]| {
+            let last = self.sweep(q, |i, f| {
+                let r = &f.rotation;
+                buf[i] = [
+                    r[2],
+                    r[5],
+                    r[8],
+                    f.translation[0],
+                    f.translation[1],
+                    f.translation[2],
+                ];
+            });
+            let tip = last.then(&self.tip_offset);
+            let p = tip.translation;
+            let r = &tip.rotation;
+            for (i, a) in buf.iter().enumerate() {
+                let z = [a[0], a[1], a[2]];
+                let (v, w) = if self.prismatic[i] {
+                    (z, [0.0; 3])
+                } else {
+                    (cross(&z, &[p[0] - a[3], p[1] - a[4], p[2] - a[5]]), z)
+                };
+                // ½ Rᵀ ω: the body-frame half angular velocity.
+                let b = [
+                    0.5 * (r[0] * w[0] + r[3] * w[1] + r[6] * w[2]),
+                    0.5 * (r[1] * w[0] + r[4] * w[1] + r[7] * w[2]),
+                    0.5 * (r[2] * w[0] + r[5] * w[1] + r[8] * w[2]),
+                ];
+                let c = col + i;
+                d[c] = v[0];
+                d[stride + c] = v[1];
+                d[2 * stride + c] = v[2];
+                d[3 * stride + c] = b[0];
+                d[4 * stride + c] = b[1];
+                d[5 * stride + c] = b[2];
+            }
+            Pose::from_transform(&tip)
+        }))
     }
 
     /// The gravitational potential energy V(q) = −Σ m_l gᵀ c_l(q) of the
@@ -620,48 +617,42 @@ impl Chain {
                 got: tau.len(),
             });
         }
-        let mut stack = [[0.0f64; 9]; STACK_DOF];
-        let mut heap;
-        let buf: &mut [[f64; 9]] = if self.dof() <= STACK_DOF {
-            &mut stack[..self.dof()]
-        } else {
-            heap = vec![[0.0; 9]; self.dof()];
-            &mut heap
-        };
-        self.sweep(q, |i, f| {
-            let r = &f.rotation;
-            let b = &self.bodies[i];
-            let h = riepbd_manifold_core::rotation::mat3_vec(r, &b.first_moment);
-            let p = &f.translation;
-            buf[i] = [
-                r[2],
-                r[5],
-                r[8],
-                p[0],
-                p[1],
-                p[2],
-                h[0] + b.mass * p[0],
-                h[1] + b.mass * p[1],
-                h[2] + b.mass * p[2],
-            ];
-        });
-        let g = &self.gravity;
-        let (mut m, mut h) = (0.0, [0.0; 3]);
-        for i in (0..self.dof()).rev() {
-            let a = &buf[i];
-            m += self.bodies[i].mass;
-            for k in 0..3 {
-                h[k] += a[6 + k];
+        with_scratch(self.dof(), |buf: &mut [[f64; 9]]| {
+            self.sweep(q, |i, f| {
+                let r = &f.rotation;
+                let b = &self.bodies[i];
+                let h = riepbd_manifold_core::rotation::mat3_vec(r, &b.first_moment);
+                let p = &f.translation;
+                buf[i] = [
+                    r[2],
+                    r[5],
+                    r[8],
+                    p[0],
+                    p[1],
+                    p[2],
+                    h[0] + b.mass * p[0],
+                    h[1] + b.mass * p[1],
+                    h[2] + b.mass * p[2],
+                ];
+            });
+            let g = &self.gravity;
+            let (mut m, mut h) = (0.0, [0.0; 3]);
+            for i in (0..self.dof()).rev() {
+                let a = &buf[i];
+                m += self.bodies[i].mass;
+                for k in 0..3 {
+                    h[k] += a[6 + k];
+                }
+                let z = [a[0], a[1], a[2]];
+                tau[i] = if self.prismatic[i] {
+                    -m * (g[0] * z[0] + g[1] * z[1] + g[2] * z[2])
+                } else {
+                    let r = [h[0] - m * a[3], h[1] - m * a[4], h[2] - m * a[5]];
+                    let t = cross(&r, g);
+                    -(z[0] * t[0] + z[1] * t[1] + z[2] * t[2])
+                };
             }
-            let z = [a[0], a[1], a[2]];
-            tau[i] = if self.prismatic[i] {
-                -m * (g[0] * z[0] + g[1] * z[1] + g[2] * z[2])
-            } else {
-                let r = [h[0] - m * a[3], h[1] - m * a[4], h[2] - m * a[5]];
-                let t = cross(&r, g);
-                -(z[0] * t[0] + z[1] * t[1] + z[2] * t[2])
-            };
-        }
+        });
         Ok(())
     }
 

@@ -308,16 +308,7 @@ fn halton_configuration(chain: &Chain, index: usize) -> Vec<f64> {
                 r += f * (i % base) as f64;
                 i /= base;
             }
-            let lo = if l.lower.is_finite() {
-                l.lower
-            } else {
-                -std::f64::consts::PI
-            };
-            let hi = if l.upper.is_finite() {
-                l.upper
-            } else {
-                std::f64::consts::PI
-            };
+            let (lo, hi) = l.sampling_range();
             lo + (hi - lo) * r
         })
         .collect()

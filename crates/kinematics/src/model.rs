@@ -54,6 +54,26 @@ pub struct Limits {
     pub velocity: f64,
 }
 
+impl Limits {
+    /// The position range to sample configurations from: the limits, or
+    /// [−π, π] where a limit is infinite (continuous joints).
+    #[must_use]
+    pub fn sampling_range(&self) -> (f64, f64) {
+        let pi = std::f64::consts::PI;
+        let lo = if self.lower.is_finite() {
+            self.lower
+        } else {
+            -pi
+        };
+        let hi = if self.upper.is_finite() {
+            self.upper
+        } else {
+            pi
+        };
+        (lo, hi)
+    }
+}
+
 /// The mass properties of a link: mass, centre of mass and rotational inertia
 /// about the centre of mass, in the link frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -207,31 +227,14 @@ impl Robot {
             links[parent].child_joints.push(ji);
             joints.push(joint);
         }
-        let mut roots = links
-            .iter()
-            .enumerate()
-            .filter(|(_, l)| l.parent_joint.is_none());
-        let Some((root, _)) = roots.next() else {
+        let roots: Vec<usize> = (0..links.len())
+            .filter(|&i| links[i].parent_joint.is_none())
+            .collect();
+        let Some(&root) = roots.first() else {
             return Err(KinematicsError::Cycle {
                 link: links[0].name.clone(),
             });
         };
-        if let Some((other, _)) = roots.next() {
-            // A second parentless link: either a separate tree or, if every
-            // link below it is reachable only through a loop, a cycle.
-            let robot = Self {
-                name: urdf.name.clone(),
-                links,
-                joints,
-                root,
-                link_index,
-            };
-            robot.check_reachable()?;
-            return Err(KinematicsError::SeveralRoots {
-                first: robot.links[root].name.clone(),
-                second: robot.links[other].name.clone(),
-            });
-        }
         let robot = Self {
             name: urdf.name.clone(),
             links,
@@ -239,7 +242,14 @@ impl Robot {
             root,
             link_index,
         };
+        // A link unreachable from every parentless link sits on a loop.
         robot.check_reachable()?;
+        if let Some(&other) = roots.get(1) {
+            return Err(KinematicsError::SeveralRoots {
+                first: robot.links[root].name.clone(),
+                second: robot.links[other].name.clone(),
+            });
+        }
         Ok(robot)
     }
 

@@ -24,6 +24,33 @@ pub enum KinematicsError {
         /// The XML parser's message.
         message: String,
     },
+    /// The document ends inside an element (a truncated file).
+    #[error("URDF in {source_name} ends inside {element} opened at line {line} (truncated file?)")]
+    Truncated {
+        /// The file name, or `"<string>"`.
+        source_name: String,
+        /// The innermost element left open, e.g. "joint `j2`".
+        element: String,
+        /// The line where it opens.
+        line: usize,
+    },
+    /// A numeric attribute holds something that is not a list of numbers of
+    /// the right length.
+    #[error(
+        "{element}, line {line}: `{attribute}` is \"{text}\" but {expected} number(s) are expected"
+    )]
+    BadNumber {
+        /// The element, e.g. "joint `j2`" or "inertial of link `l1`".
+        element: String,
+        /// The tag and attribute, e.g. "origin xyz".
+        attribute: String,
+        /// The attribute's text.
+        text: String,
+        /// How many numbers it must hold.
+        expected: usize,
+        /// The line.
+        line: usize,
+    },
     /// The document holds no `<link>`.
     #[error("URDF robot `{robot}` has no links")]
     NoLinks {

@@ -46,6 +46,7 @@ pub mod ik;
 mod model;
 mod multi;
 pub mod robots;
+mod scan;
 pub mod tangent;
 mod transform;
 

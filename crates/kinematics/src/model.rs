@@ -137,7 +137,10 @@ impl Robot {
     /// Reads a URDF document from a string.
     ///
     /// # Errors
-    /// [`KinematicsError::Xml`] for malformed XML, and the validation errors of
+    /// [`KinematicsError::Truncated`] for a document that ends inside an
+    /// element, [`KinematicsError::BadNumber`] for a numeric attribute that is
+    /// not a list of numbers, [`KinematicsError::Xml`] for other malformed
+    /// XML, and the validation errors of
     /// [`Robot::from_urdf`] (unknown links, non-finite numbers, unsupported
     /// joint types, missing limits, ...).
     pub fn from_urdf_str(urdf: &str) -> Result<Self, KinematicsError> {
@@ -159,6 +162,7 @@ impl Robot {
     }
 
     fn parse(text: &str, source_name: &str) -> Result<Self, KinematicsError> {
+        crate::scan::check(text, source_name)?;
         let parsed = urdf_rs::read_from_string(text).map_err(|e| KinematicsError::Xml {
             source_name: source_name.to_string(),
             message: e.to_string(),

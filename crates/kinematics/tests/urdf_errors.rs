@@ -41,12 +41,64 @@ fn the_good_file_loads() {
 
 #[test]
 fn truncated_file() {
-    for cut in [GOOD.len() / 2, GOOD.len() - 10, 60] {
+    // Cut inside the inertial of l1: the innermost open element is named.
+    let cut = GOOD.find("<mass").unwrap() + 3;
+    let err = load(&GOOD[..cut]).unwrap_err();
+    assert_eq!(
+        err,
+        KinematicsError::Truncated {
+            source_name: "<string>".into(),
+            element: "inertial of link `l1`".into(),
+            line: 12,
+        }
+    );
+    assert!(err.to_string().contains("truncated"), "{err}");
+    // Cut inside joint j2.
+    let cut = GOOD.find(r#"<axis xyz="0 1 0"/>"#).unwrap();
+    assert!(matches!(
+        load(&GOOD[..cut]),
+        Err(KinematicsError::Truncated { ref element, .. }) if element == "joint `j2`"
+    ));
+    for cut in [GOOD.len() / 2, GOOD.len() - 10, 60, 5] {
         let err = load(&GOOD[..cut]).unwrap_err();
-        assert!(matches!(err, KinematicsError::Xml { .. }), "{cut}: {err}");
-        assert!(err.to_string().contains("<string>"), "{err}");
+        assert!(
+            matches!(err, KinematicsError::Truncated { .. }),
+            "{cut}: {err}"
+        );
     }
     assert!(matches!(load(""), Err(KinematicsError::Xml { .. })));
+    let mismatched = GOOD.replace("</inertial>", "</link>");
+    assert!(
+        matches!(load(&mismatched), Err(KinematicsError::Xml { ref message, .. }) if message.contains("inertial of link `l1`"))
+    );
+}
+
+#[test]
+fn number_lists_with_a_word_in_them() {
+    // urdf-rs alone would skip the "x" and read (0.2, 0, 0).
+    let bad = GOOD.replace(r#"<origin xyz="0.2 0 0"/>"#, r#"<origin xyz="0.2 x 0 0"/>"#);
+    let err = load(&bad).unwrap_err();
+    assert_eq!(
+        err,
+        KinematicsError::BadNumber {
+            element: "joint `j2`".into(),
+            attribute: "origin xyz".into(),
+            text: "0.2 x 0 0".into(),
+            expected: 3,
+            line: 17,
+        }
+    );
+    let bad = GOOD.replace(r#"effort="5""#, r#"effort="five""#);
+    assert!(
+        matches!(load(&bad), Err(KinematicsError::BadNumber { ref attribute, .. }) if attribute == "limit effort")
+    );
+    let bad = GOOD.replace(
+        r#"<origin xyz="0 0 0.1" rpy="0 0 0"/>"#,
+        r#"<origin xyz="0 0.1" rpy="0 0 0"/>"#,
+    );
+    assert!(
+        matches!(load(&bad), Err(KinematicsError::BadNumber { ref element, expected: 3, .. }) if element == "joint `j1`")
+    );
 }
 
 #[test]

@@ -97,10 +97,14 @@ fn rotation_only(r: Mat3) -> Transform {
 }
 
 /// Runs `f` on n rows of zeroed scratch space, on the stack for chains up to
-/// [`STACK_DOF`] joints.
+/// [`STACK_DOF`] joints (a small buffer for up to 8, so the common arms do not
+/// pay for zeroing the large one).
 #[inline(always)]
 fn with_scratch<const W: usize, R>(n: usize, f: impl FnOnce(&mut [[f64; W]]) -> R) -> R {
-    if n <= STACK_DOF {
+    if n <= 8 {
+        let mut small = [[0.0; W]; 8];
+        f(&mut small[..n])
+    } else if n <= STACK_DOF {
         let mut stack = [[0.0; W]; STACK_DOF];
         f(&mut stack[..n])
     } else {
@@ -609,6 +613,20 @@ impl Chain {
     /// # Errors
     /// As [`Chain::fk`], and [`KinematicsError::Shape`] for a wrong buffer.
     pub fn gravity_torques_into(&self, q: &[f64], tau: &mut [f64]) -> Result<(), KinematicsError> {
+        self.torques_into(q, |_| None, tau).map(|_| ())
+    }
+
+    /// One pass for τ = τ_g(q) + J(q)ᵀ w, with the tip wrench w (base frame)
+    /// chosen from the tip frame by `wrench` (`None`: gravity alone). Jᵀ w is
+    /// accumulated without forming J: column i contributes
+    /// z_iᵀ ((p_tip − p_i) × f + m) for a revolute joint and z_iᵀ f for a
+    /// prismatic one. Returns the tip frame.
+    fn torques_into(
+        &self,
+        q: &[f64],
+        wrench: impl FnOnce(&Transform) -> Option<Wrench>,
+        tau: &mut [f64],
+    ) -> Result<Transform, KinematicsError> {
         self.check_configuration(q)?;
         if tau.len() != self.dof() {
             return Err(KinematicsError::Shape {
@@ -617,8 +635,8 @@ impl Chain {
                 got: tau.len(),
             });
         }
-        with_scratch(self.dof(), |buf: &mut [[f64; 9]]| {
-            self.sweep(q, |i, f| {
+        Ok(with_scratch(self.dof(), |buf: &mut [[f64; 9]]| {
+            let last = self.sweep(q, |i, f| {
                 let r = &f.rotation;
                 let b = &self.bodies[i];
                 let h = riepbd_manifold_core::rotation::mat3_vec(r, &b.first_moment);
@@ -635,6 +653,8 @@ impl Chain {
                     h[2] + b.mass * p[2],
                 ];
             });
+            let tip = last.then(&self.tip_offset);
+            let w = wrench(&tip);
             let g = &self.gravity;
             let (mut m, mut h) = (0.0, [0.0; 3]);
             for i in (0..self.dof()).rev() {
@@ -644,21 +664,39 @@ impl Chain {
                     h[k] += a[6 + k];
                 }
                 let z = [a[0], a[1], a[2]];
-                tau[i] = if self.prismatic[i] {
-                    -m * (g[0] * z[0] + g[1] * z[1] + g[2] * z[2])
+                // The gravity part ∂V/∂q_i and the wrench's, as one vector
+                // dotted with the axis.
+                let mut t = if self.prismatic[i] {
+                    g.map(|gk| -m * gk)
                 } else {
                     let r = [h[0] - m * a[3], h[1] - m * a[4], h[2] - m * a[5]];
-                    let t = cross(&r, g);
-                    -(z[0] * t[0] + z[1] * t[1] + z[2] * t[2])
+                    cross(g, &r)
                 };
+                if let Some(w) = &w {
+                    let (f, mo) = (w.force(), w.moment());
+                    if self.prismatic[i] {
+                        t = [t[0] + f[0], t[1] + f[1], t[2] + f[2]];
+                    } else {
+                        let p = &tip.translation;
+                        let rf = cross(&[p[0] - a[3], p[1] - a[4], p[2] - a[5]], &f);
+                        t = [
+                            t[0] + rf[0] + mo[0],
+                            t[1] + rf[1] + mo[1],
+                            t[2] + rf[2] + mo[2],
+                        ];
+                    }
+                }
+                tau[i] = z[0] * t[0] + z[1] * t[1] + z[2] * t[2];
             }
-        });
-        Ok(())
+            tip
+        }))
     }
 
     /// The task-space torque of thesis eq. (3.10), τ = τ_g(q) + J_T(q)ᵀ u,
     /// for a force u in the tangent coordinates of R³ × Quat at the current
     /// tip pose (the output of a tangent-space controller; β = ω_body / 2).
+    /// Computed in one pass as τ_g + Jᵀ w with the equivalent wrench
+    /// w = (u_p, ½ R u_β) (see [`TangentForce::to_wrench`]).
     ///
     /// # Errors
     /// As [`Chain::fk`].
@@ -667,10 +705,32 @@ impl Chain {
         q: &[f64],
         u: &TangentForce,
     ) -> Result<JointTorques, KinematicsError> {
-        let (_, j) = self.tangent_jacobian(q)?;
-        let mut tau = self.gravity_torques(q)?;
-        j.transpose_mul_add(std::slice::from_ref(u), &mut tau.0)?;
-        Ok(tau)
+        let mut tau = vec![0.0; self.dof()];
+        self.task_space_torques_into(q, u, &mut tau)?;
+        Ok(JointTorques(tau))
+    }
+
+    /// [`Chain::task_space_torques`] into a buffer; returns the tip pose at
+    /// which u was applied.
+    ///
+    /// # Errors
+    /// As [`Chain::gravity_torques_into`].
+    pub fn task_space_torques_into(
+        &self,
+        q: &[f64],
+        u: &TangentForce,
+        tau: &mut [f64],
+    ) -> Result<Pose, KinematicsError> {
+        let mut pose = Pose::from_transform(&Transform::IDENTITY);
+        self.torques_into(
+            q,
+            |tip| {
+                pose = Pose::from_transform(tip);
+                Some(u.to_wrench(&pose))
+            },
+            tau,
+        )?;
+        Ok(pose)
     }
 
     /// τ = τ_g(q) + J(q)ᵀ w for a wrench w at the tip in the base frame.
@@ -678,9 +738,8 @@ impl Chain {
     /// # Errors
     /// As [`Chain::fk`].
     pub fn wrench_torques(&self, q: &[f64], w: &Wrench) -> Result<JointTorques, KinematicsError> {
-        let j = self.jacobian(q)?;
-        let mut tau = self.gravity_torques(q)?;
-        j.transpose_mul_add(std::slice::from_ref(w), &mut tau.0)?;
-        Ok(tau)
+        let mut tau = vec![0.0; self.dof()];
+        self.torques_into(q, |_| Some(*w), &mut tau)?;
+        Ok(JointTorques(tau))
     }
 }

@@ -177,9 +177,19 @@ impl MultiChain {
         q: &[f64],
         u: &[TangentForce],
     ) -> Result<JointTorques, KinematicsError> {
-        let (_, j) = self.tangent_jacobian(q)?;
-        let mut tau = self.gravity_torques(q)?;
-        j.transpose_mul_add(u, &mut tau.0)?;
-        Ok(tau)
+        self.check(q)?;
+        if u.len() != self.chains.len() {
+            return Err(KinematicsError::Shape {
+                what: "tangent forces (one per chain)",
+                expected: self.chains.len(),
+                got: u.len(),
+            });
+        }
+        let mut tau = vec![0.0; self.dof()];
+        for (i, c) in self.chains.iter().enumerate() {
+            let part = &mut tau[self.offsets[i]..self.offsets[i + 1]];
+            c.task_space_torques_into(self.part(q, i), &u[i], part)?;
+        }
+        Ok(JointTorques(tau))
     }
 }

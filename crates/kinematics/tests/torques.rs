@@ -102,7 +102,12 @@ fn zero_gravity_gives_zero_torques_and_pure_task_torques() {
     let u = TangentForce::new([1.0, -2.0, 0.5], [0.3, 0.1, -0.2]);
     let tau = wam.task_space_torques(&q, &u).unwrap();
     let (_, jt) = wam.tangent_jacobian(&q).unwrap();
-    assert_eq!(tau, jt.transpose_mul(&[u]).unwrap());
+    let expected = jt.transpose_mul(&[u]).unwrap();
+    assert!(max_abs_diff(tau.as_slice(), expected.as_slice()) < 1e-13);
+    let mut buf = [0.0; 7];
+    let pose = wam.task_space_torques_into(&q, &u, &mut buf).unwrap();
+    assert_eq!(pose, wam.pose(&q).unwrap());
+    assert_eq!(&buf[..], tau.as_slice());
 }
 
 /// τ = τ_g + J_Tᵀ u (eq. 3.10), the same torque as the base-frame wrench
@@ -120,6 +125,14 @@ fn tangent_forces_and_wrenches_do_the_same_work() {
             }))
             .unwrap();
             let via_tangent = chain.task_space_torques(&q, &u).unwrap();
+            // The one-pass form equals τ_g + J_Tᵀ u assembled from its parts.
+            let (_, jt) = chain.tangent_jacobian(&q).unwrap();
+            let mut assembled = chain.gravity_torques(&q).unwrap();
+            jt.transpose_mul_add(&[u], &mut assembled.0).unwrap();
+            assert!(
+                max_abs_diff(via_tangent.as_slice(), assembled.as_slice()) < 1e-12,
+                "{name}"
+            );
             let w = u.to_wrench(&pose);
             let via_wrench = chain.wrench_torques(&q, &w).unwrap();
             assert!(

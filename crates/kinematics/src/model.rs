@@ -123,7 +123,7 @@ pub struct Joint {
 ///
 /// Built once by [`Robot::from_urdf_str`] or [`Robot::from_urdf_file`], which
 /// validate every number and every reference; chains are then selected with
-/// [`Robot::chain`](crate::Robot::chain).
+/// [`Robot::chain`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Robot {
     name: String,
@@ -140,9 +140,11 @@ impl Robot {
     /// [`KinematicsError::Truncated`] for a document that ends inside an
     /// element, [`KinematicsError::BadNumber`] for a numeric attribute that is
     /// not a list of numbers, [`KinematicsError::Xml`] for other malformed
-    /// XML, and the validation errors of
-    /// [`Robot::from_urdf`] (unknown links, non-finite numbers, unsupported
-    /// joint types, missing limits, ...).
+    /// XML, and structured errors naming the element for everything checked
+    /// on the tree: duplicate or unknown links and joints, a link with two
+    /// parents, loops, several roots, NaN or infinite numbers, zero axes,
+    /// unsupported joint types (floating, planar, spherical), moving joints
+    /// without limits or with lower > upper, negative masses.
     pub fn from_urdf_str(urdf: &str) -> Result<Self, KinematicsError> {
         Self::parse(urdf, "<string>")
     }
@@ -170,7 +172,9 @@ impl Robot {
         Self::from_urdf(&parsed)
     }
 
-    /// Builds the description from an already parsed `urdf_rs` robot.
+    /// Builds the description from the parsed tree. Kept private so that
+    /// urdf-rs types stay out of the public API (and every input passes the
+    /// raw-text checks of `scan`).
     ///
     /// # Errors
     /// Structured errors naming the element: duplicate or unknown links and
@@ -178,7 +182,7 @@ impl Robot {
     /// numbers, zero axes, unsupported joint types (floating, planar,
     /// spherical), moving joints without limits or with lower > upper, negative
     /// masses.
-    pub fn from_urdf(urdf: &urdf_rs::Robot) -> Result<Self, KinematicsError> {
+    fn from_urdf(urdf: &urdf_rs::Robot) -> Result<Self, KinematicsError> {
         if urdf.links.is_empty() {
             return Err(KinematicsError::NoLinks {
                 robot: urdf.name.clone(),

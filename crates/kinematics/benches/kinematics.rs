@@ -29,6 +29,13 @@ fn kinematics(c: &mut Criterion) {
             t
         })
     });
+    let mut tau_g = [0.0; 7];
+    c.bench_function("wam/pose+tangent_jacobian+gravity (one pass)", |b| {
+        b.iter(|| {
+            wam.pose_jacobian_gravity_into(black_box(&q), &mut jt, &mut tau_g)
+                .unwrap()
+        })
+    });
     let u = TangentForce::new([1.0, -2.0, 3.0], [0.1, 0.2, -0.3]);
     c.bench_function("wam/task_space_torques (3.10)", |b| {
         b.iter(|| wam.task_space_torques(black_box(&q), &u).unwrap())

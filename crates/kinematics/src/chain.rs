@@ -523,7 +523,7 @@ impl Chain {
         self.tangent_block(q, out.data_mut(), n, 0)
     }
 
-    /// Writes the tangent Jacobian into rows [6 b, 6 b + 6) and columns
+    /// Writes the tangent Jacobian into rows [0, 6) and columns
     /// [col, col + dof) of a row-major buffer with `stride` columns.
     pub(crate) fn tangent_block(
         &self,
@@ -533,44 +533,106 @@ impl Chain {
         col: usize,
     ) -> Result<Pose, KinematicsError> {
         self.check_configuration(q)?;
-        Ok(with_scratch(self.dof(), |buf: &mut [[f64; 6]]| {
-            let last = self.sweep(q, |i, f| {
-                let r = &f.rotation;
-                buf[i] = [
-                    r[2],
-                    r[5],
-                    r[8],
-                    f.translation[0],
-                    f.translation[1],
-                    f.translation[2],
-                ];
-            });
-            let tip = last.then(&self.tip_offset);
-            let p = tip.translation;
-            let r = &tip.rotation;
-            for (i, a) in buf.iter().enumerate() {
-                let z = [a[0], a[1], a[2]];
-                let (v, w) = if self.prismatic[i] {
-                    (z, [0.0; 3])
-                } else {
-                    (cross(&z, &[p[0] - a[3], p[1] - a[4], p[2] - a[5]]), z)
-                };
-                // ½ Rᵀ ω: the body-frame half angular velocity.
-                let b = [
-                    0.5 * (r[0] * w[0] + r[3] * w[1] + r[6] * w[2]),
-                    0.5 * (r[1] * w[0] + r[4] * w[1] + r[7] * w[2]),
-                    0.5 * (r[2] * w[0] + r[5] * w[1] + r[8] * w[2]),
-                ];
-                let c = col + i;
-                d[c] = v[0];
-                d[stride + c] = v[1];
-                d[2 * stride + c] = v[2];
-                d[3 * stride + c] = b[0];
-                d[4 * stride + c] = b[1];
-                d[5 * stride + c] = b[2];
-            }
+        Ok(with_scratch(self.dof(), |buf: &mut [[f64; 9]]| {
+            let tip = self.frames_into(q, buf);
+            self.tangent_columns(buf, &tip, d, stride, col);
             Pose::from_transform(&tip)
         }))
+    }
+
+    /// The tip pose, the tangent Jacobian and the gravity torques from one
+    /// pass over the chain: everything a tangent-space controller needs per
+    /// cycle besides its own gains.
+    ///
+    /// # Errors
+    /// As [`Chain::fk`], and [`KinematicsError::Shape`] for a wrong torque buffer.
+    pub fn pose_jacobian_gravity_into(
+        &self,
+        q: &[f64],
+        jacobian: &mut Jacobian<PoseTangent>,
+        tau_g: &mut [f64],
+    ) -> Result<Pose, KinematicsError> {
+        self.check_configuration(q)?;
+        self.check_torque_buffer(tau_g)?;
+        let n = self.dof();
+        jacobian.resize(6, n);
+        Ok(with_scratch(n, |buf: &mut [[f64; 9]]| {
+            let tip = self.frames_into(q, buf);
+            self.tangent_columns(buf, &tip, jacobian.data_mut(), n, 0);
+            self.torques_from(buf, &tip, None, tau_g);
+            Pose::from_transform(&tip)
+        }))
+    }
+
+    /// One sweep storing, per moving joint, its axis z_i and origin p_i (base
+    /// frame) and the world first moment m_i c_i of its body; returns the tip
+    /// frame.
+    #[inline(always)]
+    fn frames_into(&self, q: &[f64], buf: &mut [[f64; 9]]) -> Transform {
+        let last = self.sweep(q, |i, f| {
+            let r = &f.rotation;
+            let b = &self.bodies[i];
+            let h = riepbd_manifold_core::rotation::mat3_vec(r, &b.first_moment);
+            let p = &f.translation;
+            buf[i] = [
+                r[2],
+                r[5],
+                r[8],
+                p[0],
+                p[1],
+                p[2],
+                h[0] + b.mass * p[0],
+                h[1] + b.mass * p[1],
+                h[2] + b.mass * p[2],
+            ];
+        });
+        last.then(&self.tip_offset)
+    }
+
+    /// The tangent Jacobian's columns from the stored axes and origins.
+    #[inline(always)]
+    fn tangent_columns(
+        &self,
+        buf: &[[f64; 9]],
+        tip: &Transform,
+        d: &mut [f64],
+        stride: usize,
+        col: usize,
+    ) {
+        let p = tip.translation;
+        let r = &tip.rotation;
+        for (i, a) in buf.iter().enumerate() {
+            let z = [a[0], a[1], a[2]];
+            let (v, w) = if self.prismatic[i] {
+                (z, [0.0; 3])
+            } else {
+                (cross(&z, &[p[0] - a[3], p[1] - a[4], p[2] - a[5]]), z)
+            };
+            // ½ Rᵀ ω: the body-frame half angular velocity.
+            let b = [
+                0.5 * (r[0] * w[0] + r[3] * w[1] + r[6] * w[2]),
+                0.5 * (r[1] * w[0] + r[4] * w[1] + r[7] * w[2]),
+                0.5 * (r[2] * w[0] + r[5] * w[1] + r[8] * w[2]),
+            ];
+            let c = col + i;
+            d[c] = v[0];
+            d[stride + c] = v[1];
+            d[2 * stride + c] = v[2];
+            d[3 * stride + c] = b[0];
+            d[4 * stride + c] = b[1];
+            d[5 * stride + c] = b[2];
+        }
+    }
+
+    fn check_torque_buffer(&self, tau: &[f64]) -> Result<(), KinematicsError> {
+        if tau.len() == self.dof() {
+            return Ok(());
+        }
+        Err(KinematicsError::Shape {
+            what: "joint torques",
+            expected: self.dof(),
+            got: tau.len(),
+        })
     }
 
     /// The gravitational potential energy V(q) = −Σ m_l gᵀ c_l(q) of the
@@ -628,68 +690,52 @@ impl Chain {
         tau: &mut [f64],
     ) -> Result<Transform, KinematicsError> {
         self.check_configuration(q)?;
-        if tau.len() != self.dof() {
-            return Err(KinematicsError::Shape {
-                what: "joint torques",
-                expected: self.dof(),
-                got: tau.len(),
-            });
-        }
+        self.check_torque_buffer(tau)?;
         Ok(with_scratch(self.dof(), |buf: &mut [[f64; 9]]| {
-            let last = self.sweep(q, |i, f| {
-                let r = &f.rotation;
-                let b = &self.bodies[i];
-                let h = riepbd_manifold_core::rotation::mat3_vec(r, &b.first_moment);
-                let p = &f.translation;
-                buf[i] = [
-                    r[2],
-                    r[5],
-                    r[8],
-                    p[0],
-                    p[1],
-                    p[2],
-                    h[0] + b.mass * p[0],
-                    h[1] + b.mass * p[1],
-                    h[2] + b.mass * p[2],
-                ];
-            });
-            let tip = last.then(&self.tip_offset);
+            let tip = self.frames_into(q, buf);
             let w = wrench(&tip);
-            let g = &self.gravity;
-            let (mut m, mut h) = (0.0, [0.0; 3]);
-            for i in (0..self.dof()).rev() {
-                let a = &buf[i];
-                m += self.bodies[i].mass;
-                for k in 0..3 {
-                    h[k] += a[6 + k];
-                }
-                let z = [a[0], a[1], a[2]];
-                // The gravity part ∂V/∂q_i and the wrench's, as one vector
-                // dotted with the axis.
-                let mut t = if self.prismatic[i] {
-                    g.map(|gk| -m * gk)
-                } else {
-                    let r = [h[0] - m * a[3], h[1] - m * a[4], h[2] - m * a[5]];
-                    cross(g, &r)
-                };
-                if let Some(w) = &w {
-                    let (f, mo) = (w.force(), w.moment());
-                    if self.prismatic[i] {
-                        t = [t[0] + f[0], t[1] + f[1], t[2] + f[2]];
-                    } else {
-                        let p = &tip.translation;
-                        let rf = cross(&[p[0] - a[3], p[1] - a[4], p[2] - a[5]], &f);
-                        t = [
-                            t[0] + rf[0] + mo[0],
-                            t[1] + rf[1] + mo[1],
-                            t[2] + rf[2] + mo[2],
-                        ];
-                    }
-                }
-                tau[i] = z[0] * t[0] + z[1] * t[1] + z[2] * t[2];
-            }
+            self.torques_from(buf, &tip, w.as_ref(), tau);
             tip
         }))
+    }
+
+    /// The backward pass: τ_i = z_iᵀ (g × (H_i − M_i p_i)) (revolute) or
+    /// −M_i gᵀ z_i (prismatic), plus the wrench's Jᵀ w.
+    #[inline(always)]
+    fn torques_from(&self, buf: &[[f64; 9]], tip: &Transform, w: Option<&Wrench>, tau: &mut [f64]) {
+        let g = &self.gravity;
+        let (mut m, mut h) = (0.0, [0.0; 3]);
+        for i in (0..self.dof()).rev() {
+            let a = &buf[i];
+            m += self.bodies[i].mass;
+            for k in 0..3 {
+                h[k] += a[6 + k];
+            }
+            let z = [a[0], a[1], a[2]];
+            // The gravity part ∂V/∂q_i and the wrench's, as one vector
+            // dotted with the axis.
+            let mut t = if self.prismatic[i] {
+                g.map(|gk| -m * gk)
+            } else {
+                let r = [h[0] - m * a[3], h[1] - m * a[4], h[2] - m * a[5]];
+                cross(g, &r)
+            };
+            if let Some(w) = w {
+                let (f, mo) = (w.force(), w.moment());
+                if self.prismatic[i] {
+                    t = [t[0] + f[0], t[1] + f[1], t[2] + f[2]];
+                } else {
+                    let p = &tip.translation;
+                    let rf = cross(&[p[0] - a[3], p[1] - a[4], p[2] - a[5]], &f);
+                    t = [
+                        t[0] + rf[0] + mo[0],
+                        t[1] + rf[1] + mo[1],
+                        t[2] + rf[2] + mo[2],
+                    ];
+                }
+            }
+            tau[i] = z[0] * t[0] + z[1] * t[1] + z[2] * t[2];
+        }
     }
 
     /// The task-space torque of thesis eq. (3.10), τ = τ_g(q) + J_T(q)ᵀ u,

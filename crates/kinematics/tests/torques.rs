@@ -199,3 +199,27 @@ fn masses_of_the_models() {
         left.moving_mass()
     );
 }
+
+#[test]
+fn one_pass_control_terms_equal_the_separate_calls() {
+    let mut g = rng(23);
+    for (name, chain) in serial_chains() {
+        let mut j = riepbd_kinematics::Jacobian::zeros(1, 1);
+        let mut tau = vec![0.0; chain.dof()];
+        for _ in 0..10 {
+            let q = chain.random_configuration(&mut g);
+            let pose = chain
+                .pose_jacobian_gravity_into(&q, &mut j, &mut tau)
+                .unwrap();
+            let (p, jt) = chain.tangent_jacobian(&q).unwrap();
+            assert_eq!(pose, p, "{name}");
+            assert_eq!(j, jt, "{name}");
+            assert_eq!(tau, chain.gravity_torques(&q).unwrap().0, "{name}");
+        }
+        assert!(
+            chain
+                .pose_jacobian_gravity_into(&vec![0.0; chain.dof()], &mut j, &mut [0.0; 2])
+                .is_err()
+        );
+    }
+}

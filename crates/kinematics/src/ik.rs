@@ -22,13 +22,16 @@
 
 use riepbd_manifold_core::rotation::cross;
 
-use crate::{Chain, KinematicsError, Pose};
+use crate::tangent::{Jacobian, PoseTangent};
+use crate::{Chain, KinematicsError, Limits, MultiChain, Pose};
 
-/// A target pose with the precision of each tangent direction.
+/// Target poses (one per end effector) with the precision of each tangent
+/// direction of (R³ × Quat)^k.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IkTarget {
-    pose: Pose,
-    precision: [f64; 36],
+    poses: Vec<Pose>,
+    /// 6k × 6k, row-major.
+    precision: Vec<f64>,
 }
 
 impl IkTarget {
@@ -36,11 +39,19 @@ impl IkTarget {
     /// half-radians alike).
     #[must_use]
     pub fn new(pose: Pose) -> Self {
-        let mut precision = [0.0; 36];
-        for i in 0..6 {
-            precision[7 * i] = 1.0;
+        Self::unit(vec![pose])
+    }
+
+    /// Several target poses (one per chain of a [`MultiChain`]) with unit
+    /// precision.
+    #[must_use]
+    pub fn unit(poses: Vec<Pose>) -> Self {
+        let m = 6 * poses.len();
+        let mut precision = vec![0.0; m * m];
+        for i in 0..m {
+            precision[(m + 1) * i] = 1.0;
         }
-        Self { pose, precision }
+        Self { poses, precision }
     }
 
     /// The target with precision W = Σ⁻¹ (6 × 6 row-major, symmetric positive
@@ -51,16 +62,34 @@ impl IkTarget {
     /// [`KinematicsError::InvalidWeight`] (asymmetric, or negative in some
     /// direction).
     pub fn with_precision(pose: Pose, precision: &[f64]) -> Result<Self, KinematicsError> {
-        let w: [f64; 36] = precision.try_into().map_err(|_| KinematicsError::Shape {
-            what: "precision matrix (6 × 6)",
-            expected: 36,
-            got: precision.len(),
-        })?;
+        Self::multi_with_precision(vec![pose], precision)
+    }
+
+    /// Several target poses with a joint precision W (6k × 6k row-major, in
+    /// the tangent coordinates (p₁, β₁, …, p_k, β_k) at the targets): a
+    /// coupled W, such as the precision of a bimanual synergy, trades the
+    /// poses of the arms against each other.
+    ///
+    /// # Errors
+    /// As [`IkTarget::with_precision`].
+    pub fn multi_with_precision(
+        poses: Vec<Pose>,
+        precision: &[f64],
+    ) -> Result<Self, KinematicsError> {
+        let m = 6 * poses.len();
+        if precision.len() != m * m {
+            return Err(KinematicsError::Shape {
+                what: "precision matrix (6k × 6k)",
+                expected: m * m,
+                got: precision.len(),
+            });
+        }
+        let w = precision.to_vec();
         crate::chain::check_finite("precision matrix", &w)?;
-        let scale = (0..6).map(|i| w[7 * i].abs()).fold(0.0, f64::max);
-        for i in 0..6 {
+        let scale = (0..m).map(|i| w[(m + 1) * i].abs()).fold(0.0, f64::max);
+        for i in 0..m {
             for j in 0..i {
-                let d = (w[6 * i + j] - w[6 * j + i]).abs();
+                let d = (w[m * i + j] - w[m * j + i]).abs();
                 if d > 1e-9 * scale.max(1e-300) {
                     return Err(KinematicsError::InvalidWeight {
                         what: "precision matrix",
@@ -70,17 +99,20 @@ impl IkTarget {
             }
         }
         // Semi-definite: the Cholesky factorisation of W + εI succeeds.
-        let mut a = w;
-        for i in 0..6 {
-            a[7 * i] += 1e-12 * scale.max(1e-300);
+        let mut a = w.clone();
+        for i in 0..m {
+            a[(m + 1) * i] += 1e-12 * scale.max(1e-300);
         }
-        if let Err(pivot) = cholesky(&mut a, 6) {
+        if let Err(pivot) = cholesky(&mut a, m) {
             return Err(KinematicsError::InvalidWeight {
                 what: "precision matrix",
                 reason: format!("it is negative in a direction (Cholesky pivot {pivot})"),
             });
         }
-        Ok(Self { pose, precision: w })
+        Ok(Self {
+            poses,
+            precision: w,
+        })
     }
 
     /// The target with precision Σ⁻¹ of a covariance Σ (6 × 6, SPD).
@@ -89,54 +121,185 @@ impl IkTarget {
     /// As [`IkTarget::with_precision`]; [`KinematicsError::InvalidWeight`] when
     /// Σ is not positive definite.
     pub fn with_covariance(pose: Pose, covariance: &[f64]) -> Result<Self, KinematicsError> {
-        let s: [f64; 36] = covariance.try_into().map_err(|_| KinematicsError::Shape {
-            what: "covariance matrix (6 × 6)",
-            expected: 36,
-            got: covariance.len(),
-        })?;
-        crate::chain::check_finite("covariance matrix", &s)?;
-        let mut l = s;
-        cholesky(&mut l, 6).map_err(|pivot| KinematicsError::InvalidWeight {
+        Self::multi_with_covariance(vec![pose], covariance)
+    }
+
+    /// Several target poses with the precision Σ⁻¹ of a joint covariance Σ
+    /// (6k × 6k, SPD), e.g. the GMR output of a bimanual skill.
+    ///
+    /// # Errors
+    /// As [`IkTarget::with_covariance`].
+    pub fn multi_with_covariance(
+        poses: Vec<Pose>,
+        covariance: &[f64],
+    ) -> Result<Self, KinematicsError> {
+        let m = 6 * poses.len();
+        if covariance.len() != m * m {
+            return Err(KinematicsError::Shape {
+                what: "covariance matrix (6k × 6k)",
+                expected: m * m,
+                got: covariance.len(),
+            });
+        }
+        crate::chain::check_finite("covariance matrix", covariance)?;
+        let mut l = covariance.to_vec();
+        cholesky(&mut l, m).map_err(|pivot| KinematicsError::InvalidWeight {
             what: "covariance matrix",
             reason: format!("it is not positive definite (Cholesky pivot {pivot})"),
         })?;
-        let mut inv = [0.0; 36];
-        for c in 0..6 {
-            let mut e = [0.0; 6];
+        let mut inv = vec![0.0; m * m];
+        let mut e = vec![0.0; m];
+        for c in 0..m {
+            e.iter_mut().for_each(|x| *x = 0.0);
             e[c] = 1.0;
-            cholesky_solve(&l, 6, &mut e);
-            for r in 0..6 {
-                inv[6 * r + c] = e[r];
+            cholesky_solve(&l, m, &mut e);
+            for r in 0..m {
+                inv[m * r + c] = e[r];
             }
         }
         // Symmetrise the rounding.
-        for i in 0..6 {
+        for i in 0..m {
             for j in 0..i {
-                let m = 0.5 * (inv[6 * i + j] + inv[6 * j + i]);
-                inv[6 * i + j] = m;
-                inv[6 * j + i] = m;
+                let avg = 0.5 * (inv[m * i + j] + inv[m * j + i]);
+                inv[m * i + j] = avg;
+                inv[m * j + i] = avg;
             }
         }
-        Self::with_precision(pose, &inv)
+        Self::multi_with_precision(poses, &inv)
     }
 
-    /// The target pose.
+    /// The target poses.
     #[must_use]
-    pub fn pose(&self) -> &Pose {
-        &self.pose
+    pub fn poses(&self) -> &[Pose] {
+        &self.poses
     }
 
-    /// The precision W, row-major.
+    /// The precision W (6k × 6k), row-major.
     #[must_use]
-    pub fn precision(&self) -> &[f64; 36] {
+    pub fn precision(&self) -> &[f64] {
         &self.precision
     }
 
-    /// The task error ξ = Log_{x*} x of a pose and its cost ½ ξᵀ W ξ.
-    fn error(&self, x: &Pose) -> ([f64; 6], f64) {
-        let xi = self.pose.log(x);
-        (xi, 0.5 * quadratic(&self.precision, &xi))
+    /// The task error ξ = (Log_{x*_b} x_b)_b of poses and its cost ½ ξᵀ W ξ.
+    fn error(&self, xs: &[Pose], xi: &mut [f64]) -> f64 {
+        for (b, (t, x)) in self.poses.iter().zip(xs).enumerate() {
+            xi[6 * b..6 * b + 6].copy_from_slice(&t.log(x));
+        }
+        let m = xi.len();
+        0.5 * (0..m)
+            .map(|i| {
+                xi[i]
+                    * (0..m)
+                        .map(|j| self.precision[m * i + j] * xi[j])
+                        .sum::<f64>()
+            })
+            .sum::<f64>()
     }
+}
+
+/// What the solver needs of a kinematic system: a [`Chain`] or a
+/// [`MultiChain`].
+trait System {
+    fn dof(&self) -> usize;
+    fn tips(&self) -> usize;
+    /// The joint range [start, end) driving each tip.
+    fn blocks(&self) -> Vec<(usize, usize)>;
+    fn limits(&self) -> Vec<Limits>;
+    fn check(&self, q: &[f64]) -> Result<(), KinematicsError>;
+    fn poses(&self, q: &[f64], out: &mut Vec<Pose>) -> Result<(), KinematicsError>;
+    fn jacobian(
+        &self,
+        q: &[f64],
+        j: &mut Jacobian<PoseTangent>,
+        poses: &mut Vec<Pose>,
+    ) -> Result<(), KinematicsError>;
+}
+
+impl System for Chain {
+    fn dof(&self) -> usize {
+        Chain::dof(self)
+    }
+    fn tips(&self) -> usize {
+        1
+    }
+    fn blocks(&self) -> Vec<(usize, usize)> {
+        vec![(0, Chain::dof(self))]
+    }
+    fn limits(&self) -> Vec<Limits> {
+        Chain::limits(self).to_vec()
+    }
+    fn check(&self, q: &[f64]) -> Result<(), KinematicsError> {
+        self.check_configuration(q)
+    }
+    fn poses(&self, q: &[f64], out: &mut Vec<Pose>) -> Result<(), KinematicsError> {
+        out.clear();
+        out.push(self.pose(q)?);
+        Ok(())
+    }
+    fn jacobian(
+        &self,
+        q: &[f64],
+        j: &mut Jacobian<PoseTangent>,
+        poses: &mut Vec<Pose>,
+    ) -> Result<(), KinematicsError> {
+        poses.clear();
+        poses.push(self.tangent_jacobian_into(q, j)?);
+        Ok(())
+    }
+}
+
+impl System for MultiChain {
+    fn dof(&self) -> usize {
+        MultiChain::dof(self)
+    }
+    fn tips(&self) -> usize {
+        self.chains().len()
+    }
+    fn blocks(&self) -> Vec<(usize, usize)> {
+        let mut start = 0;
+        self.chains()
+            .iter()
+            .map(|c| {
+                start += c.dof();
+                (start - c.dof(), start)
+            })
+            .collect()
+    }
+    fn limits(&self) -> Vec<Limits> {
+        self.chains()
+            .iter()
+            .flat_map(|c| c.limits().iter().copied())
+            .collect()
+    }
+    fn check(&self, q: &[f64]) -> Result<(), KinematicsError> {
+        if q.len() != MultiChain::dof(self) {
+            return Err(KinematicsError::Shape {
+                what: "joint configuration",
+                expected: MultiChain::dof(self),
+                got: q.len(),
+            });
+        }
+        crate::chain::check_finite("joint configuration", q)
+    }
+    fn poses(&self, q: &[f64], out: &mut Vec<Pose>) -> Result<(), KinematicsError> {
+        *out = MultiChain::poses(self, q)?;
+        Ok(())
+    }
+    fn jacobian(
+        &self,
+        q: &[f64],
+        j: &mut Jacobian<PoseTangent>,
+        poses: &mut Vec<Pose>,
+    ) -> Result<(), KinematicsError> {
+        self.tangent_jacobian_into(q, j, poses)
+    }
+}
+
+fn clamp(limits: &[Limits], q: &[f64]) -> Vec<f64> {
+    q.iter()
+        .zip(limits)
+        .map(|(&x, l)| x.clamp(l.lower, l.upper))
+        .collect()
 }
 
 /// A secondary objective: move toward a rest configuration inside the null
@@ -188,8 +351,8 @@ pub struct IkSolution {
     pub iterations: usize,
     /// Restarts used before it.
     pub restarts: usize,
-    /// The remaining task error Log_{x*} x(q).
-    pub error: [f64; 6],
+    /// The remaining task error Log_{x*} x(q) (6 numbers per end effector).
+    pub error: Vec<f64>,
     /// Its weighted norm √(ξᵀ W ξ).
     pub weighted_error: f64,
     /// Whether the weighted error reached the tolerance.
@@ -201,25 +364,17 @@ pub struct IkSolution {
 ///
 /// # Errors
 /// [`KinematicsError::Shape`] / [`KinematicsError::NonFiniteInput`] for a bad
-/// start or rest posture, [`KinematicsError::InvalidOption`] for options out
-/// of range, and [`KinematicsError::IkNotConverged`] with the best error
-/// reached when no attempt converged.
+/// start, rest posture or a target with another number of poses than tips,
+/// [`KinematicsError::InvalidOption`] for options out of range, and
+/// [`KinematicsError::IkNotConverged`] with the best error reached when no
+/// attempt converged.
 pub fn solve(
     chain: &Chain,
     target: &IkTarget,
     q0: &[f64],
     options: &IkOptions,
 ) -> Result<IkSolution, KinematicsError> {
-    let best = solve_best(chain, target, q0, options)?;
-    if best.converged {
-        return Ok(best);
-    }
-    Err(KinematicsError::IkNotConverged {
-        iterations: best.iterations,
-        restarts: options.restarts,
-        error: best.weighted_error,
-        tolerance: options.tolerance,
-    })
+    converged(solve_system(chain, target, q0, options)?, options)
 }
 
 /// [`solve`], returning the best attempt (`converged == false`) instead of
@@ -234,16 +389,101 @@ pub fn solve_best(
     q0: &[f64],
     options: &IkOptions,
 ) -> Result<IkSolution, KinematicsError> {
-    chain.check_configuration(q0)?;
-    check_options(chain, options)?;
+    solve_system(chain, target, q0, options)
+}
+
+/// [`solve`] for several chains at once (one target pose per chain, e.g.
+/// Baxter's two hands), with a joint 6k × 6k precision that may couple them.
+///
+/// # Errors
+/// As [`solve`].
+pub fn solve_multi(
+    chains: &MultiChain,
+    target: &IkTarget,
+    q0: &[f64],
+    options: &IkOptions,
+) -> Result<IkSolution, KinematicsError> {
+    converged(solve_multi_best(chains, target, q0, options)?, options)
+}
+
+/// [`solve_best`] for several chains at once.
+///
+/// # Errors
+/// As [`solve_best`].
+///
+/// Each chain is first solved alone for its own target pose (unit
+/// precision, from its part of `q0`); the joint solve with the full precision
+/// then starts there. So restarts are spent per arm, where a stuck arm does
+/// not throw away the other's solution, and for reachable targets the
+/// coupled precision only has to confirm a zero error.
+pub fn solve_multi_best(
+    chains: &MultiChain,
+    target: &IkTarget,
+    q0: &[f64],
+    options: &IkOptions,
+) -> Result<IkSolution, KinematicsError> {
+    System::check(chains, q0)?;
+    check_options(chains, options)?;
+    if target.poses.len() != chains.chains().len() {
+        return Err(KinematicsError::Shape {
+            what: "target poses (one per chain)",
+            expected: chains.chains().len(),
+            got: target.poses.len(),
+        });
+    }
+    let alone = IkOptions {
+        rest_posture: None,
+        ..options.clone()
+    };
+    let mut seed = q0.to_vec();
+    for ((chain, &(lo, hi)), pose) in chains
+        .chains()
+        .iter()
+        .zip(&chains.blocks())
+        .zip(&target.poses)
+    {
+        let part = solve_system(chain, &IkTarget::new(*pose), &q0[lo..hi], &alone)?;
+        seed[lo..hi].copy_from_slice(&part.q);
+    }
+    solve_system(chains, target, &seed, options)
+}
+
+fn converged(best: IkSolution, options: &IkOptions) -> Result<IkSolution, KinematicsError> {
+    if best.converged {
+        return Ok(best);
+    }
+    Err(KinematicsError::IkNotConverged {
+        iterations: best.iterations,
+        restarts: options.restarts,
+        error: best.weighted_error,
+        tolerance: options.tolerance,
+    })
+}
+
+fn solve_system<S: System>(
+    system: &S,
+    target: &IkTarget,
+    q0: &[f64],
+    options: &IkOptions,
+) -> Result<IkSolution, KinematicsError> {
+    system.check(q0)?;
+    check_options(system, options)?;
+    if target.poses.len() != system.tips() {
+        return Err(KinematicsError::Shape {
+            what: "target poses (one per chain)",
+            expected: system.tips(),
+            got: target.poses.len(),
+        });
+    }
+    let limits = system.limits();
     let mut best: Option<IkSolution> = None;
     for attempt in 0..=options.restarts {
         let start = if attempt == 0 {
-            chain.clamp_to_limits(q0)
+            clamp(&limits, q0)
         } else {
-            halton_configuration(chain, attempt)
+            halton_configuration(&limits, attempt)
         };
-        let mut sol = attempt_from(chain, target, start, options)?;
+        let mut sol = attempt_from(system, &limits, target, start, options)?;
         sol.restarts = attempt;
         if sol.weighted_error <= options.tolerance {
             sol.converged = true;
@@ -265,7 +505,7 @@ pub fn solve_best(
     })
 }
 
-fn check_options(chain: &Chain, o: &IkOptions) -> Result<(), KinematicsError> {
+fn check_options<S: System>(system: &S, o: &IkOptions) -> Result<(), KinematicsError> {
     let positive = |option, value: f64| {
         if value > 0.0 && value.is_finite() {
             Ok(())
@@ -281,7 +521,7 @@ fn check_options(chain: &Chain, o: &IkOptions) -> Result<(), KinematicsError> {
     positive("initial_damping", o.initial_damping)?;
     positive("max_step", o.max_step)?;
     if let Some(r) = &o.rest_posture {
-        chain.check_configuration(&r.rest)?;
+        system.check(&r.rest)?;
         if !(r.gain > 0.0 && r.gain <= 1.0) {
             return Err(KinematicsError::InvalidOption {
                 option: "rest_posture.gain",
@@ -294,10 +534,9 @@ fn check_options(chain: &Chain, o: &IkOptions) -> Result<(), KinematicsError> {
 }
 
 /// The n-th point of the Halton sequence mapped into the joint limits.
-fn halton_configuration(chain: &Chain, index: usize) -> Vec<f64> {
+fn halton_configuration(limits: &[Limits], index: usize) -> Vec<f64> {
     const PRIMES: [usize; 16] = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53];
-    chain
-        .limits()
+    limits
         .iter()
         .enumerate()
         .map(|(j, l)| {
@@ -312,13 +551,6 @@ fn halton_configuration(chain: &Chain, index: usize) -> Vec<f64> {
             lo + (hi - lo) * r
         })
         .collect()
-}
-
-/// xᵀ W x for a 6 × 6 row-major W.
-fn quadratic(w: &[f64; 36], x: &[f64; 6]) -> f64 {
-    (0..6)
-        .map(|i| x[i] * (0..6).map(|j| w[6 * i + j] * x[j]).sum::<f64>())
-        .sum()
 }
 
 /// The inverse right Jacobian of the SO(3) log at the rotation vector φ:
@@ -349,74 +581,116 @@ fn apply_inverse_right_jacobian(phi: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
 /// the final task-only iterations then bring it below the tolerance.
 const POSTURE_BAND: f64 = 1e-3;
 
-fn attempt_from(
-    chain: &Chain,
+fn attempt_from<S: System>(
+    system: &S,
+    limits: &[Limits],
     target: &IkTarget,
     q: Vec<f64>,
     o: &IkOptions,
 ) -> Result<IkSolution, KinematicsError> {
     match &o.rest_posture {
-        None => iterate(chain, target, q, o, None, o.max_iterations),
+        None => iterate(system, limits, target, q, o, None),
         Some(rest) => {
             // Approach the rest posture inside the null space, then polish
             // the task alone (minimum-norm steps that keep the posture).
-            let moved = iterate(chain, target, q, o, Some(rest), o.max_iterations)?;
-            let mut polished = iterate(chain, target, moved.q, o, None, o.max_iterations)?;
+            let moved = iterate(system, limits, target, q, o, Some(rest))?;
+            let mut polished = iterate(system, limits, target, moved.q, o, None)?;
             polished.iterations += moved.iterations;
             Ok(polished)
         }
     }
 }
 
-fn iterate(
-    chain: &Chain,
+/// The cost ½ ξᵀ W ξ at q, with ξ written into `xi`.
+fn cost_at<S: System>(
+    system: &S,
+    target: &IkTarget,
+    q: &[f64],
+    poses: &mut Vec<Pose>,
+    xi: &mut [f64],
+) -> Result<f64, KinematicsError> {
+    system.poses(q, poses)?;
+    Ok(target.error(poses, xi))
+}
+
+fn iterate<S: System>(
+    system: &S,
+    limits: &[Limits],
     target: &IkTarget,
     mut q: Vec<f64>,
     o: &IkOptions,
     rest: Option<&RestPosture>,
-    max_iterations: usize,
 ) -> Result<IkSolution, KinematicsError> {
-    let n = chain.dof();
+    let n = system.dof();
+    let m = 6 * system.tips();
     let w = &target.precision;
     let band = 0.5 * POSTURE_BAND * POSTURE_BAND;
     let mut lambda = o.initial_damping;
-    let mut jt = crate::Jacobian::zeros(6, n);
-    let pose = chain.tangent_jacobian_into(&q, &mut jt)?;
-    let (mut xi, mut cost) = target.error(&pose);
-    let mut jx = vec![0.0; 6 * n];
-    let mut wj = vec![0.0; 6 * n];
+    let mut jt = Jacobian::zeros(m, n);
+    let mut poses = Vec::with_capacity(system.tips());
+    system.jacobian(&q, &mut jt, &mut poses)?;
+    let mut xi = vec![0.0; m];
+    let mut trial_xi = vec![0.0; m];
+    let mut cost = target.error(&poses, &mut xi);
+    let mut jx = vec![0.0; m * n];
+    let mut wj = vec![0.0; m * n];
     let mut a = vec![0.0; n * n];
     let mut jtwj = vec![0.0; n * n];
     let mut rhs = vec![0.0; n];
     let mut iterations = 0;
-    while iterations < max_iterations {
+    while iterations < o.max_iterations {
         if rest.is_none() && (2.0 * cost).sqrt() <= o.tolerance {
             break;
         }
         iterations += 1;
-        // J_ξ = diag(I, J_r⁻¹(2 ξ_β)) J_T.
-        let phi = [2.0 * xi[3], 2.0 * xi[4], 2.0 * xi[5]];
-        for c in 0..n {
-            for r in 0..3 {
-                jx[r * n + c] = jt.get(r, c);
+        // J_ξ = diag(I, J_r⁻¹(2 ξ_β), …) J_T, one block per end effector.
+        for blk in 0..system.tips() {
+            let r0 = 6 * blk;
+            let phi = [2.0 * xi[r0 + 3], 2.0 * xi[r0 + 4], 2.0 * xi[r0 + 5]];
+            for c in 0..n {
+                for r in 0..3 {
+                    jx[(r0 + r) * n + c] = jt.get(r0 + r, c);
+                }
+                let v = [jt.get(r0 + 3, c), jt.get(r0 + 4, c), jt.get(r0 + 5, c)];
+                let col = apply_inverse_right_jacobian(&phi, &v);
+                for r in 0..3 {
+                    jx[(r0 + 3 + r) * n + c] = col[r];
+                }
             }
-            let col =
-                apply_inverse_right_jacobian(&phi, &[jt.get(3, c), jt.get(4, c), jt.get(5, c)]);
-            for r in 0..3 {
-                jx[(3 + r) * n + c] = col[r];
+        }
+        // Joints at a limit that the descent direction −J_ξᵀ W ξ (or the
+        // rest posture) pushes outward sit this step out: their columns are
+        // dropped, so the others are not held back by a step that clamping
+        // would cut, and the null space is that of the joints free to move.
+        let wxi: Vec<f64> = (0..m)
+            .map(|r| (0..m).map(|k| w[m * r + k] * xi[k]).sum())
+            .collect();
+        let mut z: Vec<f64> = match rest {
+            Some(rp) => (0..n).map(|i| rp.gain * (rp.rest[i] - q[i])).collect(),
+            None => vec![0.0; n],
+        };
+        for c in 0..n {
+            let descent = -(0..m).map(|k| jx[k * n + c] * wxi[k]).sum::<f64>();
+            let l = &limits[c];
+            let outward = |d: f64| (q[c] <= l.lower && d < 0.0) || (q[c] >= l.upper && d > 0.0);
+            if outward(descent) || outward(z[c]) {
+                for k in 0..m {
+                    jx[k * n + c] = 0.0;
+                }
+                z[c] = 0.0;
             }
         }
         // W J_ξ, J_ξᵀ W J_ξ and the right-hand side −J_ξᵀ W ξ.
-        for r in 0..6 {
+        for r in 0..m {
             for c in 0..n {
-                wj[r * n + c] = (0..6).map(|k| w[6 * r + k] * jx[k * n + c]).sum();
+                wj[r * n + c] = (0..m).map(|k| w[m * r + k] * jx[k * n + c]).sum();
             }
         }
         for i in 0..n {
             for j in 0..n {
-                jtwj[i * n + j] = (0..6).map(|k| jx[k * n + i] * wj[k * n + j]).sum();
+                jtwj[i * n + j] = (0..m).map(|k| jx[k * n + i] * wj[k * n + j]).sum();
             }
-            rhs[i] = -(0..6).map(|k| wj[k * n + i] * xi[k]).sum::<f64>();
+            rhs[i] = -(0..m).map(|k| wj[k * n + i] * xi[k]).sum::<f64>();
         }
         let mut accepted = false;
         let mut settled = false;
@@ -432,10 +706,9 @@ fn iterate(
             let mut step = rhs.clone();
             cholesky_solve(&a, n, &mut step);
             limit_step(&mut step, o.max_step);
-            if let Some(rp) = rest {
+            if rest.is_some() {
                 // N z = z − A⁻¹ J_ξᵀ W J_ξ z, backtracked until the task error
                 // stays within the band.
-                let z: Vec<f64> = (0..n).map(|i| rp.gain * (rp.rest[i] - q[i])).collect();
                 let mut y: Vec<f64> = (0..n)
                     .map(|i| (0..n).map(|j| jtwj[i * n + j] * z[j]).sum())
                     .collect();
@@ -446,8 +719,8 @@ fn iterate(
                 for _ in 0..8 {
                     let combined: Vec<f64> =
                         (0..n).map(|i| q[i] + step[i] + alpha * nz[i]).collect();
-                    let trial = chain.clamp_to_limits(&combined);
-                    let (tx, tc) = target.error(&chain.pose(&trial)?);
+                    let trial = clamp(limits, &combined);
+                    let tc = cost_at(system, target, &trial, &mut poses, &mut trial_xi)?;
                     if tc <= cost.max(band) {
                         let moved = trial
                             .iter()
@@ -456,7 +729,7 @@ fn iterate(
                             .fold(0.0, f64::max);
                         settled = moved < 1e-10;
                         q = trial;
-                        xi = tx;
+                        std::mem::swap(&mut xi, &mut trial_xi);
                         cost = tc;
                         accepted = true;
                         break;
@@ -468,11 +741,11 @@ fn iterate(
                     break;
                 }
             }
-            let trial = chain.clamp_to_limits(&add(&q, &step));
-            let (tx, tc) = target.error(&chain.pose(&trial)?);
+            let trial = clamp(limits, &add(&q, &step));
+            let tc = cost_at(system, target, &trial, &mut poses, &mut trial_xi)?;
             if tc < cost {
                 q = trial;
-                xi = tx;
+                std::mem::swap(&mut xi, &mut trial_xi);
                 cost = tc;
                 lambda = (lambda / 3.0).max(1e-12);
                 accepted = true;
@@ -483,7 +756,7 @@ fn iterate(
         if !accepted || settled {
             break;
         }
-        chain.tangent_jacobian_into(&q, &mut jt)?;
+        system.jacobian(&q, &mut jt, &mut poses)?;
     }
     Ok(IkSolution {
         q,

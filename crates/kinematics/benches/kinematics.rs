@@ -72,5 +72,38 @@ fn kinematics(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, kinematics);
+/// Any URDF chain named by `RIEPBD_BENCH_URDF`, `RIEPBD_BENCH_ROOT` and
+/// `RIEPBD_BENCH_TIP` (e.g. the 7-DOF model of `../shared/peers/pin_jacobian.py`,
+/// to compare with pinocchio on the same model in the same hour).
+fn external(c: &mut Criterion) {
+    let (Ok(path), Ok(root), Ok(tip)) = (
+        std::env::var("RIEPBD_BENCH_URDF"),
+        std::env::var("RIEPBD_BENCH_ROOT"),
+        std::env::var("RIEPBD_BENCH_TIP"),
+    ) else {
+        return;
+    };
+    let robot = riepbd_kinematics::Robot::from_urdf_file(&path).unwrap();
+    let chain = robot
+        .chain(&root, &tip)
+        .unwrap()
+        .with_gravity([0.0, 0.0, -9.81])
+        .unwrap();
+    let q: Vec<f64> = chain
+        .limits()
+        .iter()
+        .map(|l| 0.3 * l.lower + 0.7 * l.upper)
+        .collect();
+    let mut j: Jacobian<BaseTwist> = Jacobian::zeros(6, chain.dof());
+    let mut tau = vec![0.0; chain.dof()];
+    c.bench_function("external/fk+jacobian+gravity", |b| {
+        b.iter(|| {
+            let t = chain.fk_jacobian_into(black_box(&q), &mut j).unwrap();
+            chain.gravity_torques_into(black_box(&q), &mut tau).unwrap();
+            t
+        })
+    });
+}
+
+criterion_group!(benches, kinematics, external);
 criterion_main!(benches);

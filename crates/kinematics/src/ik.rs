@@ -77,15 +77,13 @@ impl IkTarget {
         precision: &[f64],
     ) -> Result<Self, KinematicsError> {
         let m = 6 * poses.len();
-        if precision.len() != m * m {
-            return Err(KinematicsError::Shape {
-                what: "precision matrix (6k × 6k)",
-                expected: m * m,
-                got: precision.len(),
-            });
-        }
+        check_matrix(
+            "precision matrix (6k × 6k)",
+            "precision matrix",
+            precision,
+            m,
+        )?;
         let w = precision.to_vec();
-        crate::chain::check_finite("precision matrix", &w)?;
         let scale = (0..m).map(|i| w[(m + 1) * i].abs()).fold(0.0, f64::max);
         for i in 0..m {
             for j in 0..i {
@@ -134,14 +132,12 @@ impl IkTarget {
         covariance: &[f64],
     ) -> Result<Self, KinematicsError> {
         let m = 6 * poses.len();
-        if covariance.len() != m * m {
-            return Err(KinematicsError::Shape {
-                what: "covariance matrix (6k × 6k)",
-                expected: m * m,
-                got: covariance.len(),
-            });
-        }
-        crate::chain::check_finite("covariance matrix", covariance)?;
+        check_matrix(
+            "covariance matrix (6k × 6k)",
+            "covariance matrix",
+            covariance,
+            m,
+        )?;
         let mut l = covariance.to_vec();
         cholesky(&mut l, m).map_err(|pivot| KinematicsError::InvalidWeight {
             what: "covariance matrix",
@@ -195,6 +191,23 @@ impl IkTarget {
             })
             .sum::<f64>()
     }
+}
+
+/// An m × m matrix of finite numbers.
+fn check_matrix(
+    shape: &'static str,
+    what: &'static str,
+    a: &[f64],
+    m: usize,
+) -> Result<(), KinematicsError> {
+    if a.len() != m * m {
+        return Err(KinematicsError::Shape {
+            what: shape,
+            expected: m * m,
+            got: a.len(),
+        });
+    }
+    crate::chain::check_finite(what, a)
 }
 
 /// What the solver needs of a kinematic system: a [`Chain`] or a

@@ -374,11 +374,11 @@ impl<C: Coordinates> Jacobian<C> {
                 got: qdot.len(),
             });
         }
-        Ok(self
-            .data
-            .chunks_exact(self.cols.max(1))
-            .take(self.rows)
-            .map(|row| row.iter().zip(qdot).map(|(a, b)| a * b).sum())
+        Ok((0..self.rows)
+            .map(|r| {
+                let row = &self.data[r * self.cols..(r + 1) * self.cols];
+                row.iter().zip(qdot).map(|(a, b)| a * b).sum()
+            })
             .collect())
     }
 

@@ -242,3 +242,78 @@ fn general_axes_and_prismatic_joints() {
         }
     }
 }
+
+/// A long chain with tilted axes, mixed joint types and masses, written out
+/// here: the stack scratch (≤ 32 joints) and heap paths alike.
+fn long_chain_urdf(n: usize) -> String {
+    let mut s = String::from("<robot name=\"long\"><link name=\"l0\"/>");
+    for i in 0..n {
+        let f = i as f64;
+        let kind = if i % 5 == 3 { "prismatic" } else { "revolute" };
+        s += &format!(
+            r#"<joint name="j{i}" type="{kind}"><parent link="l{i}"/><child link="l{c}"/>
+            <origin xyz="{x} {y} 0.05" rpy="{r} {p} {w}"/><axis xyz="{ax} {ay} 1"/>
+            <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+            <link name="l{c}"><inertial><origin xyz="0.02 {y} 0.01"/><mass value="{m}"/>
+            <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>"#,
+            c = i + 1,
+            x = 0.03 * (f * 0.7).sin(),
+            y = 0.02 * (f * 1.3).cos(),
+            r = 0.4 * (f * 0.9).sin(),
+            p = 0.3 * (f * 1.7).cos(),
+            w = 0.5 * (f * 0.4).sin(),
+            ax = 0.3 * (f * 2.1).sin(),
+            ay = -0.2 * (f * 1.1).cos(),
+            m = 0.2 + 0.05 * f,
+        );
+    }
+    s + "</robot>"
+}
+
+#[test]
+fn long_chains_use_every_scratch_path() {
+    let mut g = rng(15);
+    for n in [12, 40] {
+        let robot = riepbd_kinematics::Robot::from_urdf_str(&long_chain_urdf(n)).unwrap();
+        let chain = robot.chain("l0", &format!("l{n}")).unwrap();
+        assert_eq!(chain.dof(), n);
+        let q: Vec<f64> = chain
+            .random_configuration(&mut g)
+            .iter()
+            .map(|x| 0.3 * x)
+            .collect();
+        let j = chain.jacobian(&q).unwrap();
+        let (_, jt) = chain.tangent_jacobian(&q).unwrap();
+        for (c, (fd, fdt)) in fd_geometric(&chain, &q)
+            .iter()
+            .zip(fd_tangent(&chain, &q))
+            .enumerate()
+        {
+            for r in 0..6 {
+                assert!((j.get(r, c) - fd[r]).abs() <= 1e-7, "n = {n}: J[{r},{c}]");
+                assert!(
+                    (jt.get(r, c) - fdt[r]).abs() <= 1e-7,
+                    "n = {n}: J_T[{r},{c}]"
+                );
+            }
+        }
+        let tau = chain.gravity_torques(&q).unwrap();
+        for i in 0..n {
+            let (mut qp, mut qm) = (q.clone(), q.clone());
+            qp[i] += H;
+            qm[i] -= H;
+            let fd = (chain.potential_energy(&qp).unwrap() - chain.potential_energy(&qm).unwrap())
+                / (2.0 * H);
+            assert!((tau.as_slice()[i] - fd).abs() <= 1e-6, "n = {n}: τ[{i}]");
+        }
+        let qdot = vec![0.1; n];
+        assert_eq!(j.mul(&qdot).unwrap().len(), 6);
+    }
+    // A chain without moving joints: empty Jacobian, still six velocity rows.
+    let robot = robots::wam().unwrap();
+    let fixed = robot.chain("world", "wam/base_link").unwrap();
+    assert_eq!(fixed.dof(), 0);
+    let j = fixed.jacobian(&[]).unwrap();
+    assert_eq!(j.mul(&[]).unwrap(), vec![0.0; 6]);
+    assert!((fixed.fk(&[]).unwrap().translation[2] - 1.0).abs() < 1e-15);
+}

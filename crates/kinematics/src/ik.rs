@@ -360,9 +360,10 @@ impl Default for IkOptions {
 pub struct IkSolution {
     /// The configuration found (within the joint limits).
     pub q: Vec<f64>,
-    /// Iterations of the successful attempt.
+    /// Iterations of the successful attempt (for several chains, plus those
+    /// of the per-chain seeds).
     pub iterations: usize,
-    /// Restarts used before it.
+    /// Restarts used before it (for several chains, summed over the seeds too).
     pub restarts: usize,
     /// The remaining task error Log_{x*} x(q) (6 numbers per end effector).
     pub error: Vec<f64>,
@@ -449,16 +450,19 @@ pub fn solve_multi_best(
         ..options.clone()
     };
     let mut seed = q0.to_vec();
-    for ((chain, &(lo, hi)), pose) in chains
-        .chains()
-        .iter()
-        .zip(&chains.blocks())
-        .zip(&target.poses)
-    {
+    let (mut iterations, mut restarts) = (0, 0);
+    let blocks = chains.blocks();
+    for ((chain, &(lo, hi)), pose) in chains.chains().iter().zip(&blocks).zip(&target.poses) {
         let part = solve_system(chain, &IkTarget::new(*pose), &q0[lo..hi], &alone)?;
         seed[lo..hi].copy_from_slice(&part.q);
+        iterations += part.iterations;
+        restarts += part.restarts;
     }
-    solve_system(chains, target, &seed, options)
+    let mut sol = solve_system(chains, target, &seed, options)?;
+    // Report the work of the per-chain seeds too.
+    sol.iterations += iterations;
+    sol.restarts += restarts;
+    Ok(sol)
 }
 
 fn converged(best: IkSolution, options: &IkOptions) -> Result<IkSolution, KinematicsError> {

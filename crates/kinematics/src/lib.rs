@@ -11,11 +11,14 @@
 //!   point of R³ × Quat, quaternions (w, x, y, z) with a continuous sign along
 //!   trajectories), the geometric Jacobian, the Jacobian into the tangent
 //!   coordinates of R³ × Quat (β = ω_body / 2, as the `quaternion` plugin),
-//!   gravity torques from the URDF inertials and task-space torques.
+//!   gravity torques from the URDF inertials and task-space torques; the
+//!   controller's per-cycle terms (pose, J_T, τ_g) in one pass with
+//!   [`Chain::pose_jacobian_gravity_into`].
 //! - [`MultiChain`]: several chains in one joint vector, e.g. Baxter's two arms
 //!   with the 12 × 14 block Jacobian on (R³ × Quat)².
 //! - [`ik`]: damped least-squares inverse kinematics weighted by a precision
-//!   matrix Σ⁻¹ in the tangent space, with a null-space secondary objective.
+//!   matrix Σ⁻¹ in the tangent space, with a null-space secondary objective,
+//!   for one chain or several with a coupled precision.
 //! - [`robots`]: the Baxter, Barrett WAM and Schunk LWA4P models, embedded,
 //!   with the chains `baxter/left`, `baxter/right`, `baxter/bimanual`, `wam`
 //!   and `lwa4p`.

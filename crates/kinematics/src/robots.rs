@@ -9,6 +9,8 @@
 //! | `wam` | Barrett WAM | `wam/base_link` → `wam/wrist_palm_stump_link` | 7 |
 //! | `lwa4p` | Schunk LWA4P | `arm_base_link` → `arm_6_link` | 6 |
 //!
+//! The models are the project's own files in `robots/`, written from the
+//! published figures; each file's header names its source and licence.
 //! The LWA4P model carries the manufacturer package's placeholder inertials
 //! (0.01 kg per link), so its gravity torques are those of the file, not of
 //! the real arm.

@@ -265,3 +265,16 @@ fn bad_configurations_are_errors_not_panics() {
     ));
     assert!(wam.clone().with_gravity([0.0, f64::INFINITY, 0.0]).is_err());
 }
+
+#[test]
+fn public_types_are_thread_safe_values() {
+    fn has_autotraits<T: Send + Sync + Sized + Unpin + Clone + std::fmt::Debug>() {}
+    has_autotraits::<Robot>();
+    has_autotraits::<riepbd_kinematics::Chain>();
+    has_autotraits::<riepbd_kinematics::MultiChain>();
+    has_autotraits::<riepbd_kinematics::Jacobian<riepbd_kinematics::PoseTangent>>();
+    has_autotraits::<riepbd_kinematics::Pose>();
+    has_autotraits::<riepbd_kinematics::ik::IkTarget>();
+    has_autotraits::<riepbd_kinematics::ik::IkSolution>();
+    has_autotraits::<KinematicsError>();
+}

@@ -18,6 +18,7 @@
 //! | `spd` | [`spd`] | SPD(n) with the affine-invariant metric |
 //! | (always; `parallel` for rayon) | [`stats`] | Gaussians, GMM/EM, GMR, model selection, cross-validation |
 //! | `tpgmm` | [`tpgmm`] | task-parameterized GMM: frames, synthesis, context inference, recognition |
+//! | `kinematics` | [`kinematics`] | URDF robots (Baxter, WAM, LWA4P): FK, Jacobians on R³ × Quat, gravity and task-space torques, IK |
 //!
 //! Naming a plugin crate here is also what links it, so every binary, test and
 //! example that uses this facade knows the wire names of the enabled plugins.
@@ -43,6 +44,8 @@ pub use riepbd_tpgmm as tpgmm;
 
 #[cfg(feature = "euclidean")]
 pub use riepbd_euclidean as euclidean;
+#[cfg(feature = "kinematics")]
+pub use riepbd_kinematics as kinematics;
 #[cfg(feature = "quaternion")]
 pub use riepbd_quaternion as quaternion;
 #[cfg(feature = "so3")]

@@ -24,8 +24,10 @@
 //!   polar rotation, then ∂y = −½ R(y)ᵀ ω in body coordinates); the
 //!   differential of Log_μ at a curved part is taken by central differences
 //!   of the manifold's own exp and log.
-//! - **Multi-start**: several initial contexts, run in parallel; the largest
-//!   final likelihood wins.
+//! - **Multi-start**: several initial contexts, advanced in lockstep in
+//!   parallel; a start that reaches another's context is merged into it, one
+//!   that falls `prune_gap` nats per sample below the best is stopped; the
+//!   largest final likelihood wins.
 //! - **Partial observation**: the data may hold only some task parts (e.g.
 //!   positions without time, §4.4.2); the model is marginalised to them.
 
@@ -79,6 +81,11 @@ pub struct InferenceOptions {
     /// Use the model's state order as an HMM: forward–backward posteriors
     /// in the E-step and the HMM likelihood for convergence and the result.
     pub hmm: bool,
+    /// Starts whose average log-likelihood per sample falls this far below
+    /// the best start's, three iterations after the regularised ones, are
+    /// stopped (a gap of 10 is a likelihood ratio of e^(10 N)); infinity
+    /// runs every start to convergence.
+    pub prune_gap: f64,
 }
 
 impl InferenceOptions {
@@ -95,6 +102,7 @@ impl InferenceOptions {
             tol: 1e-8,
             m_step_iterations: 1,
             hmm: false,
+            prune_gap: 10.0,
         }
     }
 
@@ -691,41 +699,32 @@ impl<'a> Problem<'a> {
         Ok((theta, ev))
     }
 
-    /// EM from one start.
-    fn run(
+    /// One EM iteration of a chain (iteration `it`), or its convergence.
+    fn step(
         &self,
-        start: Vec<Transform>,
+        c: &mut Chain,
+        it: usize,
         opts: &InferenceOptions,
         inflated: &Option<Gmm>,
-    ) -> Result<Run> {
-        let mut theta = start;
-        let mut ev = self.evaluate(&theta)?;
-        let mut last = f64::NEG_INFINITY;
-        let mut iterations = 0;
-        let mut converged = false;
-        for it in 0..opts.max_iter {
-            iterations = it + 1;
-            let regularised = it < opts.regularized_steps && inflated.is_some();
-            if !regularised && it > opts.regularized_steps && (ev.ll - last).abs() < opts.tol {
-                converged = true;
-                break;
-            }
-            last = ev.ll;
-            let mut gamma = match (regularised, inflated) {
-                (true, Some(g)) => g
-                    .joint_log_densities(&ev.y)
-                    .map_err(|e| TpGmmError::stats("regularised E-step", e))?,
-                _ => ev.lp.clone(),
-            };
-            self.posteriors(&mut gamma);
-            (theta, ev) = self.m_step(theta, ev, &gamma, opts.m_step_iterations)?;
+    ) -> Result<()> {
+        c.iterations = it + 1;
+        let regularised = it < opts.regularized_steps && inflated.is_some();
+        if !regularised && it > opts.regularized_steps && (c.ev.ll - c.last).abs() < opts.tol {
+            c.converged = true;
+            return Ok(());
         }
-        Ok(Run {
-            theta,
-            log_likelihood: ev.ll,
-            iterations,
-            converged,
-        })
+        c.last = c.ev.ll;
+        let mut gamma = match (regularised, inflated) {
+            (true, Some(g)) => g
+                .joint_log_densities(&c.ev.y)
+                .map_err(|e| TpGmmError::stats("regularised E-step", e))?,
+            _ => c.ev.lp.clone(),
+        };
+        self.posteriors(&mut gamma);
+        let ev = std::mem::replace(&mut c.ev, Eval::empty());
+        let theta = std::mem::take(&mut c.theta);
+        (c.theta, c.ev) = self.m_step(theta, ev, &gamma, opts.m_step_iterations)?;
+        Ok(())
     }
 
     /// The starting contexts of `starts`.
@@ -848,11 +847,63 @@ struct Eval {
     maps: Vec<FrameMaps>,
 }
 
+impl Eval {
+    fn empty() -> Self {
+        Eval {
+            y: Vec::new(),
+            vol: 0.0,
+            white: Vec::new(),
+            lp: Vec::new(),
+            ll: f64::NEG_INFINITY,
+            maps: Vec::new(),
+        }
+    }
+}
+
+/// The EM iterates of one start.
+struct Chain {
+    theta: Vec<Transform>,
+    ev: Eval,
+    last: f64,
+    iterations: usize,
+    converged: bool,
+    /// Set when the chain reached the context of another one (they follow
+    /// the same deterministic iterates from there) and was stopped.
+    merged_into: Option<usize>,
+    /// Stopped far below the best start.
+    pruned: bool,
+    failed: Option<TpGmmError>,
+}
+
+impl Chain {
+    fn active(&self) -> bool {
+        !self.converged && !self.pruned && self.merged_into.is_none() && self.failed.is_none()
+    }
+}
+
 struct Run {
     theta: Vec<Transform>,
     log_likelihood: f64,
     iterations: usize,
     converged: bool,
+}
+
+/// Whether two contexts agree to 1e-5 (relative for translations): from
+/// there two EM chains are numerically the same.
+fn same_context(a: &[Transform], b: &[Transform]) -> bool {
+    a.iter().zip(b).all(|(s, t)| {
+        let lin = s
+            .linear()
+            .iter()
+            .zip(t.linear())
+            .all(|(x, y)| (x - y).abs() <= 1e-5);
+        let tr = s
+            .translation_part()
+            .iter()
+            .zip(t.translation_part())
+            .all(|(x, y)| (x - y).abs() <= 1e-5 * (1.0 + x.abs()));
+        lin && tr
+    })
 }
 
 /// Infers the context of the observation `data` (rows of the observed task
@@ -864,6 +915,13 @@ struct Run {
 /// match the positions, invalid options or starts; a start that fails is
 /// skipped unless all fail.
 pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inferred> {
+    if opts.prune_gap.is_nan() || opts.prune_gap <= 0.0 {
+        return Err(TpGmmError::InvalidParameter {
+            name: "prune_gap",
+            value: opts.prune_gap.to_string(),
+            reason: "must be positive (infinity disables pruning)",
+        });
+    }
     if !(opts.lambda >= 0.0 && opts.lambda.is_finite()) {
         return Err(TpGmmError::InvalidParameter {
             name: "lambda",
@@ -878,25 +936,92 @@ pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inf
         None
     };
     let starts = problem.starts(&opts.starts)?;
-    let runs = map_starts(&starts, |s| problem.run(s.clone(), opts, &inflated));
-    let start_log_likelihoods: Vec<f64> = runs
-        .iter()
-        .map(|r| r.as_ref().map_or(f64::NEG_INFINITY, |r| r.log_likelihood))
+    // All starts advance in lockstep, in parallel; a start that reaches the
+    // context of another is stopped there (the iterates are deterministic).
+    let mut chains: Vec<Chain> = map_starts(&starts, |s| {
+        let (ev, failed) = match problem.evaluate(s) {
+            Ok(ev) => (ev, None),
+            Err(e) => (Eval::empty(), Some(e)),
+        };
+        Chain {
+            theta: s.clone(),
+            ev,
+            last: f64::NEG_INFINITY,
+            iterations: 0,
+            converged: false,
+            merged_into: None,
+            pruned: false,
+            failed,
+        }
+    });
+    for it in 0..opts.max_iter {
+        if !chains.iter().any(Chain::active) {
+            break;
+        }
+        for_each_active(&mut chains, |c| {
+            if let Err(e) = problem.step(c, it, opts, &inflated) {
+                c.failed = Some(e);
+            }
+        });
+        if it >= opts.regularized_steps + 3 {
+            let best = chains
+                .iter()
+                .filter(|c| c.failed.is_none())
+                .map(|c| c.ev.ll)
+                .fold(f64::NEG_INFINITY, f64::max);
+            for c in chains.iter_mut().filter(|c| c.active()) {
+                if c.ev.ll < best - opts.prune_gap {
+                    c.pruned = true;
+                }
+            }
+        }
+        for i in 0..chains.len() {
+            if !chains[i].active() {
+                continue;
+            }
+            if let Some(j) = (0..chains.len()).find(|&j| {
+                j != i
+                    && chains[j].failed.is_none()
+                    && chains[j].merged_into.is_none()
+                    && (j < i || !chains[j].active())
+                    && same_context(&chains[i].theta, &chains[j].theta)
+            }) {
+                chains[i].merged_into = Some(j);
+            }
+        }
+    }
+    let root = |mut i: usize| {
+        while let Some(j) = chains[i].merged_into {
+            i = j;
+        }
+        i
+    };
+    let start_log_likelihoods: Vec<f64> = (0..chains.len())
+        .map(|i| {
+            let r = &chains[root(i)];
+            if r.failed.is_some() {
+                f64::NEG_INFINITY
+            } else {
+                r.ev.ll
+            }
+        })
         .collect();
-    let best = (0..runs.len())
-        .filter(|&i| runs[i].is_ok())
+    let best = (0..chains.len())
+        .filter(|&i| chains[i].failed.is_none() && chains[i].merged_into.is_none())
         .max_by(|&a, &b| start_log_likelihoods[a].total_cmp(&start_log_likelihoods[b]));
     let Some(best) = best else {
-        return Err(runs
+        return Err(chains
             .into_iter()
-            .find_map(std::result::Result::err)
+            .find_map(|c| c.failed)
             .expect("no start succeeded, so one failed"));
     };
-    let run = runs
-        .into_iter()
-        .nth(best)
-        .expect("index in range")
-        .expect("filtered to successes");
+    let run = chains.swap_remove(best);
+    let run = Run {
+        log_likelihood: run.ev.ll,
+        theta: run.theta,
+        iterations: run.iterations,
+        converged: run.converged,
+    };
     let frames = run
         .theta
         .iter()
@@ -920,6 +1045,17 @@ fn map_starts<T: Send>(
 ) -> Vec<T> {
     use rayon::prelude::*;
     starts.par_iter().map(f).collect()
+}
+
+#[cfg(feature = "parallel")]
+fn for_each_active(chains: &mut [Chain], f: impl Fn(&mut Chain) + Sync + Send) {
+    use rayon::prelude::*;
+    chains.par_iter_mut().filter(|c| c.active()).for_each(f);
+}
+
+#[cfg(not(feature = "parallel"))]
+fn for_each_active(chains: &mut [Chain], f: impl Fn(&mut Chain) + Sync + Send) {
+    chains.iter_mut().filter(|c| c.active()).for_each(f);
 }
 
 #[cfg(not(feature = "parallel"))]

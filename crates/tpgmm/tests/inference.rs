@@ -300,3 +300,37 @@ fn bad_inference_input_is_an_error() {
     };
     assert!(infer(&model, &[0.0, 1.0, 2.0], &opts).is_err());
 }
+
+#[test]
+fn merging_and_pruning_starts_keep_the_best_start() {
+    let task = planar_task();
+    let (demos, _) = reaching_demos(&task, 6, 80);
+    let (model, _) = TpGmm::fit(&task, &demos, &FitOptions::new(6)).unwrap();
+    let truth = [
+        Transform::se2(0.6, [1.3, -0.2]).unwrap(),
+        Transform::se2(-0.1, [7.5, 3.0]).unwrap(),
+    ];
+    let ctx: Vec<Frame> = truth.iter().map(|t| task.frame(t).unwrap()).collect();
+    let grid: Vec<f64> = (0..100).map(|i| i as f64 / 99.0).collect();
+    let data = synthesised_motion(&model, &ctx, &grid);
+    let fast = infer(&model, &data, &InferenceOptions::new(Group::Rigid)).unwrap();
+    let full = infer(
+        &model,
+        &data,
+        &InferenceOptions {
+            prune_gap: f64::INFINITY,
+            ..InferenceOptions::new(Group::Rigid)
+        },
+    )
+    .unwrap();
+    assert!((fast.log_likelihood - full.log_likelihood).abs() < 1e-6);
+    for (a, b) in fast.transforms.iter().zip(&full.transforms) {
+        let (da, dv) = rigid_error(a, b);
+        assert!(da < 1e-4 && dv < 1e-3, "{da} {dv}");
+    }
+    let bad = InferenceOptions {
+        prune_gap: 0.0,
+        ..InferenceOptions::new(Group::Rigid)
+    };
+    assert!(infer(&model, &data, &bad).is_err());
+}

@@ -318,8 +318,12 @@ impl RiemannianLqr {
     }
 }
 
-/// A, B of (3.2) and R from a configuration.
-pub(crate) fn plant(d: usize, config: &LqrConfig) -> Result<(Mat<f64>, Mat<f64>, Mat<f64>)> {
+/// The matrices A, B of (3.2) and the control cost R of a configuration for
+/// dimension d, each checked (M, R positive definite, C positive semi-definite).
+///
+/// # Errors
+/// Wrong sizes, non-finite entries, or matrices without the required definiteness.
+pub fn plant(d: usize, config: &LqrConfig) -> Result<(Mat<f64>, Mat<f64>, Mat<f64>)> {
     let m = config.inertia.to_pd(d, "inertia M")?;
     let c = config.damping.to_psd(d, "damping C")?;
     let r = config.control_cost.to_pd(d, "control cost R")?;

@@ -6,9 +6,11 @@
 mod error;
 pub mod lqr;
 pub mod riccati;
+pub mod tracking;
 pub mod weight;
 
 pub use error::{ControlError, Result};
 pub use lqr::{BIMANUAL_RATE_HZ, LqrConfig, RiemannianLqr, Trajectory, simulate};
 pub use riccati::{RiccatiOptions, RiccatiSolution, care, dare, discretize};
+pub use tracking::TrackingLqr;
 pub use weight::Weight;

@@ -6,6 +6,7 @@
 mod error;
 pub mod lqr;
 pub mod riccati;
+pub mod shared;
 pub mod tracking;
 pub mod weight;
 

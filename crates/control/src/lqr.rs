@@ -381,6 +381,26 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
+    pub(crate) fn with_capacity(samples: usize, amb: usize, d: usize) -> Self {
+        Trajectory {
+            times: Vec::with_capacity(samples),
+            points: Vec::with_capacity(samples * amb),
+            velocities: Vec::with_capacity(samples * d),
+            states: Vec::with_capacity(samples * 2 * d),
+            controls: Vec::with_capacity(samples * d),
+            lyapunov: Vec::with_capacity(samples),
+        }
+    }
+
+    pub(crate) fn push(&mut self, t: f64, p: &[f64], v: &[f64], xi: &[f64], u: &[f64], lyapunov: f64) {
+        self.times.push(t);
+        self.points.extend_from_slice(p);
+        self.velocities.extend_from_slice(v);
+        self.states.extend_from_slice(xi);
+        self.controls.extend_from_slice(u);
+        self.lyapunov.push(lyapunov);
+    }
+
     /// Number of samples.
     #[must_use]
     pub fn len(&self) -> usize {
@@ -427,58 +447,86 @@ pub fn simulate(
     if velocity.len() != d {
         return Err(dim_err("start velocity", d, velocity.len()));
     }
-    let dt = 1.0 / rate_hz;
-    let (a, b, _) = plant(d, lqr.config())?;
-    let (ad, bd) = riccati::discretize(a.as_ref(), b.as_ref(), dt)?;
-    let (ad, bd) = (row_major(&ad), row_major(&bd));
+    let plant = SampledPlant::new(d, lqr.config(), rate_hz)?;
     let amb = m.ambient_dim();
-    let mut traj = Trajectory {
-        times: Vec::with_capacity(steps + 1),
-        points: Vec::with_capacity((steps + 1) * amb),
-        velocities: Vec::with_capacity((steps + 1) * d),
-        states: Vec::with_capacity((steps + 1) * 2 * d),
-        controls: Vec::with_capacity((steps + 1) * d),
-        lyapunov: Vec::with_capacity(steps + 1),
-    };
+    let mut traj = Trajectory::with_capacity(steps + 1, amb, d);
     let mut p = start.to_vec();
     let mut v = velocity.to_vec();
     let mut xi = vec![0.0; 2 * d];
     let mut u = vec![0.0; d];
     let mut f = vec![0.0; d];
-    let mut inc = vec![0.0; 2 * d];
     let mut p_next = vec![0.0; amb];
     for k in 0..=steps {
-        lqr.state_into(&p, &v, &mut xi)
-            .map_err(|e| at_step(e, k))?;
+        lqr.state_into(&p, &v, &mut xi).map_err(|e| at_step(e, k))?;
         apply_gain(lqr.gain(), &xi, &mut u);
-        traj.times.push(k as f64 * dt);
-        traj.points.extend_from_slice(&p);
-        traj.velocities.extend_from_slice(&v);
-        traj.states.extend_from_slice(&xi);
-        traj.controls.extend_from_slice(&u);
-        traj.lyapunov.push(lqr.lyapunov(&xi));
+        traj.push(k as f64 * plant.dt, &p, &v, &xi, &u, lqr.lyapunov(&xi));
         if k == steps {
             break;
         }
         m.transport_into(lqr.mean(), &p, &u, &mut f)
             .map_err(|e| at_step(ControlError::at("force transport μ → p", e), k))?;
-        for i in 0..2 * d {
-            let row_a = &ad[i * 2 * d + d..(i + 1) * 2 * d];
-            let row_b = &bd[i * d..(i + 1) * d];
-            inc[i] = row_a.iter().zip(&v).map(|(x, y)| x * y).sum::<f64>()
-                + row_b.iter().zip(&f).map(|(x, y)| x * y).sum::<f64>();
-        }
-        let (delta, v_new) = inc.split_at(d);
-        m.exp_into(&p, delta, &mut p_next)
-            .map_err(|e| at_step(ControlError::at("geodesic step Exp_p(δ)", e), k))?;
-        m.transport_into(&p, &p_next, v_new, &mut v)
-            .map_err(|e| at_step(ControlError::at("velocity transport p → p'", e), k))?;
-        std::mem::swap(&mut p, &mut p_next);
+        plant
+            .step(m, &mut p, &mut v, &f, &mut p_next)
+            .map_err(|e| at_step(e, k))?;
     }
     Ok(traj)
 }
 
-fn at_step(e: ControlError, k: usize) -> ControlError {
+/// The mechanical system (3.2) sampled with a zero-order hold, stepped on a
+/// manifold: the exact ZOH solution in T_pM from position 0 and velocity v,
+/// a geodesic step and a parallel transport of the velocity.
+#[derive(Debug, Clone)]
+pub(crate) struct SampledPlant {
+    d: usize,
+    /// The sample period.
+    pub(crate) dt: f64,
+    ad: Vec<f64>,
+    bd: Vec<f64>,
+}
+
+impl SampledPlant {
+    pub(crate) fn new(d: usize, config: &LqrConfig, rate_hz: f64) -> Result<Self> {
+        let (a, b, _) = plant(d, config)?;
+        let dt = 1.0 / rate_hz;
+        let (ad, bd) = riccati::discretize(a.as_ref(), b.as_ref(), dt)?;
+        Ok(SampledPlant {
+            d,
+            dt,
+            ad: row_major(&ad),
+            bd: row_major(&bd),
+        })
+    }
+
+    /// One period under the force `f` ∈ T_pM: [δ; v'] = A_d [0; v] + B_d f,
+    /// p ← Exp_p(δ), v ← Γ_{p→p'} v'. `p_next` is scratch of ambient size.
+    pub(crate) fn step(
+        &self,
+        m: &dyn Manifold,
+        p: &mut Vec<f64>,
+        v: &mut [f64],
+        f: &[f64],
+        p_next: &mut Vec<f64>,
+    ) -> Result<()> {
+        let d = self.d;
+        with_buffer(2 * d, |inc| {
+            for i in 0..2 * d {
+                let row_a = &self.ad[i * 2 * d + d..(i + 1) * 2 * d];
+                let row_b = &self.bd[i * d..(i + 1) * d];
+                inc[i] = row_a.iter().zip(v.iter()).map(|(x, y)| x * y).sum::<f64>()
+                    + row_b.iter().zip(f).map(|(x, y)| x * y).sum::<f64>();
+            }
+            let (delta, v_new) = inc.split_at(d);
+            m.exp_into(p, delta, p_next)
+                .map_err(|e| ControlError::at("geodesic step Exp_p(δ)", e))?;
+            m.transport_into(p, p_next, v_new, v)
+                .map_err(|e| ControlError::at("velocity transport p → p'", e))?;
+            std::mem::swap(p, p_next);
+            Ok(())
+        })
+    }
+}
+
+pub(crate) fn at_step(e: ControlError, k: usize) -> ControlError {
     match e {
         ControlError::CutLocus { what, distance } => ControlError::CutLocus {
             what: format!("{what} at simulation step {k}"),

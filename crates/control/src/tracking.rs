@@ -27,7 +27,8 @@ use riepbd_stats::{Gaussian, Gmr};
 
 use crate::error::{ControlError, Result};
 use crate::lqr::{
-    LqrConfig, Trajectory, apply_gain, dim_err, from_row_major, plant, row_major, tracking_cost,
+    LqrConfig, SampledPlant, Trajectory, apply_gain, dim_err, from_row_major, plant, row_major,
+    tracking_cost,
 };
 use crate::riccati::discretize;
 
@@ -273,18 +274,9 @@ impl TrackingLqr {
         if velocity.len() != d {
             return Err(dim_err("start velocity", d, velocity.len()));
         }
-        let dt = 1.0 / self.rate_hz;
-        let (a, b, _) = plant(d, &self.config)?;
-        let (ad, bd) = discretize(a.as_ref(), b.as_ref(), dt)?;
+        let plant = SampledPlant::new(d, &self.config, self.rate_hz)?;
         let amb = m.ambient_dim();
-        let mut traj = Trajectory {
-            times: vec![],
-            points: vec![],
-            velocities: vec![],
-            states: vec![],
-            controls: vec![],
-            lyapunov: vec![],
-        };
+        let mut traj = Trajectory::with_capacity(self.steps, amb, d);
         let (mut p, mut v) = (start.to_vec(), velocity.to_vec());
         let (mut xi, mut u, mut f) = (vec![0.0; 2 * d], vec![0.0; d], vec![0.0; d]);
         let mut p_next = vec![0.0; amb];
@@ -293,27 +285,14 @@ impl TrackingLqr {
             self.control_into(t, &p, &v, &mut u)?;
             let pm = from_row_major(self.value_matrix(t), 2 * d, 2 * d);
             let x = Mat::from_fn(2 * d, 1, |i, _| xi[i]);
-            traj.lyapunov.push((x.transpose() * &pm * &x)[(0, 0)]);
-            traj.times.push(t as f64 * dt);
-            traj.points.extend_from_slice(&p);
-            traj.velocities.extend_from_slice(&v);
-            traj.states.extend_from_slice(&xi);
-            traj.controls.extend_from_slice(&u);
+            let cost_to_go = (x.transpose() * &pm * &x)[(0, 0)];
+            traj.push(t as f64 * plant.dt, &p, &v, &xi, &u, cost_to_go);
             if t + 1 == self.steps {
                 break;
             }
             m.transport_into(self.mean(t), &p, &u, &mut f)
                 .map_err(|e| ControlError::at(format!("force transport at step {t}"), e))?;
-            let mut inc = vec![0.0; 2 * d];
-            for i in 0..2 * d {
-                inc[i] = (0..d).map(|j| ad[(i, d + j)] * v[j] + bd[(i, j)] * f[j]).sum();
-            }
-            let (delta, v_new) = inc.split_at(d);
-            m.exp_into(&p, delta, &mut p_next)
-                .map_err(|e| ControlError::at(format!("geodesic step at step {t}"), e))?;
-            m.transport_into(&p, &p_next, v_new, &mut v)
-                .map_err(|e| ControlError::at(format!("velocity transport at step {t}"), e))?;
-            std::mem::swap(&mut p, &mut p_next);
+            plant.step(m, &mut p, &mut v, &f, &mut p_next)?;
         }
         Ok(traj)
     }

@@ -7,6 +7,7 @@ mod error;
 pub mod lqr;
 pub mod riccati;
 pub mod shared;
+pub mod synergy;
 pub mod tracking;
 pub mod weight;
 

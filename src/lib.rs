@@ -17,6 +17,7 @@
 //! | `so3` | [`so3`] | rotation matrices |
 //! | `spd` | [`spd`] | SPD(n) with the affine-invariant metric |
 //! | (always; `parallel` for rayon) | [`stats`] | Gaussians, GMM/EM, GMR, model selection, cross-validation |
+//! | `control` | [`control`] | Riccati solvers, tangent-space LQR, trajectory tracking, shared control |
 //!
 //! Naming a plugin crate here is also what links it, so every binary, test and
 //! example that uses this facade knows the wire names of the enabled plugins.
@@ -37,6 +38,9 @@
 
 pub use riepbd_manifold_core as manifold;
 pub use riepbd_stats as stats;
+
+#[cfg(feature = "control")]
+pub use riepbd_control as control;
 
 #[cfg(feature = "euclidean")]
 pub use riepbd_euclidean as euclidean;

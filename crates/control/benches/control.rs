@@ -30,7 +30,13 @@ fn coupled_target(shift: f64) -> Gaussian {
     }
     let q1 = rotation::quat_from_rotation_vector(&[0.1, shift, 0.0]);
     let q2 = rotation::quat_from_rotation_vector(&[-0.1, 0.2, shift]);
-    let mean = [&[0.4, 0.2 + shift, 0.3][..], &q1[..], &[0.4, -0.2, 0.3 + shift][..], &q2[..]].concat();
+    let mean = [
+        &[0.4, 0.2 + shift, 0.3][..],
+        &q1[..],
+        &[0.4, -0.2, 0.3 + shift][..],
+        &q2[..],
+    ]
+    .concat();
     Gaussian::new(bimanual(), mean, cov).unwrap()
 }
 
@@ -39,24 +45,48 @@ fn benches(c: &mut Criterion) {
     let target = coupled_target(0.0);
     let (a, b, r) = plant(12, &config).unwrap();
     let q = tracking_cost(target.cov(), 12, config.regularization).unwrap();
-    let sol = care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &config.riccati).unwrap();
+    let sol = care(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        r.as_ref(),
+        &config.riccati,
+    )
+    .unwrap();
     println!(
         "CARE 24 states: relative residual {:e}, sign iterations {}, Newton steps {}, closed-loop abscissa {:?}",
         sol.residual, sol.iterations, sol.refinements, sol.closed_loop
     );
     c.bench_function("care_bimanual_24_states", |bch| {
-        bch.iter(|| care(black_box(a.as_ref()), b.as_ref(), q.as_ref(), r.as_ref(), &config.riccati).unwrap())
+        bch.iter(|| {
+            care(
+                black_box(a.as_ref()),
+                b.as_ref(),
+                q.as_ref(),
+                r.as_ref(),
+                &config.riccati,
+            )
+            .unwrap()
+        })
     });
 
     let lqr = RiemannianLqr::new(&target, &config).unwrap();
     let m = target.manifold();
     let p = m
-        .exp(target.mean(), &[0.02, -0.01, 0.0, 0.1, 0.0, -0.05, 0.0, 0.03, 0.01, 0.0, 0.2, 0.0])
+        .exp(
+            target.mean(),
+            &[
+                0.02, -0.01, 0.0, 0.1, 0.0, -0.05, 0.0, 0.03, 0.01, 0.0, 0.2, 0.0,
+            ],
+        )
         .unwrap();
     let v = [0.1, 0.0, 0.0, 0.0, 0.3, 0.0, 0.0, 0.0, -0.1, 0.2, 0.0, 0.0];
     let mut u = [0.0; 12];
     c.bench_function("control_law_bimanual", |bch| {
-        bch.iter(|| lqr.control_into(black_box(&p), black_box(&v), &mut u).unwrap())
+        bch.iter(|| {
+            lqr.control_into(black_box(&p), black_box(&v), &mut u)
+                .unwrap()
+        })
     });
 
     let targets: Vec<Gaussian> = (0..200).map(|k| coupled_target(0.001 * k as f64)).collect();

@@ -38,7 +38,9 @@ pub enum ControlError {
         value: f64,
     },
     /// A matrix that must be symmetric is not.
-    #[error("{what} is not symmetric: entries ({row}, {col}) and ({col}, {row}) differ by {difference:e}")]
+    #[error(
+        "{what} is not symmetric: entries ({row}, {col}) and ({col}, {row}) differ by {difference:e}"
+    )]
     NotSymmetric {
         /// Which matrix.
         what: String,
@@ -80,7 +82,9 @@ pub enum ControlError {
         reason: String,
     },
     /// An iteration did not converge within its cap.
-    #[error("{what} did not converge in {iterations} iterations (last relative change {last_change:e})")]
+    #[error(
+        "{what} did not converge in {iterations} iterations (last relative change {last_change:e})"
+    )]
     NotConverged {
         /// Which iteration.
         what: String,

@@ -80,7 +80,14 @@ impl LqrConfig {
         LqrConfig {
             inertia: Weight::Diagonal(hand([1.17, 1.17, 1.17, 0.009, 0.008, 0.005])),
             damping: Weight::Diagonal(hand([20.0, 20.0, 20.0, 1.0, 1.0, 0.1])),
-            control_cost: Weight::Diagonal(hand([1.0 / 80.0, 1.0 / 80.0, 1.0 / 80.0, 12.5, 12.5, 25.0])),
+            control_cost: Weight::Diagonal(hand([
+                1.0 / 80.0,
+                1.0 / 80.0,
+                1.0 / 80.0,
+                12.5,
+                12.5,
+                25.0,
+            ])),
             regularization: 1e-3,
             riccati: RiccatiOptions::default(),
         }
@@ -96,10 +103,12 @@ pub const BIMANUAL_RATE_HZ: f64 = 500.0;
 /// M not positive definite.
 pub fn mechanical_system(m: &Mat<f64>, c: &Mat<f64>) -> Result<(Mat<f64>, Mat<f64>)> {
     let d = m.nrows();
-    let llt = m.llt(faer::Side::Lower).map_err(|_| ControlError::NotPositiveDefinite {
-        what: "inertia M".into(),
-        min_eigenvalue: 0.0,
-    })?;
+    let llt = m
+        .llt(faer::Side::Lower)
+        .map_err(|_| ControlError::NotPositiveDefinite {
+            what: "inertia M".into(),
+            min_eigenvalue: 0.0,
+        })?;
     let minv = faer::linalg::solvers::DenseSolveCore::inverse(&llt);
     let minv_c = &minv * c;
     let a = Mat::from_fn(2 * d, 2 * d, |i, j| {
@@ -130,13 +139,19 @@ pub fn tracking_cost(cov: &[f64], d: usize, r: f64) -> Result<Mat<f64>> {
     let s = Mat::from_fn(d, d, |i, j| cov[i * d + j] + if i == j { r } else { 0.0 });
     check_matrix(s.as_ref(), "covariance Σ + r I", d, d)?;
     let s = riccati::check_pd(s.as_ref(), "covariance Σ + r I")?;
-    let llt = s.llt(faer::Side::Lower).map_err(|_| ControlError::NotPositiveDefinite {
-        what: "covariance Σ + r I".into(),
-        min_eigenvalue: 0.0,
-    })?;
+    let llt = s
+        .llt(faer::Side::Lower)
+        .map_err(|_| ControlError::NotPositiveDefinite {
+            what: "covariance Σ + r I".into(),
+            min_eigenvalue: 0.0,
+        })?;
     let prec = faer::linalg::solvers::DenseSolveCore::inverse(&llt);
     Ok(Mat::from_fn(2 * d, 2 * d, |i, j| {
-        if i < d && j < d { 0.5 * (prec[(i, j)] + prec[(j, i)]) } else { 0.0 }
+        if i < d && j < d {
+            0.5 * (prec[(i, j)] + prec[(j, i)])
+        } else {
+            0.0
+        }
     }))
 }
 
@@ -192,7 +207,13 @@ impl RiemannianLqr {
     ) -> Result<([Mat<f64>; 3], RiccatiSolution)> {
         let (a, b, r) = plant(d, config)?;
         let q = tracking_cost(cov, d, config.regularization)?;
-        let sol = care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &config.riccati)?;
+        let sol = care(
+            a.as_ref(),
+            b.as_ref(),
+            q.as_ref(),
+            r.as_ref(),
+            &config.riccati,
+        )?;
         Ok(([a, b, q], sol))
     }
 
@@ -313,7 +334,13 @@ impl RiemannianLqr {
     ///
     /// # Errors
     /// As [`simulate`].
-    pub fn simulate(&self, start: &[f64], velocity: &[f64], rate_hz: f64, steps: usize) -> Result<Trajectory> {
+    pub fn simulate(
+        &self,
+        start: &[f64],
+        velocity: &[f64],
+        rate_hz: f64,
+        steps: usize,
+    ) -> Result<Trajectory> {
         simulate(self, start, velocity, rate_hz, steps)
     }
 }
@@ -392,7 +419,15 @@ impl Trajectory {
         }
     }
 
-    pub(crate) fn push(&mut self, t: f64, p: &[f64], v: &[f64], xi: &[f64], u: &[f64], lyapunov: f64) {
+    pub(crate) fn push(
+        &mut self,
+        t: f64,
+        p: &[f64],
+        v: &[f64],
+        xi: &[f64],
+        u: &[f64],
+        lyapunov: f64,
+    ) {
         self.times.push(t);
         self.points.extend_from_slice(p);
         self.velocities.extend_from_slice(v);
@@ -443,7 +478,8 @@ pub fn simulate(
     }
     let m: &dyn Manifold = &**lqr.manifold();
     let d = m.dim();
-    m.check(start).map_err(|e| ControlError::at("start point", e))?;
+    m.check(start)
+        .map_err(|e| ControlError::at("start point", e))?;
     if velocity.len() != d {
         return Err(dim_err("start velocity", d, velocity.len()));
     }
@@ -594,7 +630,12 @@ impl TryFrom<LqrFile> for RiemannianLqr {
         };
         Ok(RiemannianLqr {
             gain: rows(f.gain, d, 2 * d, "gain L of the gain file")?,
-            riccati: rows(f.riccati_solution, 2 * d, 2 * d, "Riccati solution X of the gain file")?,
+            riccati: rows(
+                f.riccati_solution,
+                2 * d,
+                2 * d,
+                "Riccati solution X of the gain file",
+            )?,
             manifold: f.manifold,
             mean: f.mean,
             config: f.config,

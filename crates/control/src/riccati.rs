@@ -97,7 +97,10 @@ impl RiccatiOptions {
         if !(self.accept_residual > 0.0) || !(self.refine_below >= 0.0) {
             return Err(ControlError::InvalidParameter {
                 name: "RiccatiOptions::accept_residual",
-                value: format!("{} (refine_below {})", self.accept_residual, self.refine_below),
+                value: format!(
+                    "{} (refine_below {})",
+                    self.accept_residual, self.refine_below
+                ),
                 reason: "residual bounds must be positive",
             });
         }
@@ -251,10 +254,12 @@ fn check_inputs(
     }
     let q = check_psd(q, "Q")?;
     let r = check_pd(r, "R")?;
-    let llt = r.llt(Side::Lower).map_err(|_| ControlError::NotPositiveDefinite {
-        what: "R".into(),
-        min_eigenvalue: 0.0,
-    })?;
+    let llt = r
+        .llt(Side::Lower)
+        .map_err(|_| ControlError::NotPositiveDefinite {
+            what: "R".into(),
+            min_eigenvalue: 0.0,
+        })?;
     let rinv_bt = faer::linalg::solvers::Solve::solve(&llt, b.transpose().to_owned());
     let mut g = &b * &rinv_bt;
     sym_in_place(&mut g);
@@ -319,13 +324,14 @@ fn sign_iteration(mut z: Mat<f64>, opts: &RiccatiOptions, what: &str) -> Result<
     let mut scale = true;
     let mut last = f64::INFINITY;
     for it in 1..=opts.max_iter {
-        let (inv, log_det) = inverse_and_log_det(&z).ok_or_else(|| ControlError::NotStabilisable {
-            equation: "CARE",
-            reason: format!(
-                "{what} became singular at iteration {it}: the Hamiltonian has eigenvalues \
+        let (inv, log_det) =
+            inverse_and_log_det(&z).ok_or_else(|| ControlError::NotStabilisable {
+                equation: "CARE",
+                reason: format!(
+                    "{what} became singular at iteration {it}: the Hamiltonian has eigenvalues \
                  on the imaginary axis"
-            ),
-        })?;
+                ),
+            })?;
         let c = if scale { (log_det / dim).exp() } else { 1.0 };
         let next = faer::Scale(0.5 / c) * &z + faer::Scale(0.5 * c) * &inv;
         let change = (&next - &z).norm_l2() / next.norm_l2().max(f64::MIN_POSITIVE);
@@ -363,14 +369,21 @@ pub fn lyapunov(f: MatRef<'_, f64>, w: MatRef<'_, f64>, opts: &RiccatiOptions) -
     let mut scale = true;
     let mut last = f64::INFINITY;
     for _ in 0..opts.max_iter {
-        let (inv, log_det) = inverse_and_log_det(&e).ok_or_else(|| ControlError::NotStabilisable {
-            equation: "CARE",
-            reason: "the closed loop of the Newton step has an eigenvalue on the imaginary axis"
-                .into(),
-        })?;
-        let c = if scale { (log_det / n as f64).exp() } else { 1.0 };
+        let (inv, log_det) =
+            inverse_and_log_det(&e).ok_or_else(|| ControlError::NotStabilisable {
+                equation: "CARE",
+                reason:
+                    "the closed loop of the Newton step has an eigenvalue on the imaginary axis"
+                        .into(),
+            })?;
+        let c = if scale {
+            (log_det / n as f64).exp()
+        } else {
+            1.0
+        };
         let e_next = faer::Scale(0.5 / c) * &e + faer::Scale(0.5 * c) * &inv;
-        let v_next = faer::Scale(0.5 / c) * &v + faer::Scale(0.5 * c) * (inv.transpose() * &v * &inv);
+        let v_next =
+            faer::Scale(0.5 / c) * &v + faer::Scale(0.5 * c) * (inv.transpose() * &v * &inv);
         let change = (&e_next - &e).norm_l2() / e_next.norm_l2().max(f64::MIN_POSITIVE);
         e = e_next;
         v = v_next;
@@ -379,9 +392,7 @@ pub fn lyapunov(f: MatRef<'_, f64>, w: MatRef<'_, f64>, opts: &RiccatiOptions) -
         }
         if change <= opts.tol || (change < 1e-8 && change >= last) {
             // sign(F) = −I when F is Hurwitz.
-            let defect = (0..n)
-                .map(|i| (e[(i, i)] + 1.0).abs())
-                .fold(0.0, f64::max);
+            let defect = (0..n).map(|i| (e[(i, i)] + 1.0).abs()).fold(0.0, f64::max);
             if defect > 1e-6 {
                 return Err(ControlError::NotStabilisable {
                     equation: "CARE",
@@ -458,7 +469,11 @@ pub fn care(
     // Balance the Hamiltonian's blocks: with X = s X̃ the equation becomes
     // Aᵀ X̃ + X̃ A − X̃ (s G) X̃ + Q/s = 0; s = √(‖Q‖/‖G‖) equalises ‖sG‖ and ‖Q/s‖.
     let (gn, qn) = (c.g.norm_l2(), c.q.norm_l2());
-    let s = if gn > 0.0 && qn > 0.0 { (qn / gn).sqrt() } else { 1.0 };
+    let s = if gn > 0.0 && qn > 0.0 {
+        (qn / gn).sqrt()
+    } else {
+        1.0
+    };
     let h = Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
         (true, true) => c.a[(i, j)],
         (true, false) => -s * c.g[(i, j - n)],
@@ -523,7 +538,9 @@ pub fn care(
         if !(abscissa < 0.0) {
             return Err(ControlError::NotStabilisable {
                 equation: "CARE",
-                reason: format!("the closed loop A − BK has an eigenvalue with Re λ = {abscissa:e}"),
+                reason: format!(
+                    "the closed loop A − BK has an eigenvalue with Re λ = {abscissa:e}"
+                ),
             });
         }
         Some(abscissa)
@@ -554,10 +571,12 @@ fn dare_residual(c: &Checked, x: &Mat<f64>) -> Result<(Mat<f64>, f64, Mat<f64>)>
     let atxa = c.a.transpose() * &xa;
     let btxa = c.b.transpose() * &xa;
     let s = &c.r + c.b.transpose() * x * &c.b;
-    let llt = s.llt(Side::Lower).map_err(|_| ControlError::NotPositiveDefinite {
-        what: "R + Bᵀ X B".into(),
-        min_eigenvalue: 0.0,
-    })?;
+    let llt = s
+        .llt(Side::Lower)
+        .map_err(|_| ControlError::NotPositiveDefinite {
+            what: "R + Bᵀ X B".into(),
+            min_eigenvalue: 0.0,
+        })?;
     let k = faer::linalg::solvers::Solve::solve(&llt, &btxa);
     let corr = btxa.transpose() * &k;
     let res = &atxa - x - &corr + &c.q;

@@ -41,7 +41,11 @@ use crate::weight::Weight;
 ///
 /// # Errors
 /// An invalid point, a covariance of the wrong size, or not positive definite.
-pub fn operator_intention(manifold: SharedManifold, mean: Vec<f64>, confidence: &Weight) -> Result<Gaussian> {
+pub fn operator_intention(
+    manifold: SharedManifold,
+    mean: Vec<f64>,
+    confidence: &Weight,
+) -> Result<Gaussian> {
     let d = manifold.dim();
     let cov = confidence.to_pd(d, "operator covariance Σ_H")?;
     let cov: Vec<f64> = (0..d * d).map(|k| cov[(k / d, k % d)]).collect();
@@ -65,8 +69,8 @@ pub struct Ssc {
 /// # Errors
 /// Gaussians on different manifolds, a failing product, or a cut locus.
 pub fn ssc(assist: &Gaussian, operator: &Gaussian, gn: &GaussNewton) -> Result<Ssc> {
-    let (fused, _) =
-        product::product(&[assist, operator], gn).map_err(|e| ControlError::stats("SSC product N_A N_H", e))?;
+    let (fused, _) = product::product(&[assist, operator], gn)
+        .map_err(|e| ControlError::stats("SSC product N_A N_H", e))?;
     let m = fused.manifold();
     let d = m.dim();
     let mut gamma = vec![0.0; d * d];
@@ -112,7 +116,8 @@ pub fn with_variant(task: &Gmm, mean: Vec<f64>, cov: &Weight, weight: f64) -> Re
     let d = m.dim();
     let c = cov.to_pd(d, "variant covariance Σ_var")?;
     let c: Vec<f64> = (0..d * d).map(|k| c[(k / d, k % d)]).collect();
-    let variant = Gaussian::new(m, mean, c).map_err(|e| ControlError::stats("variant Gaussian", e))?;
+    let variant =
+        Gaussian::new(m, mean, c).map_err(|e| ControlError::stats("variant Gaussian", e))?;
     let mut priors: Vec<f64> = task.priors().iter().map(|p| p * (1.0 - weight)).collect();
     priors.push(weight);
     let mut comps = task.components().to_vec();
@@ -164,13 +169,19 @@ impl TeleopReport {
 /// α = ⟨Log_{μ_H}(x), Log_{μ_H}(μ_A)⟩ / ‖Log_{μ_H}(μ_A)‖², `None` when the
 /// intentions are closer than 10⁻⁹.
 fn authority(m: &dyn Manifold, mu_h: &[f64], mu_a: &[f64], x: &[f64]) -> Result<Option<f64>> {
-    let to_a = m.log(mu_h, mu_a).map_err(|e| ControlError::at("authority: Log_{μ_H}(μ_A)", e))?;
-    let to_x = m.log(mu_h, x).map_err(|e| ControlError::at("authority: Log_{μ_H}(x)", e))?;
+    let to_a = m
+        .log(mu_h, mu_a)
+        .map_err(|e| ControlError::at("authority: Log_{μ_H}(μ_A)", e))?;
+    let to_x = m
+        .log(mu_h, x)
+        .map_err(|e| ControlError::at("authority: Log_{μ_H}(x)", e))?;
     let nn: f64 = to_a.iter().map(|a| a * a).sum();
     if nn < 1e-18 {
         return Ok(None);
     }
-    Ok(Some(to_a.iter().zip(&to_x).map(|(a, b)| a * b).sum::<f64>() / nn))
+    Ok(Some(
+        to_a.iter().zip(&to_x).map(|(a, b)| a * b).sum::<f64>() / nn,
+    ))
 }
 
 /// Runs the scripted operator through SSC and HSC at `rate_hz`.
@@ -184,19 +195,31 @@ fn authority(m: &dyn Manifold, mu_h: &[f64], mu_a: &[f64], x: &[f64]) -> Result<
 /// # Errors
 /// Script sizes that do not match the GMR manifolds, and the errors of GMR,
 /// SSC and HSC.
-pub fn teleoperation(gmr: &Gmr, script: &OperatorScript, hsc_config: &LqrConfig, rate_hz: f64) -> Result<TeleopReport> {
+pub fn teleoperation(
+    gmr: &Gmr,
+    script: &OperatorScript,
+    hsc_config: &LqrConfig,
+    rate_hz: f64,
+) -> Result<TeleopReport> {
     let m_in = gmr.input_manifold();
     let m_out = gmr.output_manifold().clone();
     let m: &dyn Manifold = &*m_out;
     let (ai, ao, d) = (m_in.ambient_dim(), m.ambient_dim(), m.dim());
     let n = script.inputs.len() / ai.max(1);
     if script.inputs.len() != n * ai || script.intentions.len() != n * ao {
-        return Err(dim_err("operator script intentions (rows × output ambient size)", n * ao, script.intentions.len()));
+        return Err(dim_err(
+            "operator script intentions (rows × output ambient size)",
+            n * ao,
+            script.intentions.len(),
+        ));
     }
     if !(script.noise >= 0.0 && script.stiffness >= 0.0 && script.damping >= 0.0) {
         return Err(ControlError::InvalidParameter {
             name: "OperatorScript",
-            value: format!("noise {}, stiffness {}, damping {}", script.noise, script.stiffness, script.damping),
+            value: format!(
+                "noise {}, stiffness {}, damping {}",
+                script.noise, script.stiffness, script.damping
+            ),
             reason: "noise, stiffness and damping must be non-negative",
         });
     }
@@ -227,11 +250,15 @@ pub fn teleoperation(gmr: &Gmr, script: &OperatorScript, hsc_config: &LqrConfig,
         let operator = operator_intention(m_out.clone(), mu_h.clone(), &script.confidence)?;
         let shared = ssc(&assist, &operator, &gn)?;
         report.ssc_level.push(shared.level_of_automation);
-        report.ssc_authority.push(authority(m, &mu_h, assist.mean(), shared.fused.mean())?);
+        report
+            .ssc_authority
+            .push(authority(m, &mu_h, assist.mean(), shared.fused.mean())?);
         // HSC: the assistance gain for N_A and one period of the interface
         let lqr = hsc(&assist, hsc_config)?;
         let l = lqr.gain();
-        report.hsc_stiffness.push((0..d).map(|i| l[i * 2 * d + i]).sum::<f64>() / d as f64);
+        report
+            .hsc_stiffness
+            .push((0..d).map(|i| l[i * 2 * d + i]).sum::<f64>() / d as f64);
         lqr.control_into(&xs, &vs, &mut u)?;
         m.transport_into(assist.mean(), &xs, &u, &mut fa)
             .map_err(|e| ControlError::at(format!("HSC force transport at sample {k}"), e))?;
@@ -242,7 +269,9 @@ pub fn teleoperation(gmr: &Gmr, script: &OperatorScript, hsc_config: &LqrConfig,
             f[i] = script.stiffness * pull[i] - script.damping * vs[i] + fa[i];
         }
         plant.step(m, &mut xs, &mut vs, &f, &mut x_next)?;
-        report.hsc_authority.push(authority(m, &mu_h, assist.mean(), &xs)?);
+        report
+            .hsc_authority
+            .push(authority(m, &mu_h, assist.mean(), &xs)?);
     }
     Ok(report)
 }

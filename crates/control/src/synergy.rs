@@ -84,7 +84,10 @@ pub fn spectra(manifold: SharedManifold, data: &[f64]) -> Result<SynergySpectra>
         accumulate(&mut cov, &c, 1.0 / n as f64);
     }
     let (euclidean, _) = riepbd_stats::spectrum(&cov, amb);
-    Ok(SynergySpectra { riemannian, euclidean })
+    Ok(SynergySpectra {
+        riemannian,
+        euclidean,
+    })
 }
 
 /// acc += w · u uᵀ.

@@ -79,7 +79,11 @@ impl TrackingLqr {
             if gm.dim() != d || gm.ambient_dim() != m.ambient_dim() || gm.label() != m.label() {
                 return Err(ControlError::InvalidParameter {
                     name: "targets",
-                    value: format!("target {t} on {} (the first is on {})", gm.label(), m.label()),
+                    value: format!(
+                        "target {t} on {} (the first is on {})",
+                        gm.label(),
+                        m.label()
+                    ),
                     reason: "all targets must live on one manifold",
                 });
             }
@@ -99,22 +103,31 @@ impl TrackingLqr {
         for t in (0..steps - 1).rev() {
             let (mu, mu_next) = (targets[t].mean(), targets[t + 1].mean());
             m.transport_matrix_into(mu, mu_next, &mut gamma)
-                .map_err(|e| ControlError::at(format!("transport from target {t} to {}", t + 1), e))?;
-            m.log_into(mu_next, mu, &mut back)
-                .map_err(|e| ControlError::at(format!("Log between targets {} and {t}", t + 1), e))?;
+                .map_err(|e| {
+                    ControlError::at(format!("transport from target {t} to {}", t + 1), e)
+                })?;
+            m.log_into(mu_next, mu, &mut back).map_err(|e| {
+                ControlError::at(format!("Log between targets {} and {t}", t + 1), e)
+            })?;
             // diag(Γ, Γ) A_d and diag(Γ, Γ) B_d
             let g2 = Mat::from_fn(n, n, |i, j| {
-                if (i < d) == (j < d) { gamma[(i % d) * d + j % d] } else { 0.0 }
+                if (i < d) == (j < d) {
+                    gamma[(i % d) * d + j % d]
+                } else {
+                    0.0
+                }
             });
             let ah = &g2 * &ad;
             let bh = &g2 * &bd;
             let c = Mat::from_fn(n, 1, |i, _| if i < d { back[i] } else { 0.0 });
             let pb = &p * &bh;
             let sm = &r + bh.transpose() * &pb;
-            let llt = sm.llt(faer::Side::Lower).map_err(|_| ControlError::NotPositiveDefinite {
-                what: format!("R + B̂ᵀ P B̂ at step {t}"),
-                min_eigenvalue: 0.0,
-            })?;
+            let llt = sm
+                .llt(faer::Side::Lower)
+                .map_err(|_| ControlError::NotPositiveDefinite {
+                    what: format!("R + B̂ᵀ P B̂ at step {t}"),
+                    min_eigenvalue: 0.0,
+                })?;
             let k = faer::linalg::solvers::Solve::solve(&llt, pb.transpose() * &ah);
             let w = &p * &c + &s;
             let kk = faer::linalg::solvers::Solve::solve(&llt, bh.transpose() * &w);
@@ -131,7 +144,10 @@ impl TrackingLqr {
             values[t * n * n..(t + 1) * n * n].copy_from_slice(&row_major(&p));
         }
         // the last step has no future: u = 0 there
-        let means = targets.iter().flat_map(|g| g.mean().iter().copied()).collect();
+        let means = targets
+            .iter()
+            .flat_map(|g| g.mean().iter().copied())
+            .collect();
         let out = TrackingLqr {
             manifold,
             means,
@@ -142,7 +158,12 @@ impl TrackingLqr {
             rate_hz,
             steps,
         };
-        if let Some(k) = out.gains.iter().chain(&out.offsets).position(|v| !v.is_finite()) {
+        if let Some(k) = out
+            .gains
+            .iter()
+            .chain(&out.offsets)
+            .position(|v| !v.is_finite())
+        {
             return Err(ControlError::NonFinite {
                 what: "tracking gains".into(),
                 row: k,
@@ -215,7 +236,13 @@ impl TrackingLqr {
     ///
     /// # Errors
     /// An out-of-range t, invalid state, wrong sizes or the cut locus of μ_t.
-    pub fn state_into(&self, t: usize, point: &[f64], velocity: &[f64], xi: &mut [f64]) -> Result<()> {
+    pub fn state_into(
+        &self,
+        t: usize,
+        point: &[f64],
+        velocity: &[f64],
+        xi: &mut [f64],
+    ) -> Result<()> {
         let d = self.dim();
         self.check_step(t)?;
         if xi.len() != 2 * d {
@@ -235,7 +262,13 @@ impl TrackingLqr {
     ///
     /// # Errors
     /// As [`state_into`](Self::state_into).
-    pub fn control_into(&self, t: usize, point: &[f64], velocity: &[f64], u: &mut [f64]) -> Result<()> {
+    pub fn control_into(
+        &self,
+        t: usize,
+        point: &[f64],
+        velocity: &[f64],
+        u: &mut [f64],
+    ) -> Result<()> {
         let d = self.dim();
         if u.len() != d {
             return Err(dim_err("control output u", d, u.len()));
@@ -270,7 +303,8 @@ impl TrackingLqr {
     pub fn simulate(&self, start: &[f64], velocity: &[f64]) -> Result<Trajectory> {
         let m: &dyn Manifold = &*self.manifold;
         let d = m.dim();
-        m.check(start).map_err(|e| ControlError::at("start point", e))?;
+        m.check(start)
+            .map_err(|e| ControlError::at("start point", e))?;
         if velocity.len() != d {
             return Err(dim_err("start velocity", d, velocity.len()));
         }

@@ -90,9 +90,17 @@ impl Weight {
     #[must_use]
     pub fn to_row_major(&self, d: usize) -> Vec<f64> {
         match self {
-            Weight::Isotropic(b) => (0..d * d).map(|k| if k % (d + 1) == 0 { *b } else { 0.0 }).collect(),
+            Weight::Isotropic(b) => (0..d * d)
+                .map(|k| if k % (d + 1) == 0 { *b } else { 0.0 })
+                .collect(),
             Weight::Diagonal(v) => (0..d * d)
-                .map(|k| if k % (d + 1) == 0 { v.get(k / (d + 1)).copied().unwrap_or(0.0) } else { 0.0 })
+                .map(|k| {
+                    if k % (d + 1) == 0 {
+                        v.get(k / (d + 1)).copied().unwrap_or(0.0)
+                    } else {
+                        0.0
+                    }
+                })
                 .collect(),
             Weight::Full(v) => v.clone(),
         }

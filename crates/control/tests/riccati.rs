@@ -77,7 +77,11 @@ fn scalar_care_closed_form_including_marginal_and_unstable() {
         )
         .unwrap();
         let x = scalar_care(a, b, q, r);
-        assert!((s.x[(0, 0)] - x).abs() <= 1e-12 * x, "a={a}: {} vs {x}", s.x[(0, 0)]);
+        assert!(
+            (s.x[(0, 0)] - x).abs() <= 1e-12 * x,
+            "a={a}: {} vs {x}",
+            s.x[(0, 0)]
+        );
         assert!((s.gain[(0, 0)] - b * x / r).abs() <= 1e-12 * (b * x / r).abs());
         assert!(s.residual <= 1e-14, "{}", s.residual);
         assert!(s.closed_loop.unwrap() < 0.0);
@@ -122,17 +126,21 @@ fn two_by_two_care_and_dare_closed_forms() {
     let [am, bm, qm, rm, t] = rotated_pair(0.6, a, b, q, r);
     let diag = |v: [f64; 2]| m(2, 2, &[v[0], 0.0, 0.0, v[1]]);
     let s = care(am.as_ref(), bm.as_ref(), qm.as_ref(), rm.as_ref(), &opts()).unwrap();
-    let x = &t
-        * diag([scalar_care(a[0], b[0], q[0], r[0]), scalar_care(a[1], b[1], q[1], r[1])])
-        * t.transpose();
+    let x =
+        &t * diag([
+            scalar_care(a[0], b[0], q[0], r[0]),
+            scalar_care(a[1], b[1], q[1], r[1]),
+        ]) * t.transpose();
     assert!(rel_diff(&s.x, &x) < 1e-12, "{:?} vs {:?}", s.x, x);
 
     let (a, b, q, r) = ([1.0, 1.3], [1.0, 0.5], [2.0, 0.3], [0.7, 1.2]);
     let [am, bm, qm, rm, t] = rotated_pair(-1.1, a, b, q, r);
     let s = dare(am.as_ref(), bm.as_ref(), qm.as_ref(), rm.as_ref(), &opts()).unwrap();
-    let x = &t
-        * diag([scalar_dare(a[0], b[0], q[0], r[0]), scalar_dare(a[1], b[1], q[1], r[1])])
-        * t.transpose();
+    let x =
+        &t * diag([
+            scalar_dare(a[0], b[0], q[0], r[0]),
+            scalar_dare(a[1], b[1], q[1], r[1]),
+        ]) * t.transpose();
     assert!(rel_diff(&s.x, &x) < 1e-12, "{:?} vs {:?}", s.x, x);
     assert!(s.residual < 1e-14);
     assert!(s.closed_loop.unwrap() < 1.0);
@@ -140,7 +148,11 @@ fn two_by_two_care_and_dare_closed_forms() {
 
 #[test]
 fn scalar_dare_closed_form() {
-    for &(a, b, q, r) in &[(1.0, 1.0, 1.0, 1.0), (0.5, 2.0, 3.0, 0.5), (1.8, 1.0, 0.1, 4.0)] {
+    for &(a, b, q, r) in &[
+        (1.0, 1.0, 1.0, 1.0),
+        (0.5, 2.0, 3.0, 0.5),
+        (1.8, 1.0, 0.1, 4.0),
+    ] {
         let s = dare(
             m(1, 1, &[a]).as_ref(),
             m(1, 1, &[b]).as_ref(),
@@ -150,7 +162,11 @@ fn scalar_dare_closed_form() {
         )
         .unwrap();
         let x = scalar_dare(a, b, q, r);
-        assert!((s.x[(0, 0)] - x).abs() <= 1e-12 * x, "{} vs {x}", s.x[(0, 0)]);
+        assert!(
+            (s.x[(0, 0)] - x).abs() <= 1e-12 * x,
+            "{} vs {x}",
+            s.x[(0, 0)]
+        );
         let k = a * b * x / (r + b * b * x);
         assert!((s.gain[(0, 0)] - k).abs() <= 1e-12 * k.abs());
     }
@@ -177,17 +193,22 @@ fn random_stabilisable_care_up_to_50_states() {
         let f = &a - &b * &s.gain;
         let ev = eigenvalues(&f, "test").unwrap();
         let abscissa = ev.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
-        assert!(abscissa < 0.0, "n={n}: closed loop not Hurwitz ({abscissa})");
+        assert!(
+            abscissa < 0.0,
+            "n={n}: closed loop not Hurwitz ({abscissa})"
+        );
         // X symmetric positive semi-definite
         assert!(max_diff(&s.x, &s.x.transpose().to_owned()) == 0.0);
-        let min = s
-            .x
-            .self_adjoint_eigenvalues(faer::Side::Lower)
-            .unwrap()
-            .iter()
-            .copied()
-            .fold(f64::INFINITY, f64::min);
-        assert!(min > -1e-10 * s.x.norm_max(), "n={n}: X has eigenvalue {min}");
+        let min =
+            s.x.self_adjoint_eigenvalues(faer::Side::Lower)
+                .unwrap()
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min);
+        assert!(
+            min > -1e-10 * s.x.norm_max(),
+            "n={n}: X has eigenvalue {min}"
+        );
         // the residual the solver reports is the one we measure
         let res = care_residual(&a, &b, &q, &r, &s.x);
         assert!(res.norm_l2() <= 1e-9 * s.x.norm_l2().max(1.0), "n={n}");
@@ -214,7 +235,10 @@ fn random_stabilisable_dare_up_to_50_states() {
             .iter()
             .map(|z| z.0.hypot(z.1))
             .fold(0.0, f64::max);
-        assert!(radius < 1.0, "n={n}: closed loop not Schur stable ({radius})");
+        assert!(
+            radius < 1.0,
+            "n={n}: closed loop not Schur stable ({radius})"
+        );
     }
 }
 
@@ -230,7 +254,13 @@ fn mass_damper(mass: &[f64], damping: &[f64]) -> (Mat<f64>, Mat<f64>) {
             0.0
         }
     });
-    let b = Mat::from_fn(2 * d, d, |i, j| if i >= d && i - d == j { 1.0 / mass[j] } else { 0.0 });
+    let b = Mat::from_fn(2 * d, d, |i, j| {
+        if i >= d && i - d == j {
+            1.0 / mass[j]
+        } else {
+            0.0
+        }
+    });
     (a, b)
 }
 
@@ -242,7 +272,13 @@ fn marginal_system_matches_the_steady_state_of_the_riccati_ode() {
     let (a, b) = mass_damper(&[1.0, 0.5, 2.0], &[0.5, 0.0, 1.0]);
     let mut rng = StdRng::seed_from_u64(3);
     let sigma_inv = random_spd(3, &mut rng);
-    let q = Mat::from_fn(6, 6, |i, j| if i < 3 && j < 3 { sigma_inv[(i, j)] } else { 0.0 });
+    let q = Mat::from_fn(6, 6, |i, j| {
+        if i < 3 && j < 3 {
+            sigma_inv[(i, j)]
+        } else {
+            0.0
+        }
+    });
     let r = m(3, 3, &[0.5, 0.1, 0.0, 0.1, 0.8, 0.0, 0.0, 0.0, 1.0]);
     let s = care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts()).unwrap();
     let rhs = |x: &Mat<f64>| care_residual(&a, &b, &q, &r, x);
@@ -253,13 +289,18 @@ fn marginal_system_matches_the_steady_state_of_the_riccati_ode() {
         let k2 = rhs(&(&x + faer::Scale(h / 2.0) * &k1));
         let k3 = rhs(&(&x + faer::Scale(h / 2.0) * &k2));
         let k4 = rhs(&(&x + faer::Scale(h) * &k3));
-        let step = faer::Scale(h / 6.0) * (&k1 + faer::Scale(2.0) * &k2 + faer::Scale(2.0) * &k3 + &k4);
+        let step =
+            faer::Scale(h / 6.0) * (&k1 + faer::Scale(2.0) * &k2 + faer::Scale(2.0) * &k3 + &k4);
         x = &x + &step;
         if step.norm_max() < 1e-15 * x.norm_max() {
             break;
         }
     }
-    assert!(rel_diff(&s.x, &x) < 1e-8, "sign/Newton vs ODE: {:e}", rel_diff(&s.x, &x));
+    assert!(
+        rel_diff(&s.x, &x) < 1e-8,
+        "sign/Newton vs ODE: {:e}",
+        rel_diff(&s.x, &x)
+    );
     assert!(s.residual <= 1e-10);
 }
 
@@ -291,7 +332,11 @@ fn random_care_matches_kleinman_with_kronecker_lyapunov_solves() {
     let [a0, b, q, r] = random_system(n, 2, &mut rng);
     // shift A so that K = 0 is stabilising for Kleinman's start, but keep one
     // marginal (zero) eigenvalue direction by adding a zero-eigenvalue block
-    let abscissa = eigenvalues(&a0, "t").unwrap().iter().map(|z| z.0).fold(f64::MIN, f64::max);
+    let abscissa = eigenvalues(&a0, "t")
+        .unwrap()
+        .iter()
+        .map(|z| z.0)
+        .fold(f64::MIN, f64::max);
     let a = &a0 - faer::Scale(abscissa + 0.5) * Mat::<f64>::identity(n, n);
     let s = care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts()).unwrap();
     let g = &b * faer::linalg::solvers::Solve::solve(&r.partial_piv_lu(), b.transpose().to_owned());
@@ -313,13 +358,18 @@ fn random_care_matches_kleinman_with_kronecker_lyapunov_solves() {
 fn dare_matches_the_riccati_difference_recursion() {
     let (a, b) = mass_damper(&[1.0, 2.0], &[0.3, 0.0]);
     let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 0.05).unwrap();
-    let q = Mat::from_fn(4, 4, |i, j| if i == j && i < 2 { 1.0 + i as f64 } else { 0.0 });
+    let q = Mat::from_fn(
+        4,
+        4,
+        |i, j| if i == j && i < 2 { 1.0 + i as f64 } else { 0.0 },
+    );
     let r = m(2, 2, &[0.1, 0.0, 0.0, 0.2]);
     let s = dare(ad.as_ref(), bd.as_ref(), q.as_ref(), r.as_ref(), &opts()).unwrap();
     let mut x = q.clone();
     for _ in 0..100_000 {
         let sm = &r + bd.transpose() * &x * &bd;
-        let k = faer::linalg::solvers::Solve::solve(&sm.partial_piv_lu(), bd.transpose() * &x * &ad);
+        let k =
+            faer::linalg::solvers::Solve::solve(&sm.partial_piv_lu(), bd.transpose() * &x * &ad);
         let next = &q + ad.transpose() * &x * (&ad - &bd * &k);
         let change = rel_diff(&next, &x);
         x = next;
@@ -336,13 +386,21 @@ fn lyapunov_and_stein_match_kronecker_solutions() {
     let mut rng = StdRng::seed_from_u64(5);
     let n = 5;
     let f0 = random(n, n, &mut rng);
-    let ab = eigenvalues(&f0, "t").unwrap().iter().map(|z| z.0).fold(f64::MIN, f64::max);
+    let ab = eigenvalues(&f0, "t")
+        .unwrap()
+        .iter()
+        .map(|z| z.0)
+        .fold(f64::MIN, f64::max);
     let f = &f0 - faer::Scale(ab + 0.3) * Mat::<f64>::identity(n, n);
     let w = random_spd(n, &mut rng);
     let y = lyapunov(f.as_ref(), w.as_ref(), &opts()).unwrap();
     assert!(rel_diff(&y, &lyapunov_kron(&f, &w)) < 1e-10);
     // Stein: Fdᵀ Y Fd − Y + W = 0 with Fd = F/ρ·0.9
-    let rho = eigenvalues(&f0, "t").unwrap().iter().map(|z| z.0.hypot(z.1)).fold(0.0, f64::max);
+    let rho = eigenvalues(&f0, "t")
+        .unwrap()
+        .iter()
+        .map(|z| z.0.hypot(z.1))
+        .fold(0.0, f64::max);
     let fd = faer::Scale(0.9 / rho) * &f0;
     let y = stein(fd.as_ref(), w.as_ref(), &opts()).unwrap();
     let res = fd.transpose() * &y * &fd - &y + &w;
@@ -379,19 +437,62 @@ fn bad_input_gives_structured_errors() {
     let q = Mat::<f64>::identity(2, 2);
     let r = m(1, 1, &[1.0]);
     for solve in [care, dare] {
-        let e = solve(a.as_ref(), b.as_ref(), q.as_ref(), m(1, 1, &[-1.0]).as_ref(), &o).unwrap_err();
-        assert!(matches!(e, ControlError::NotPositiveDefinite { ref what, .. } if what == "R"), "{e}");
-        let e = solve(a.as_ref(), b.as_ref(), m(2, 2, &[1.0, 0.0, 0.0, -0.1]).as_ref(), r.as_ref(), &o)
-            .unwrap_err();
-        assert!(matches!(e, ControlError::NotPositiveSemiDefinite { ref what, .. } if what == "Q"), "{e}");
-        let e = solve(a.as_ref(), m(3, 1, &[0.0, 1.0, 0.0]).as_ref(), q.as_ref(), r.as_ref(), &o)
-            .unwrap_err();
-        assert!(matches!(e, ControlError::Dimension { ref what, .. } if what == "B"), "{e}");
-        let e = solve(a.as_ref(), b.as_ref(), m(2, 2, &[1.0, f64::NAN, 0.0, 1.0]).as_ref(), r.as_ref(), &o)
-            .unwrap_err();
-        assert!(matches!(e, ControlError::NonFinite { row: 0, col: 1, .. }), "{e}");
-        let e = solve(a.as_ref(), b.as_ref(), m(2, 2, &[1.0, 0.5, 0.0, 1.0]).as_ref(), r.as_ref(), &o)
-            .unwrap_err();
+        let e = solve(
+            a.as_ref(),
+            b.as_ref(),
+            q.as_ref(),
+            m(1, 1, &[-1.0]).as_ref(),
+            &o,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(e, ControlError::NotPositiveDefinite { ref what, .. } if what == "R"),
+            "{e}"
+        );
+        let e = solve(
+            a.as_ref(),
+            b.as_ref(),
+            m(2, 2, &[1.0, 0.0, 0.0, -0.1]).as_ref(),
+            r.as_ref(),
+            &o,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(e, ControlError::NotPositiveSemiDefinite { ref what, .. } if what == "Q"),
+            "{e}"
+        );
+        let e = solve(
+            a.as_ref(),
+            m(3, 1, &[0.0, 1.0, 0.0]).as_ref(),
+            q.as_ref(),
+            r.as_ref(),
+            &o,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(e, ControlError::Dimension { ref what, .. } if what == "B"),
+            "{e}"
+        );
+        let e = solve(
+            a.as_ref(),
+            b.as_ref(),
+            m(2, 2, &[1.0, f64::NAN, 0.0, 1.0]).as_ref(),
+            r.as_ref(),
+            &o,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(e, ControlError::NonFinite { row: 0, col: 1, .. }),
+            "{e}"
+        );
+        let e = solve(
+            a.as_ref(),
+            b.as_ref(),
+            m(2, 2, &[1.0, 0.5, 0.0, 1.0]).as_ref(),
+            r.as_ref(),
+            &o,
+        )
+        .unwrap_err();
         assert!(matches!(e, ControlError::NotSymmetric { .. }), "{e}");
     }
     // an unstable mode that B does not reach
@@ -403,7 +504,16 @@ fn bad_input_gives_structured_errors() {
         &o,
     )
     .unwrap_err();
-    assert!(matches!(e, ControlError::NotStabilisable { equation: "CARE", .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            ControlError::NotStabilisable {
+                equation: "CARE",
+                ..
+            }
+        ),
+        "{e}"
+    );
     let e = dare(
         m(2, 2, &[2.0, 0.0, 0.0, 0.5]).as_ref(),
         m(2, 1, &[0.0, 1.0]).as_ref(),
@@ -412,7 +522,16 @@ fn bad_input_gives_structured_errors() {
         &o,
     )
     .unwrap_err();
-    assert!(matches!(e, ControlError::NotStabilisable { equation: "DARE", .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            ControlError::NotStabilisable {
+                equation: "DARE",
+                ..
+            }
+        ),
+        "{e}"
+    );
     // a marginal mode that Q does not see: no stabilising solution
     let e = care(
         m(1, 1, &[0.0]).as_ref(),
@@ -423,7 +542,10 @@ fn bad_input_gives_structured_errors() {
     )
     .unwrap_err();
     assert!(
-        matches!(e, ControlError::NotStabilisable { .. } | ControlError::NotConverged { .. }),
+        matches!(
+            e,
+            ControlError::NotStabilisable { .. } | ControlError::NotConverged { .. }
+        ),
         "{e}"
     );
     let _ = riccati::RiccatiSolution::clone;

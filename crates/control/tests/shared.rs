@@ -7,7 +7,9 @@
 mod common;
 
 use common::*;
-use riepbd_control::shared::{OperatorScript, TeleopReport, hsc, operator_intention, ssc, teleoperation, with_variant};
+use riepbd_control::shared::{
+    OperatorScript, TeleopReport, hsc, operator_intention, ssc, teleoperation, with_variant,
+};
 use riepbd_control::{ControlError, LqrConfig, Weight};
 use riepbd_manifold_core::{ManifoldExt, rotation};
 use riepbd_stats::{GaussNewton, Gaussian, Gmm, Gmr, GmrOptions};
@@ -31,7 +33,10 @@ fn ssc_on_rn_is_the_information_weighted_average() {
             la[2] * 1.0 + la[3] * 2.0 + lh[2] * -1.0 + lh[3] * 0.5,
         ];
         let det = info[0] * info[3] - info[1] * info[2];
-        let mean = [(info[3] * eta[0] - info[1] * eta[1]) / det, (info[0] * eta[1] - info[2] * eta[0]) / det];
+        let mean = [
+            (info[3] * eta[0] - info[1] * eta[1]) / det,
+            (info[0] * eta[1] - info[2] * eta[0]) / det,
+        ];
         assert_close(s.fused.mean(), &mean, 1e-12, "fused mean");
         // μ_d = W_A μ_A + (I − W_A) μ_H
         let w = &s.assist_weight;
@@ -60,11 +65,21 @@ fn ssc_with_equal_confidence_on_quaternions_is_the_geodesic_midpoint() {
     let op = operator_intention(q.clone(), qh.clone(), &Weight::Isotropic(0.01)).unwrap();
     let s = ssc(&assist, &op, &GaussNewton::default()).unwrap();
     let half: Vec<f64> = q.log(&qh, &qa).unwrap().iter().map(|x| 0.5 * x).collect();
-    assert_close(&q.log(&qh, s.fused.mean()).unwrap(), &half, 1e-9, "midpoint");
+    assert_close(
+        &q.log(&qh, s.fused.mean()).unwrap(),
+        &half,
+        1e-9,
+        "midpoint",
+    );
     assert!((s.level_of_automation - 0.5).abs() < 1e-9);
     // more confident assistance → more automation
     let sharp = operator_intention(q.clone(), qa, &Weight::Isotropic(0.001)).unwrap();
-    assert!(ssc(&sharp, &op, &GaussNewton::default()).unwrap().level_of_automation > 0.9);
+    assert!(
+        ssc(&sharp, &op, &GaussNewton::default())
+            .unwrap()
+            .level_of_automation
+            > 0.9
+    );
 }
 
 #[test]
@@ -72,7 +87,11 @@ fn hsc_stiffness_grows_with_assistance_confidence_and_falls_with_r() {
     let m = r(1);
     let stiffness = |var: f64, rr: f64| {
         let a = Gaussian::new(m.clone(), vec![0.0], vec![var]).unwrap();
-        let cfg = LqrConfig { control_cost: Weight::Isotropic(rr), regularization: 0.0, ..LqrConfig::unit() };
+        let cfg = LqrConfig {
+            control_cost: Weight::Isotropic(rr),
+            regularization: 0.0,
+            ..LqrConfig::unit()
+        };
         hsc(&a, &cfg).unwrap().gain()[0]
     };
     // double integrator, unit mass: L = [√(q/r), √(2√(q/r))]: stiffness √(1/(var r))
@@ -94,7 +113,13 @@ fn task_model() -> Gmr {
     }
     let skill = Gaussian::new(m.clone(), [&[0.0, 0.0][..], &q_skill[..]].concat(), cov).unwrap();
     let task = Gmm::new(vec![1.0], vec![skill]).unwrap();
-    let model = with_variant(&task, vec![0.0, 0.0, 1.0, 0.0, 0.0, 0.0], &Weight::Isotropic(10.0), 0.5).unwrap();
+    let model = with_variant(
+        &task,
+        vec![0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+        &Weight::Isotropic(10.0),
+        0.5,
+    )
+    .unwrap();
     assert_eq!(model.priors(), &[0.5, 0.5]);
     Gmr::new(&model, &[0], GmrOptions::default()).unwrap()
 }
@@ -107,7 +132,12 @@ fn variant_prior_makes_the_assistance_wide_outside_the_demonstrations() {
     assert!(inside.cov()[0] < 1e-3, "inside {}", inside.cov()[0]);
     assert!(outside.cov()[0] > 5.0, "outside {}", outside.cov()[0]);
     assert!(matches!(
-        with_variant(&Gmm::new(vec![1.0], vec![inside.clone()]).unwrap(), inside.mean().to_vec(), &Weight::Isotropic(10.0), 1.0),
+        with_variant(
+            &Gmm::new(vec![1.0], vec![inside.clone()]).unwrap(),
+            inside.mean().to_vec(),
+            &Weight::Isotropic(10.0),
+            1.0
+        ),
         Err(ControlError::InvalidParameter { .. })
     ));
 }
@@ -120,7 +150,10 @@ fn teleoperation_gives_authority_inside_the_demonstrated_region_only() {
     let mut inputs = vec![];
     for k in 0..inside + outside {
         let base = if k < inside { [0.0, 0.0] } else { [1.5, 0.0] };
-        inputs.extend([base[0] + 0.01 * rand::RngExt::random_range(&mut g, -1.0..1.0), base[1]]);
+        inputs.extend([
+            base[0] + 0.01 * rand::RngExt::random_range(&mut g, -1.0..1.0),
+            base[1],
+        ]);
     }
     // the operator wants a rotation of 0.3 rad about x throughout: neither the
     // skill's orientation nor the variant's (the identity)
@@ -147,11 +180,23 @@ fn teleoperation_gives_authority_inside_the_demonstrated_region_only() {
     let ssc_out = TeleopReport::mean(&rep.ssc_authority, inside + 200..inside + outside).unwrap();
     let hsc_in = TeleopReport::mean(&rep.hsc_authority, 200..inside).unwrap();
     let hsc_out = TeleopReport::mean(&rep.hsc_authority, inside + 200..inside + outside).unwrap();
-    assert!(ssc_in > 0.95 && ssc_out < 0.02, "SSC authority {ssc_in} inside, {ssc_out} outside");
-    assert!(hsc_in > 0.8 && hsc_out < 0.1, "HSC authority {hsc_in} inside, {hsc_out} outside");
+    assert!(
+        ssc_in > 0.95 && ssc_out < 0.02,
+        "SSC authority {ssc_in} inside, {ssc_out} outside"
+    );
+    assert!(
+        hsc_in > 0.8 && hsc_out < 0.1,
+        "HSC authority {hsc_in} inside, {hsc_out} outside"
+    );
     // the SSC level of automation and the HSC stiffness follow the same pattern
     assert!(rep.ssc_level[100] > 0.9 && rep.ssc_level[inside + 100] < 0.02);
     assert!(rep.hsc_stiffness[100] > 10.0 * rep.hsc_stiffness[inside + 100]);
-    let bad = OperatorScript { intentions: vec![1.0, 0.0, 0.0], ..script };
-    assert!(matches!(teleoperation(&gmr, &bad, &interface, 500.0), Err(ControlError::Dimension { .. })));
+    let bad = OperatorScript {
+        intentions: vec![1.0, 0.0, 0.0],
+        ..script
+    };
+    assert!(matches!(
+        teleoperation(&gmr, &bad, &interface, 500.0),
+        Err(ControlError::Dimension { .. })
+    ));
 }

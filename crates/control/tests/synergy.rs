@@ -37,7 +37,10 @@ fn hands(center: [f64; 3], offset: [f64; 3], rot: [f64; 3]) -> Vec<f64> {
 
 #[test]
 fn horizontal_translation_has_two_synergies_in_both_spectra() {
-    let data = demonstrate(|s1, s2| hands([0.5 + 0.1 * s1, 0.1 * s2, 0.3], [0.0, 0.2, 0.0], [0.0; 3]), 1);
+    let data = demonstrate(
+        |s1, s2| hands([0.5 + 0.1 * s1, 0.1 * s2, 0.3], [0.0, 0.2, 0.0], [0.0; 3]),
+        1,
+    );
     let s = spectra(bimanual(), &data).unwrap();
     assert_eq!((s.riemannian.len(), s.euclidean.len()), (12, 14));
     assert_eq!(s.significant(1e-3), (2, 2), "{s:?}");
@@ -47,7 +50,10 @@ fn horizontal_translation_has_two_synergies_in_both_spectra() {
 fn vertical_planar_rotation_needs_more_than_one_synergy() {
     // rotation of the ball about x₁: the hands move on a circle, which one
     // Gaussian cannot represent with one direction
-    let data = demonstrate(|s1, _| hands([0.5, 0.0, 0.3], [0.0, 0.2, 0.0], [0.6 * s1, 0.0, 0.0]), 2);
+    let data = demonstrate(
+        |s1, _| hands([0.5, 0.0, 0.3], [0.0, 0.2, 0.0], [0.6 * s1, 0.0, 0.0]),
+        2,
+    );
     let s = spectra(bimanual(), &data).unwrap();
     let (riem, eucl) = s.significant(1e-3);
     assert!(riem >= 2 && eucl >= 2, "{s:?}");

@@ -31,7 +31,12 @@ fn tracking_matches_the_batch_least_squares_solution_on_r1() {
     let targets: Vec<Gaussian> = (0..steps)
         .map(|t| {
             let tt = t as f64;
-            Gaussian::new(m.clone(), vec![(0.7 * tt).sin() + 0.2 * tt], vec![0.05 + 0.02 * tt]).unwrap()
+            Gaussian::new(
+                m.clone(),
+                vec![(0.7 * tt).sin() + 0.2 * tt],
+                vec![0.05 + 0.02 * tt],
+            )
+            .unwrap()
         })
         .collect();
     let cfg = config();
@@ -44,7 +49,8 @@ fn tracking_matches_the_batch_least_squares_solution_on_r1() {
     let mut policy = vec![];
     for t in 0..steps - 1 {
         let mut u = [0.0];
-        lqr.control_into(t, &[x[(0, 0)]], &[x[(1, 0)]], &mut u).unwrap();
+        lqr.control_into(t, &[x[(0, 0)]], &[x[(1, 0)]], &mut u)
+            .unwrap();
         policy.push(u[0]);
         x = &ad * &x + &bd * Mat::from_fn(1, 1, |_, _| u[0]);
     }
@@ -66,15 +72,24 @@ fn tracking_matches_the_batch_least_squares_solution_on_r1() {
     let q: Vec<f64> = targets.iter().map(|g| 1.0 / g.cov()[0]).collect();
     let mu: Vec<f64> = targets.iter().map(|g| g.mean()[0]).collect();
     let h = Mat::from_fn(nu, nu, |i, j| {
-        (0..steps).map(|t| q[t] * resp[t][i][(0, 0)] * resp[t][j][(0, 0)]).sum::<f64>()
+        (0..steps)
+            .map(|t| q[t] * resp[t][i][(0, 0)] * resp[t][j][(0, 0)])
+            .sum::<f64>()
             + if i == j { r[(0, 0)] } else { 0.0 }
     });
     let g = Mat::from_fn(nu, 1, |i, _| {
-        -(0..steps).map(|t| q[t] * resp[t][i][(0, 0)] * (free[t][(0, 0)] - mu[t])).sum::<f64>()
+        -(0..steps)
+            .map(|t| q[t] * resp[t][i][(0, 0)] * (free[t][(0, 0)] - mu[t]))
+            .sum::<f64>()
     });
     let u_star = faer::linalg::solvers::Solve::solve(&h.partial_piv_lu(), &g);
     let batch: Vec<f64> = (0..nu).map(|i| u_star[(i, 0)]).collect();
-    assert_close(&policy, &batch, 1e-9 * norm(&batch).max(1.0), "feedback policy vs batch optimum");
+    assert_close(
+        &policy,
+        &batch,
+        1e-9 * norm(&batch).max(1.0),
+        "feedback policy vs batch optimum",
+    );
 }
 
 #[test]
@@ -88,7 +103,14 @@ fn constant_target_over_a_long_horizon_gives_the_dare_gain() {
     let (a, b, r) = plant(2, &cfg).unwrap();
     let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 1.0 / rate).unwrap();
     let q = riepbd_control::lqr::tracking_cost(targets[0].cov(), 2, 0.0).unwrap();
-    let s = dare(ad.as_ref(), bd.as_ref(), q.as_ref(), r.as_ref(), &RiccatiOptions::default()).unwrap();
+    let s = dare(
+        ad.as_ref(),
+        bd.as_ref(),
+        q.as_ref(),
+        r.as_ref(),
+        &RiccatiOptions::default(),
+    )
+    .unwrap();
     let k_dare: Vec<f64> = (0..2 * 4).map(|k| s.gain[(k / 4, k % 4)]).collect();
     let scale = k_dare.iter().fold(0.0_f64, |a, b| a.max(b.abs()));
     assert_close(lqr.gain(0), &k_dare, 1e-8 * scale, "K_0 vs DARE gain");
@@ -102,7 +124,12 @@ fn pose_trajectory_model() -> Gmr {
     let comps = (0..3)
         .map(|i| {
             let t = 0.5 * i as f64;
-            let pose = bimanual_point([0.3 * t, 0.1, -0.2 * t], [0.0, 0.4 * t, 0.2 * t], [0.0; 3], [0.0; 3]);
+            let pose = bimanual_point(
+                [0.3 * t, 0.1, -0.2 * t],
+                [0.0, 0.4 * t, 0.2 * t],
+                [0.0; 3],
+                [0.0; 3],
+            );
             let mean = [&[t][..], &pose[..7]].concat();
             let mut cov = random_spd(7, 1e-4, 4e-4, &mut g);
             cov[0] = 0.04; // time spread
@@ -113,7 +140,12 @@ fn pose_trajectory_model() -> Gmr {
             Gaussian::new(m.clone(), mean, cov).unwrap()
         })
         .collect();
-    Gmr::new(&Gmm::new(vec![0.3, 0.4, 0.3], comps).unwrap(), &[0], GmrOptions::default()).unwrap()
+    Gmr::new(
+        &Gmm::new(vec![0.3, 0.4, 0.3], comps).unwrap(),
+        &[0],
+        GmrOptions::default(),
+    )
+    .unwrap()
 }
 
 #[test]
@@ -125,18 +157,31 @@ fn tracks_a_gmr_trajectory_on_r3_x_quat() {
     assert_eq!(lqr.len(), 200);
     let m = gmr.output_manifold();
     // start 3 cm and a few degrees off the first target, at rest
-    let start = m.exp(lqr.mean(0), &[0.03, 0.0, -0.02, 0.05, 0.0, 0.03]).unwrap();
+    let start = m
+        .exp(lqr.mean(0), &[0.03, 0.0, -0.02, 0.05, 0.0, 0.03])
+        .unwrap();
     let traj = lqr.simulate(&start, &[0.0; 6]).unwrap();
     let amb = m.ambient_dim();
-    let err = |t: usize| m.dist(lqr.mean(t), &traj.points[t * amb..(t + 1) * amb]).unwrap();
+    let err = |t: usize| {
+        m.dist(lqr.mean(t), &traj.points[t * amb..(t + 1) * amb])
+            .unwrap()
+    };
     let initial = err(0);
     // the error shrinks and stays small while the target moves
     for t in 100..200 {
-        assert!(err(t) < 0.25 * initial, "step {t}: error {} (initial {initial})", err(t));
+        assert!(
+            err(t) < 0.25 * initial,
+            "step {t}: error {} (initial {initial})",
+            err(t)
+        );
     }
     // a static set point at μ_0 would leave the moving target far behind
     let moved = m.dist(lqr.mean(0), lqr.mean(199)).unwrap();
-    assert!(moved > 10.0 * err(199), "moved {moved}, final error {}", err(199));
+    assert!(
+        moved > 10.0 * err(199),
+        "moved {moved}, final error {}",
+        err(199)
+    );
     for p in traj.points.chunks_exact(amb) {
         m.check(p).unwrap();
     }
@@ -148,16 +193,25 @@ fn tracking_bad_input() {
     let g = Gaussian::new(m.clone(), vec![0.0], vec![1.0]).unwrap();
     assert!(matches!(
         TrackingLqr::new(std::slice::from_ref(&g), &config(), 10.0),
-        Err(ControlError::InvalidParameter { name: "targets", .. })
+        Err(ControlError::InvalidParameter {
+            name: "targets",
+            ..
+        })
     ));
     let other = Gaussian::new(r(2), vec![0.0, 0.0], vec![1.0, 0.0, 0.0, 1.0]).unwrap();
     assert!(matches!(
         TrackingLqr::new(&[g.clone(), other], &config(), 10.0),
-        Err(ControlError::InvalidParameter { name: "targets", .. })
+        Err(ControlError::InvalidParameter {
+            name: "targets",
+            ..
+        })
     ));
     assert!(matches!(
         TrackingLqr::new(&[g.clone(), g.clone()], &config(), -1.0),
-        Err(ControlError::InvalidParameter { name: "rate_hz", .. })
+        Err(ControlError::InvalidParameter {
+            name: "rate_hz",
+            ..
+        })
     ));
     let lqr = TrackingLqr::new(&[g.clone(), g], &config(), 10.0).unwrap();
     assert!(matches!(

@@ -69,7 +69,11 @@ pub fn random_spd(d: usize, lo: f64, hi: f64, rng: &mut StdRng) -> Vec<f64> {
 /// Max |a − b| ≤ tol, with a message naming `what`.
 pub fn assert_close(a: &[f64], b: &[f64], tol: f64, what: &str) {
     assert_eq!(a.len(), b.len(), "{what}: lengths");
-    let worst = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let worst = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
     assert!(worst <= tol, "{what}: max difference {worst:e} > {tol:e}");
 }
 

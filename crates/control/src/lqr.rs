@@ -266,18 +266,9 @@ impl RiemannianLqr {
     /// An invalid point or velocity, wrong sizes, or
     /// [`ControlError::CutLocus`].
     pub fn state_into(&self, point: &[f64], velocity: &[f64], xi: &mut [f64]) -> Result<()> {
-        let d = self.dim();
-        if xi.len() != 2 * d {
-            return Err(dim_err("tangent state ξ", 2 * d, xi.len()));
-        }
-        let (e, de) = xi.split_at_mut(d);
-        self.manifold
-            .log_into(&self.mean, point, e)
-            .map_err(|err| ControlError::at("state point (error Log_μ(p))", err))?;
-        self.manifold
-            .transport_into(point, &self.mean, velocity, de)
-            .map_err(|err| ControlError::at("state velocity (transport to μ)", err))?;
-        Ok(())
+        tangent_state(&*self.manifold, &self.mean, point, velocity, xi, &|| {
+            String::new()
+        })
     }
 
     /// u = −L ξ (3.5) for a tangent state ξ (2d), written into `u` (d).
@@ -356,6 +347,26 @@ pub fn plant(d: usize, config: &LqrConfig) -> Result<(Mat<f64>, Mat<f64>, Mat<f6
     let r = config.control_cost.to_pd(d, "control cost R")?;
     let (a, b) = mechanical_system(&m, &c)?;
     Ok((a, b, r))
+}
+
+/// ξ = [Log_μ(p); Γ_{p→μ} v] into `xi` (2d); `at` names the step in errors.
+pub(crate) fn tangent_state(
+    m: &dyn Manifold,
+    mu: &[f64],
+    point: &[f64],
+    velocity: &[f64],
+    xi: &mut [f64],
+    at: &dyn Fn() -> String,
+) -> Result<()> {
+    let d = m.dim();
+    if xi.len() != 2 * d {
+        return Err(dim_err("tangent state ξ", 2 * d, xi.len()));
+    }
+    let (e, de) = xi.split_at_mut(d);
+    m.log_into(mu, point, e)
+        .map_err(|err| ControlError::at(format!("state point (error Log_μ(p)){}", at()), err))?;
+    m.transport_into(point, mu, velocity, de)
+        .map_err(|err| ControlError::at(format!("state velocity (transport to μ){}", at()), err))
 }
 
 pub(crate) fn dim_err(what: &str, expected: usize, got: usize) -> ControlError {
@@ -562,7 +573,7 @@ impl SampledPlant {
     }
 }
 
-pub(crate) fn at_step(e: ControlError, k: usize) -> ControlError {
+fn at_step(e: ControlError, k: usize) -> ControlError {
     match e {
         ControlError::CutLocus { what, distance } => ControlError::CutLocus {
             what: format!("{what} at simulation step {k}"),

@@ -317,32 +317,99 @@ fn care_residual(c: &Checked, x: &Mat<f64>) -> (Mat<f64>, f64) {
     (res, rel)
 }
 
-/// The matrix sign iteration on a 2n×2n matrix; returns sign(Z) and the
+/// Inverts the n×n row-major matrix `a` in place by Gauss–Jordan elimination
+/// with partial pivoting and returns ln|det a|; `None` (with `a` spoiled) for
+/// a singular or non-finite matrix. `perm` is scratch of n entries.
+///
+/// One elimination costs n³ multiply–adds on contiguous rows, which for the
+/// 2n ≤ 100 Hamiltonians of robotics beats a general LU + inverse.
+pub fn invert_in_place(a: &mut [f64], n: usize, perm: &mut [usize]) -> Option<f64> {
+    debug_assert_eq!(a.len(), n * n);
+    let mut log_det = 0.0;
+    for k in 0..n {
+        let (mut p, mut best) = (k, a[k * n + k].abs());
+        for i in k + 1..n {
+            let v = a[i * n + k].abs();
+            if v > best {
+                (p, best) = (i, v);
+            }
+        }
+        if !(best > 0.0) || !best.is_finite() {
+            return None;
+        }
+        perm[k] = p;
+        if p != k {
+            for j in 0..n {
+                a.swap(k * n + j, p * n + j);
+            }
+        }
+        let pivot = a[k * n + k];
+        log_det += pivot.abs().ln();
+        let inv = 1.0 / pivot;
+        a[k * n + k] = 1.0;
+        for v in &mut a[k * n..(k + 1) * n] {
+            *v *= inv;
+        }
+        let (before, rest) = a.split_at_mut(k * n);
+        let (row_k, after) = rest.split_at_mut(n);
+        for row in before.chunks_exact_mut(n).chain(after.chunks_exact_mut(n)) {
+            let f = row[k];
+            if f != 0.0 {
+                row[k] = 0.0;
+                for (x, y) in row.iter_mut().zip(row_k.iter()) {
+                    *x -= f * y;
+                }
+            }
+        }
+    }
+    for k in (0..n).rev() {
+        let p = perm[k];
+        if p != k {
+            for i in 0..n {
+                a.swap(i * n + k, i * n + p);
+            }
+        }
+    }
+    a.iter().all(|v| v.is_finite()).then_some(log_det)
+}
+
+/// The matrix sign iteration on a square matrix; returns sign(Z) and the
 /// iteration count.
-fn sign_iteration(mut z: Mat<f64>, opts: &RiccatiOptions, what: &str) -> Result<(Mat<f64>, usize)> {
-    let dim = z.nrows() as f64;
+fn sign_iteration(z: Mat<f64>, opts: &RiccatiOptions, what: &str) -> Result<(Mat<f64>, usize)> {
+    let n = z.nrows();
+    let mut cur: Vec<f64> = (0..n * n).map(|k| z[(k / n, k % n)]).collect();
+    let mut inv = cur.clone();
+    let mut perm = vec![0; n];
     let mut scale = true;
     let mut last = f64::INFINITY;
     for it in 1..=opts.max_iter {
-        let (inv, log_det) =
-            inverse_and_log_det(&z).ok_or_else(|| ControlError::NotStabilisable {
+        inv.copy_from_slice(&cur);
+        let log_det = invert_in_place(&mut inv, n, &mut perm).ok_or_else(|| {
+            ControlError::NotStabilisable {
                 equation: "CARE",
                 reason: format!(
                     "{what} became singular at iteration {it}: the Hamiltonian has eigenvalues \
-                 on the imaginary axis"
+                     on the imaginary axis"
                 ),
-            })?;
-        let c = if scale { (log_det / dim).exp() } else { 1.0 };
-        let next = faer::Scale(0.5 / c) * &z + faer::Scale(0.5 * c) * &inv;
-        let change = (&next - &z).norm_l2() / next.norm_l2().max(f64::MIN_POSITIVE);
-        z = next;
+            }
+        })?;
+        let c = if scale { (log_det / n as f64).exp() } else { 1.0 };
+        let (a, b) = (0.5 / c, 0.5 * c);
+        let (mut diff, mut norm) = (0.0, 0.0);
+        for (x, y) in cur.iter_mut().zip(&inv) {
+            let next = a * *x + b * y;
+            diff += (next - *x) * (next - *x);
+            norm += next * next;
+            *x = next;
+        }
+        let change = (diff / norm.max(f64::MIN_POSITIVE)).sqrt();
         if change < 1e-2 {
             // Near convergence the scaling no longer helps and would spoil the
             // quadratic convergence of the plain Newton iteration.
             scale = false;
         }
         if change <= opts.tol || (change < 1e-8 && change >= last) {
-            return Ok((z, it));
+            return Ok((Mat::from_fn(n, n, |i, j| cur[i * n + j]), it));
         }
         last = change;
     }
@@ -554,7 +621,6 @@ pub fn care(
             bound: opts.accept_residual,
         });
     }
-    let _ = &c.r;
     Ok(RiccatiSolution {
         x,
         gain,

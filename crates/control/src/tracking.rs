@@ -28,7 +28,7 @@ use riepbd_stats::{Gaussian, Gmr};
 use crate::error::{ControlError, Result};
 use crate::lqr::{
     LqrConfig, SampledPlant, Trajectory, apply_gain, dim_err, from_row_major, plant, row_major,
-    tracking_cost,
+    tangent_state, tracking_cost,
 };
 use crate::riccati::discretize;
 
@@ -243,19 +243,10 @@ impl TrackingLqr {
         velocity: &[f64],
         xi: &mut [f64],
     ) -> Result<()> {
-        let d = self.dim();
         self.check_step(t)?;
-        if xi.len() != 2 * d {
-            return Err(dim_err("tangent state ξ", 2 * d, xi.len()));
-        }
-        let (e, de) = xi.split_at_mut(d);
-        let mu = self.mean(t);
-        self.manifold
-            .log_into(mu, point, e)
-            .map_err(|err| ControlError::at(format!("state point at step {t}"), err))?;
-        self.manifold
-            .transport_into(point, mu, velocity, de)
-            .map_err(|err| ControlError::at(format!("state velocity at step {t}"), err))
+        tangent_state(&*self.manifold, self.mean(t), point, velocity, xi, &|| {
+            format!(" at step {t}")
+        })
     }
 
     /// u_t = −K_t ξ_t − k_t ∈ T_{μ_t}M for the state (p, v), into `u` (d).

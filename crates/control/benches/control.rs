@@ -57,13 +57,34 @@ fn benches(c: &mut Criterion) {
         "CARE 24 states: relative residual {:e}, sign iterations {}, Newton steps {}, closed-loop abscissa {:?}",
         sol.residual, sol.iterations, sol.refinements, sol.closed_loop
     );
-    let no_check = riepbd_control::RiccatiOptions { check_stability: false, ..config.riccati };
+    let no_check = riepbd_control::RiccatiOptions {
+        check_stability: false,
+        ..config.riccati
+    };
     c.bench_function("care_bimanual_24_states_no_eigen_check", |bch| {
-        bch.iter(|| care(black_box(a.as_ref()), b.as_ref(), q.as_ref(), r.as_ref(), &no_check).unwrap())
+        bch.iter(|| {
+            care(
+                black_box(a.as_ref()),
+                b.as_ref(),
+                q.as_ref(),
+                r.as_ref(),
+                &no_check,
+            )
+            .unwrap()
+        })
     });
     faer::set_global_parallelism(faer::Par::Seq);
     c.bench_function("care_bimanual_24_states_seq", |bch| {
-        bch.iter(|| care(black_box(a.as_ref()), b.as_ref(), q.as_ref(), r.as_ref(), &config.riccati).unwrap())
+        bch.iter(|| {
+            care(
+                black_box(a.as_ref()),
+                b.as_ref(),
+                q.as_ref(),
+                r.as_ref(),
+                &config.riccati,
+            )
+            .unwrap()
+        })
     });
     c.bench_function("care_bimanual_24_states", |bch| {
         bch.iter(|| {

@@ -60,9 +60,14 @@ pub struct RiccatiOptions {
     /// The solver fails with [`ControlError::Residual`] above this relative
     /// residual.
     pub accept_residual: f64,
-    /// Check the closed-loop eigenvalues (one general eigenvalue problem of
-    /// size n).
+    /// Certify that the closed loop A − BK is stable: for CARE by the sign
+    /// function of A − BK (sign = −I exactly when it is Hurwitz; a few n×n
+    /// inversions), for DARE by its eigenvalues.
     pub check_stability: bool,
+    /// Also compute the closed-loop eigenvalues for
+    /// [`RiccatiSolution::closed_loop`] (one general eigenvalue problem of
+    /// size n, several times the cost of the solve for n ≈ 24).
+    pub report_spectrum: bool,
 }
 
 impl Default for RiccatiOptions {
@@ -74,6 +79,7 @@ impl Default for RiccatiOptions {
             refine_below: 1e-14,
             accept_residual: 1e-8,
             check_stability: true,
+            report_spectrum: false,
         }
     }
 }
@@ -123,7 +129,7 @@ pub struct RiccatiSolution {
     pub refinements: usize,
     /// Stability margin of the closed loop: the spectral abscissa max Re λ of
     /// A − B K (CARE, < 0) or the spectral radius of A − B K (DARE, < 1);
-    /// NaN-free, `None` when [`RiccatiOptions::check_stability`] is off.
+    /// `None` unless [`RiccatiOptions::report_spectrum`] is on.
     pub closed_loop: Option<f64>,
 }
 
@@ -388,12 +394,15 @@ fn sign_iteration(z: Mat<f64>, opts: &RiccatiOptions, what: &str) -> Result<(Mat
             ControlError::NotStabilisable {
                 equation: "CARE",
                 reason: format!(
-                    "{what} became singular at iteration {it}: the Hamiltonian has eigenvalues \
-                     on the imaginary axis"
+                    "{what} became singular at iteration {it}: an eigenvalue on the imaginary axis"
                 ),
             }
         })?;
-        let c = if scale { (log_det / n as f64).exp() } else { 1.0 };
+        let c = if scale {
+            (log_det / n as f64).exp()
+        } else {
+            1.0
+        };
         let (a, b) = (0.5 / c, 0.5 * c);
         let (mut diff, mut norm) = (0.0, 0.0);
         for (x, y) in cur.iter_mut().zip(&inv) {
@@ -599,8 +608,23 @@ pub fn care(
         refinements += 1;
     }
     let gain = &c.rinv_bt * &x;
-    let closed_loop = if opts.check_stability {
-        let f = &c.a - &c.b * &gain;
+    let f = &c.a - &c.b * &gain;
+    if opts.check_stability {
+        let (sign, _) = sign_iteration(f.clone(), opts, "sign of the closed loop A − BK")?;
+        let defect = (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .map(|(i, j)| (sign[(i, j)] + if i == j { 1.0 } else { 0.0 }).abs())
+            .fold(0.0, f64::max);
+        if !(defect < 1e-6) {
+            return Err(ControlError::NotStabilisable {
+                equation: "CARE",
+                reason: format!(
+                    "the closed loop A − BK is not Hurwitz (its sign function differs from −I by {defect:e})"
+                ),
+            });
+        }
+    }
+    let closed_loop = if opts.report_spectrum {
         let abscissa = spectral_abscissa(&f, "CARE")?;
         if !(abscissa < 0.0) {
             return Err(ControlError::NotStabilisable {
@@ -724,7 +748,7 @@ pub fn dare(
         k = k_next;
         refinements += 1;
     }
-    let closed_loop = if opts.check_stability {
+    let closed_loop = if opts.check_stability || opts.report_spectrum {
         let f = &c.a - &c.b * &k;
         let radius = spectral_radius(&f, "DARE")?;
         if !(radius < 1.0) {

@@ -10,7 +10,10 @@ use riepbd_control::riccati::{self, RiccatiOptions, eigenvalues, expm, lyapunov,
 use riepbd_control::{ControlError, care, dare, discretize};
 
 fn opts() -> RiccatiOptions {
-    RiccatiOptions::default()
+    RiccatiOptions {
+        report_spectrum: true,
+        ..RiccatiOptions::default()
+    }
 }
 
 fn m(rows: usize, cols: usize, v: &[f64]) -> Mat<f64> {

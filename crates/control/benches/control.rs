@@ -40,6 +40,30 @@ fn coupled_target(shift: f64) -> Gaussian {
     Gaussian::new(bimanual(), mean, cov).unwrap()
 }
 
+/// On-CPU time of this thread in ns (Linux `schedstat`), to report figures
+/// that do not depend on how many other processes share the cores.
+fn cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
+/// Prints the mean on-CPU time of `f` over `n` calls.
+fn cpu_time(name: &str, n: u32, mut f: impl FnMut()) {
+    let (Some(t0), w0) = (cpu_ns(), std::time::Instant::now()) else {
+        return;
+    };
+    for _ in 0..n {
+        f();
+    }
+    if let Some(t1) = cpu_ns() {
+        println!(
+            "{name}: {:.3} µs on-CPU per call ({:.3} µs wall)",
+            (t1 - t0) as f64 / f64::from(n) / 1e3,
+            w0.elapsed().as_secs_f64() * 1e6 / f64::from(n)
+        );
+    }
+}
+
 fn benches(c: &mut Criterion) {
     let config = LqrConfig::bimanual();
     let target = coupled_target(0.0);
@@ -57,25 +81,8 @@ fn benches(c: &mut Criterion) {
         "CARE 24 states: relative residual {:e}, sign iterations {}, Newton steps {}, closed-loop abscissa {:?}",
         sol.residual, sol.iterations, sol.refinements, sol.closed_loop
     );
-    let no_check = riepbd_control::RiccatiOptions {
-        check_stability: false,
-        ..config.riccati
-    };
-    c.bench_function("care_bimanual_24_states_no_eigen_check", |bch| {
-        bch.iter(|| {
-            care(
-                black_box(a.as_ref()),
-                b.as_ref(),
-                q.as_ref(),
-                r.as_ref(),
-                &no_check,
-            )
-            .unwrap()
-        })
-    });
-    faer::set_global_parallelism(faer::Par::Seq);
-    c.bench_function("care_bimanual_24_states_seq", |bch| {
-        bch.iter(|| {
+    cpu_time("care_bimanual_24_states", 2000, || {
+        black_box(
             care(
                 black_box(a.as_ref()),
                 b.as_ref(),
@@ -83,8 +90,8 @@ fn benches(c: &mut Criterion) {
                 r.as_ref(),
                 &config.riccati,
             )
-            .unwrap()
-        })
+            .unwrap(),
+        );
     });
     c.bench_function("care_bimanual_24_states", |bch| {
         bch.iter(|| {
@@ -111,6 +118,10 @@ fn benches(c: &mut Criterion) {
         .unwrap();
     let v = [0.1, 0.0, 0.0, 0.0, 0.3, 0.0, 0.0, 0.0, -0.1, 0.2, 0.0, 0.0];
     let mut u = [0.0; 12];
+    cpu_time("control_law_bimanual", 200_000, || {
+        lqr.control_into(black_box(&p), black_box(&v), &mut u)
+            .unwrap();
+    });
     c.bench_function("control_law_bimanual", |bch| {
         bch.iter(|| {
             lqr.control_into(black_box(&p), black_box(&v), &mut u)
@@ -119,6 +130,9 @@ fn benches(c: &mut Criterion) {
     });
 
     let targets: Vec<Gaussian> = (0..200).map(|k| coupled_target(0.001 * k as f64)).collect();
+    cpu_time("tracking_gains_200_steps_24_states", 100, || {
+        black_box(TrackingLqr::new(black_box(&targets), &config, 500.0).unwrap());
+    });
     c.bench_function("tracking_gains_200_steps_24_states", |bch| {
         bch.iter(|| TrackingLqr::new(black_box(&targets), &config, 500.0).unwrap())
     });

@@ -330,7 +330,31 @@ fn care_residual(c: &Checked, x: &Mat<f64>) -> (Mat<f64>, f64) {
 /// One elimination costs n³ multiply–adds on contiguous rows, which for the
 /// 2n ≤ 100 Hamiltonians of robotics beats a general LU + inverse.
 pub fn invert_in_place(a: &mut [f64], n: usize, perm: &mut [usize]) -> Option<f64> {
-    debug_assert_eq!(a.len(), n * n);
+    if a.len() != n * n || perm.len() < n {
+        return None;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            return unsafe { invert_avx2(a, n, perm) };
+        }
+    }
+    invert_kernel::<false>(a, n, perm)
+}
+
+/// [`invert_kernel`] compiled for AVX2 + FMA (4-wide fused row updates).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn invert_avx2(a: &mut [f64], n: usize, perm: &mut [usize]) -> Option<f64> {
+    invert_kernel::<true>(a, n, perm)
+}
+
+/// The body of [`invert_in_place`], inlined into each feature-specific copy;
+/// `FUSED` uses fused multiply–adds (only where the CPU has them: a software
+/// `mul_add` would be slow).
+#[inline(always)]
+fn invert_kernel<const FUSED: bool>(a: &mut [f64], n: usize, perm: &mut [usize]) -> Option<f64> {
     let mut log_det = 0.0;
     for k in 0..n {
         let (mut p, mut best) = (k, a[k * n + k].abs());
@@ -362,8 +386,14 @@ pub fn invert_in_place(a: &mut [f64], n: usize, perm: &mut [usize]) -> Option<f6
             let f = row[k];
             if f != 0.0 {
                 row[k] = 0.0;
-                for (x, y) in row.iter_mut().zip(row_k.iter()) {
-                    *x -= f * y;
+                if FUSED {
+                    for (x, y) in row.iter_mut().zip(row_k.iter()) {
+                        *x = (-f).mul_add(*y, *x);
+                    }
+                } else {
+                    for (x, y) in row.iter_mut().zip(row_k.iter()) {
+                        *x -= f * y;
+                    }
                 }
             }
         }

@@ -571,3 +571,9 @@ fn gauss_jordan_inverse_matches_lu_and_detects_singularity() {
     let mut singular = vec![1.0, 2.0, 2.0, 4.0];
     assert!(riccati::invert_in_place(&mut singular, 2, &mut [0; 2]).is_none());
 }
+
+#[test]
+fn gauss_jordan_rejects_wrong_sizes() {
+    assert!(riccati::invert_in_place(&mut [1.0, 0.0, 0.0], 2, &mut [0; 2]).is_none());
+    assert!(riccati::invert_in_place(&mut [1.0, 0.0, 0.0, 1.0], 2, &mut [0; 1]).is_none());
+}

@@ -201,28 +201,59 @@ pub(crate) fn min_eigenvalue(m: MatRef<'_, f64>, what: &str) -> Result<f64> {
     Ok(ev.iter().copied().fold(f64::INFINITY, f64::min))
 }
 
+/// Whether the Cholesky factorisation of `m + shift·I` succeeds with every
+/// pivot above `floor` (a cheap definiteness test: n³/6 operations).
+fn cholesky_succeeds(m: &Mat<f64>, shift: f64, floor: f64) -> bool {
+    let n = m.nrows();
+    let mut l = vec![0.0; n * n];
+    for j in 0..n {
+        let mut d = m[(j, j)] + shift;
+        for k in 0..j {
+            d -= l[j * n + k] * l[j * n + k];
+        }
+        if !(d > floor) {
+            return false;
+        }
+        let dj = d.sqrt();
+        l[j * n + j] = dj;
+        for i in j + 1..n {
+            let mut v = m[(i, j)];
+            for k in 0..j {
+                v -= l[i * n + k] * l[j * n + k];
+            }
+            l[i * n + j] = v / dj;
+        }
+    }
+    true
+}
+
 /// Validates a positive-definite cost R and returns its symmetric part.
 pub(crate) fn check_pd(r: MatRef<'_, f64>, what: &str) -> Result<Mat<f64>> {
     let r = symmetric(r, what)?;
-    let min = min_eigenvalue(r.as_ref(), what)?;
-    if !(min > 1e-14 * r.norm_max()) {
+    let scale = r.norm_max();
+    if !(scale > 0.0) || !cholesky_succeeds(&r, 0.0, 1e-14 * scale) {
         return Err(ControlError::NotPositiveDefinite {
             what: what.into(),
-            min_eigenvalue: min,
+            min_eigenvalue: min_eigenvalue(r.as_ref(), what)?,
         });
     }
     Ok(r)
 }
 
-/// Validates a positive-semi-definite cost Q and returns its symmetric part.
+/// Validates a positive-semi-definite cost Q and returns its symmetric part:
+/// Q + δ I must factor with δ = 10⁻¹² max(‖Q‖_max, 1), i.e. no eigenvalue
+/// below −δ.
 pub(crate) fn check_psd(q: MatRef<'_, f64>, what: &str) -> Result<Mat<f64>> {
     let q = symmetric(q, what)?;
-    let min = min_eigenvalue(q.as_ref(), what)?;
-    if min < -1e-12 * q.norm_max().max(1.0) {
-        return Err(ControlError::NotPositiveSemiDefinite {
-            what: what.into(),
-            min_eigenvalue: min,
-        });
+    let delta = 1e-12 * q.norm_max().max(1.0);
+    if !cholesky_succeeds(&q, 2.0 * delta, 0.0) {
+        let min = min_eigenvalue(q.as_ref(), what)?;
+        if min < -delta {
+            return Err(ControlError::NotPositiveSemiDefinite {
+                what: what.into(),
+                min_eigenvalue: min,
+            });
+        }
     }
     Ok(q)
 }

@@ -18,7 +18,9 @@
 //!
 //! - **CARE**: the matrix sign function of the Hamiltonian
 //!   H = [[A, −G], [−Q, −Aᵀ]] by the Newton iteration Z ← (Z/c + c Z⁻¹)/2 with
-//!   determinant scaling c = |det Z|^{1/2n} (Byers 1987). The stable invariant
+//!   Frobenius-norm scaling c = (‖Z‖_F/‖Z⁻¹‖_F)^{1/2} (the Lyapunov solver
+//!   uses determinant scaling c = |det Z|^{1/n}, Byers 1987); the inverses are
+//!   Gauss–Jordan eliminations ([`invert_in_place`]). The stable invariant
 //!   subspace of H is ker(sign H + I), whose graph [I; X] gives X by the
 //!   least-squares solve [W₁₂; W₂₂ + I] X = −[W₁₁ + I; W₂₁].
 //! - **DARE**: the structured doubling algorithm (SDA),
@@ -459,8 +461,13 @@ fn sign_iteration(z: Mat<f64>, opts: &RiccatiOptions, what: &str) -> Result<(Mat
                 ),
             }
         })?;
-        let c = if scale {
-            (log_det / n as f64).exp()
+        // Frobenius-norm scaling c = (‖Z‖_F/‖Z⁻¹‖_F)^{1/2} (one iteration fewer
+        // than determinant scaling on the bimanual Hamiltonian); the
+        // determinant still flags a singular iterate.
+        let c = if scale && log_det.is_finite() {
+            let nz: f64 = cur.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let ni: f64 = inv.iter().map(|v| v * v).sum::<f64>().sqrt();
+            (nz / ni).sqrt()
         } else {
             1.0
         };

@@ -139,9 +139,9 @@ pub enum ControlError {
     Stats {
         /// What was being computed.
         context: String,
-        /// The statistics error.
+        /// The statistics error (boxed: it is large and rare).
         #[source]
-        source: StatsError,
+        source: Box<StatsError>,
     },
     /// A gain file has a format this version cannot read.
     #[error(
@@ -175,7 +175,7 @@ impl ControlError {
     pub(crate) fn stats(context: impl Into<String>, source: StatsError) -> Self {
         ControlError::Stats {
             context: context.into(),
-            source,
+            source: Box::new(source),
         }
     }
 }

@@ -42,6 +42,8 @@
 //! # Ok::<(), riepbd_control::ControlError>(())
 //! ```
 #![warn(missing_docs)]
+// `!(x > bound)` is the deliberate NaN-rejecting form of every check here.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 mod error;
 pub mod lqr;

@@ -300,7 +300,7 @@ fn check_inputs(
             min_eigenvalue: 0.0,
         })?;
     let rinv_bt = faer::linalg::solvers::Solve::solve(&llt, b.transpose().to_owned());
-    let mut g = &b * &rinv_bt;
+    let mut g = b * &rinv_bt;
     sym_in_place(&mut g);
     Ok(Checked {
         a: a.to_owned(),

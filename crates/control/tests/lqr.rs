@@ -125,7 +125,7 @@ fn bimanual_step_response_follows_the_linear_system() {
     let target = bimanual_target();
     let lqr = RiemannianLqr::new(&target, &config).unwrap();
     let m = target.manifold();
-    let mut base = vec![0.0; 12];
+    let mut base = [0.0; 12];
     base[1] = 0.02;
     base[3] = 0.5 * 5f64.to_radians();
     base[9] = -0.5 * 5f64.to_radians();

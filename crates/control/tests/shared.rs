@@ -28,10 +28,14 @@ fn ssc_on_rn_is_the_information_weighted_average() {
         // closed form (Λ_A + Λ_H)⁻¹ (Λ_A μ_A + Λ_H μ_H)
         let (la, lh) = (assist.precision(), op.precision());
         let info = [la[0] + lh[0], la[1] + lh[1], la[2] + lh[2], la[3] + lh[3]];
-        let eta = [
-            la[0] * 1.0 + la[1] * 2.0 + lh[0] * -1.0 + lh[1] * 0.5,
-            la[2] * 1.0 + la[3] * 2.0 + lh[2] * -1.0 + lh[3] * 0.5,
-        ];
+        let (ma, mh) = ([1.0, 2.0], [-1.0, 0.5]);
+        let eta: Vec<f64> = (0..2)
+            .map(|i| {
+                (0..2)
+                    .map(|j| la[i * 2 + j] * ma[j] + lh[i * 2 + j] * mh[j])
+                    .sum()
+            })
+            .collect();
         let det = info[0] * info[3] - info[1] * info[2];
         let mean = [
             (info[3] * eta[0] - info[1] * eta[1]) / det,
@@ -40,10 +44,16 @@ fn ssc_on_rn_is_the_information_weighted_average() {
         assert_close(s.fused.mean(), &mean, 1e-12, "fused mean");
         // μ_d = W_A μ_A + (I − W_A) μ_H
         let w = &s.assist_weight;
-        let rec = [
-            w[0] * 1.0 + w[1] * 2.0 + (1.0 - w[0]) * -1.0 - w[1] * 0.5,
-            w[2] * 1.0 + w[3] * 2.0 - w[2] * -1.0 + (1.0 - w[3]) * 0.5,
-        ];
+        let rec: Vec<f64> = (0..2)
+            .map(|i| {
+                (0..2)
+                    .map(|j| {
+                        let eye = if i == j { 1.0 } else { 0.0 };
+                        w[i * 2 + j] * ma[j] + (eye - w[i * 2 + j]) * mh[j]
+                    })
+                    .sum()
+            })
+            .collect();
         assert_close(&rec, &mean, 1e-12, "W_A reconstruction");
         if let Some(l) = want_level {
             assert!((s.level_of_automation - l).abs() < 1e-12);

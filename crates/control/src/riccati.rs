@@ -442,6 +442,42 @@ fn invert_kernel<const FUSED: bool>(a: &mut [f64], n: usize, perm: &mut [usize])
     a.iter().all(|v| v.is_finite()).then_some(log_det)
 }
 
+/// The scaling switch and stopping rule shared by the sign iterations:
+/// scaling is dropped once the relative change is below 10⁻² (it would spoil
+/// the quadratic convergence of the plain Newton iteration), and the
+/// iteration stops at `tol` or when the change stagnates below 10⁻⁸.
+struct SignStop {
+    scale: bool,
+    last: f64,
+}
+
+impl SignStop {
+    fn new() -> Self {
+        SignStop {
+            scale: true,
+            last: f64::INFINITY,
+        }
+    }
+
+    /// Records a step's relative change; true when the iteration has converged.
+    fn converged(&mut self, change: f64, tol: f64) -> bool {
+        if change < 1e-2 {
+            self.scale = false;
+        }
+        let done = change <= tol || (change < 1e-8 && change >= self.last);
+        self.last = change;
+        done
+    }
+
+    fn error(&self, what: impl Into<String>, iterations: usize) -> ControlError {
+        ControlError::NotConverged {
+            what: what.into(),
+            iterations,
+            last_change: self.last,
+        }
+    }
+}
+
 /// The matrix sign iteration on a square matrix; returns sign(Z) and the
 /// iteration count.
 fn sign_iteration(z: Mat<f64>, opts: &RiccatiOptions, what: &str) -> Result<(Mat<f64>, usize)> {
@@ -449,8 +485,7 @@ fn sign_iteration(z: Mat<f64>, opts: &RiccatiOptions, what: &str) -> Result<(Mat
     let mut cur: Vec<f64> = (0..n * n).map(|k| z[(k / n, k % n)]).collect();
     let mut inv = cur.clone();
     let mut perm = vec![0; n];
-    let mut scale = true;
-    let mut last = f64::INFINITY;
+    let mut stop = SignStop::new();
     for it in 1..=opts.max_iter {
         inv.copy_from_slice(&cur);
         let log_det = invert_in_place(&mut inv, n, &mut perm).ok_or_else(|| {
@@ -464,7 +499,7 @@ fn sign_iteration(z: Mat<f64>, opts: &RiccatiOptions, what: &str) -> Result<(Mat
         // Frobenius-norm scaling c = (‖Z‖_F/‖Z⁻¹‖_F)^{1/2} (one iteration fewer
         // than determinant scaling on the bimanual Hamiltonian); the
         // determinant still flags a singular iterate.
-        let c = if scale && log_det.is_finite() {
+        let c = if stop.scale && log_det.is_finite() {
             let nz: f64 = cur.iter().map(|v| v * v).sum::<f64>().sqrt();
             let ni: f64 = inv.iter().map(|v| v * v).sum::<f64>().sqrt();
             (nz / ni).sqrt()
@@ -480,21 +515,11 @@ fn sign_iteration(z: Mat<f64>, opts: &RiccatiOptions, what: &str) -> Result<(Mat
             *x = next;
         }
         let change = (diff / norm.max(f64::MIN_POSITIVE)).sqrt();
-        if change < 1e-2 {
-            // Near convergence the scaling no longer helps and would spoil the
-            // quadratic convergence of the plain Newton iteration.
-            scale = false;
-        }
-        if change <= opts.tol || (change < 1e-8 && change >= last) {
+        if stop.converged(change, opts.tol) {
             return Ok((Mat::from_fn(n, n, |i, j| cur[i * n + j]), it));
         }
-        last = change;
     }
-    Err(ControlError::NotConverged {
-        what: what.into(),
-        iterations: opts.max_iter,
-        last_change: last,
-    })
+    Err(stop.error(what, opts.max_iter))
 }
 
 /// Solves the Lyapunov equation Fᵀ Y + Y F + W = 0 for a Hurwitz F by the
@@ -510,8 +535,7 @@ pub fn lyapunov(f: MatRef<'_, f64>, w: MatRef<'_, f64>, opts: &RiccatiOptions) -
     check_matrix(w, "Lyapunov W", n, n)?;
     let mut e = f.to_owned();
     let mut v = w.to_owned();
-    let mut scale = true;
-    let mut last = f64::INFINITY;
+    let mut stop = SignStop::new();
     for _ in 0..opts.max_iter {
         let (inv, log_det) =
             inverse_and_log_det(&e).ok_or_else(|| ControlError::NotStabilisable {
@@ -520,7 +544,7 @@ pub fn lyapunov(f: MatRef<'_, f64>, w: MatRef<'_, f64>, opts: &RiccatiOptions) -
                     "the closed loop of the Newton step has an eigenvalue on the imaginary axis"
                         .into(),
             })?;
-        let c = if scale {
+        let c = if stop.scale {
             (log_det / n as f64).exp()
         } else {
             1.0
@@ -531,10 +555,7 @@ pub fn lyapunov(f: MatRef<'_, f64>, w: MatRef<'_, f64>, opts: &RiccatiOptions) -
         let change = (&e_next - &e).norm_l2() / e_next.norm_l2().max(f64::MIN_POSITIVE);
         e = e_next;
         v = v_next;
-        if change < 1e-2 {
-            scale = false;
-        }
-        if change <= opts.tol || (change < 1e-8 && change >= last) {
+        if stop.converged(change, opts.tol) {
             // sign(F) = −I when F is Hurwitz.
             let defect = (0..n).map(|i| (e[(i, i)] + 1.0).abs()).fold(0.0, f64::max);
             if defect > 1e-6 {
@@ -549,13 +570,8 @@ pub fn lyapunov(f: MatRef<'_, f64>, w: MatRef<'_, f64>, opts: &RiccatiOptions) -
             sym_in_place(&mut y);
             return Ok(y);
         }
-        last = change;
     }
-    Err(ControlError::NotConverged {
-        what: "Lyapunov sign iteration".into(),
-        iterations: opts.max_iter,
-        last_change: last,
-    })
+    Err(stop.error("Lyapunov sign iteration", opts.max_iter))
 }
 
 /// Solves the Stein equation Fᵀ Y F − Y + W = 0 for a Schur-stable F by

@@ -19,6 +19,7 @@
 //! | (always; `parallel` for rayon) | [`stats`] | Gaussians, GMM/EM, GMR, model selection, cross-validation |
 //! | `tpgmm` | [`tpgmm`] | task-parameterized GMM: frames, synthesis, context inference, recognition |
 //! | `kinematics` | [`kinematics`] | URDF robots (Baxter, WAM, LWA4P): FK, Jacobians on R³ × Quat, gravity and task-space torques, IK |
+//! | `control` | [`control`] | Riccati solvers, tangent-space LQR, trajectory tracking, shared control |
 //!
 //! Naming a plugin crate here is also what links it, so every binary, test and
 //! example that uses this facade knows the wire names of the enabled plugins.
@@ -41,6 +42,9 @@ pub use riepbd_manifold_core as manifold;
 pub use riepbd_stats as stats;
 #[cfg(feature = "tpgmm")]
 pub use riepbd_tpgmm as tpgmm;
+
+#[cfg(feature = "control")]
+pub use riepbd_control as control;
 
 #[cfg(feature = "euclidean")]
 pub use riepbd_euclidean as euclidean;

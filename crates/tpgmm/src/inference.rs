@@ -409,24 +409,12 @@ impl<'a> Problem<'a> {
                 lp[i * k + c] = base - 0.5 * q;
             }
         }
-        let ll = match &self.order {
-            Some(order) => {
-                let mut e = lp.clone();
-                for row in e.chunks_exact_mut(k) {
-                    for (v, lnp) in row.iter_mut().zip(&self.ln_priors) {
-                        *v -= lnp;
-                    }
-                }
-                order.posteriors(&mut e) / ns as f64 - vol
-            }
-            None => lp.chunks_exact(k).map(log_sum_exp).sum::<f64>() / ns as f64 - vol,
-        };
         Ok(Eval {
             y,
             vol,
             white,
             lp,
-            ll,
+            posterior: None,
             maps,
         })
     }
@@ -619,7 +607,8 @@ impl<'a> Problem<'a> {
 
     /// Turns ln π_k + ln N_k (N × K) into the E-step posteriors: independent
     /// responsibilities (4.11), or forward–backward ones with the HMM.
-    fn posteriors(&self, lp: &mut [f64]) {
+    /// Returns Σ_n ln p(x_n) (the HMM likelihood with the HMM).
+    fn posteriors(&self, lp: &mut [f64]) -> f64 {
         let k = self.gmm.len();
         match &self.order {
             Some(order) => {
@@ -628,15 +617,30 @@ impl<'a> Problem<'a> {
                         *v -= lnp;
                     }
                 }
-                order.posteriors(lp);
+                order.posteriors(lp)
             }
-            None => {
-                for row in lp.chunks_exact_mut(k) {
+            None => lp
+                .chunks_exact_mut(k)
+                .map(|row| {
                     let s = log_sum_exp(row);
                     row.iter_mut().for_each(|v| *v = (*v - s).exp());
-                }
-            }
+                    s
+                })
+                .sum(),
         }
+    }
+
+    /// The average log-likelihood per sample of an evaluated context, with
+    /// its E-step posteriors computed once and kept in the evaluation (the
+    /// line search's candidates never need them).
+    fn log_likelihood(&self, ev: &mut Eval) -> f64 {
+        if let Some((_, ll)) = &ev.posterior {
+            return *ll;
+        }
+        let mut gamma = ev.lp.clone();
+        let ll = self.posteriors(&mut gamma) / self.samples as f64 - ev.vol;
+        ev.posterior = Some((gamma, ll));
+        ll
     }
 
     /// θ moved by the stacked local step δ.
@@ -709,18 +713,22 @@ impl<'a> Problem<'a> {
     ) -> Result<()> {
         c.iterations = it + 1;
         let regularised = it < opts.regularized_steps && inflated.is_some();
-        if !regularised && it > opts.regularized_steps && (c.ev.ll - c.last).abs() < opts.tol {
+        let ll = self.log_likelihood(&mut c.ev);
+        if !regularised && it > opts.regularized_steps && (ll - c.last).abs() < opts.tol {
             c.converged = true;
             return Ok(());
         }
-        c.last = c.ev.ll;
-        let mut gamma = match (regularised, inflated) {
-            (true, Some(g)) => g
-                .joint_log_densities(&c.ev.y)
-                .map_err(|e| TpGmmError::stats("regularised E-step", e))?,
-            _ => c.ev.lp.clone(),
+        c.last = ll;
+        let gamma = match (regularised, inflated) {
+            (true, Some(g)) => {
+                let mut gamma = g
+                    .joint_log_densities(&c.ev.y)
+                    .map_err(|e| TpGmmError::stats("regularised E-step", e))?;
+                self.posteriors(&mut gamma);
+                gamma
+            }
+            _ => c.ev.posterior.take().expect("computed above").0,
         };
-        self.posteriors(&mut gamma);
         let ev = std::mem::replace(&mut c.ev, Eval::empty());
         let theta = std::mem::take(&mut c.theta);
         (c.theta, c.ev) = self.m_step(theta, ev, &gamma, opts.m_step_iterations)?;
@@ -842,8 +850,9 @@ struct Eval {
     white: Vec<f64>,
     /// ln π_k + ln N_k(Y_n), N × K.
     lp: Vec<f64>,
-    /// Average log-likelihood per sample.
-    ll: f64,
+    /// The E-step posteriors (N × K) and the average log-likelihood per
+    /// sample, computed on demand by `Problem::log_likelihood`.
+    posterior: Option<(Vec<f64>, f64)>,
     maps: Vec<FrameMaps>,
 }
 
@@ -854,7 +863,7 @@ impl Eval {
             vol: 0.0,
             white: Vec::new(),
             lp: Vec::new(),
-            ll: f64::NEG_INFINITY,
+            posterior: None,
             maps: Vec::new(),
         }
     }
@@ -964,13 +973,12 @@ pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inf
             }
         });
         if it >= opts.regularized_steps + 3 {
-            let best = chains
-                .iter()
-                .filter(|c| c.failed.is_none())
-                .map(|c| c.ev.ll)
-                .fold(f64::NEG_INFINITY, f64::max);
+            let mut best = f64::NEG_INFINITY;
+            for c in chains.iter_mut().filter(|c| c.failed.is_none()) {
+                best = best.max(problem.log_likelihood(&mut c.ev));
+            }
             for c in chains.iter_mut().filter(|c| c.active()) {
-                if c.ev.ll < best - opts.prune_gap {
+                if problem.log_likelihood(&mut c.ev) < best - opts.prune_gap {
                     c.pruned = true;
                 }
             }
@@ -990,6 +998,10 @@ pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inf
             }
         }
     }
+    for c in chains.iter_mut().filter(|c| c.failed.is_none()) {
+        problem.log_likelihood(&mut c.ev);
+    }
+    let ll_of = |c: &Chain| c.ev.posterior.as_ref().map_or(f64::NEG_INFINITY, |p| p.1);
     let root = |mut i: usize| {
         while let Some(j) = chains[i].merged_into {
             i = j;
@@ -1002,7 +1014,7 @@ pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inf
             if r.failed.is_some() {
                 f64::NEG_INFINITY
             } else {
-                r.ev.ll
+                ll_of(r)
             }
         })
         .collect();
@@ -1017,7 +1029,7 @@ pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inf
     };
     let run = chains.swap_remove(best);
     let run = Run {
-        log_likelihood: run.ev.ll,
+        log_likelihood: ll_of(&run),
         theta: run.theta,
         iterations: run.iterations,
         converged: run.converged,

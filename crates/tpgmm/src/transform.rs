@@ -346,7 +346,7 @@ impl Transform {
             }
         };
         let mut linear = vec![0.0; n * n];
-        mat_mul(&self.linear, &step, n, &mut linear);
+        riepbd_stats::la::square_mul(&self.linear, &step, n, &mut linear);
         let mut translation = self.translation.clone();
         if self.group.translates() {
             for (t, d) in translation.iter_mut().zip(&delta[nl..]) {
@@ -434,15 +434,6 @@ pub(crate) fn identity(n: usize) -> Vec<f64> {
         m[i * n + i] = 1.0;
     }
     m
-}
-
-/// out = a b for n×n row-major matrices.
-pub(crate) fn mat_mul(a: &[f64], b: &[f64], n: usize, out: &mut [f64]) {
-    for i in 0..n {
-        for j in 0..n {
-            out[i * n + j] = (0..n).map(|k| a[i * n + k] * b[k * n + j]).sum();
-        }
-    }
 }
 
 /// A planar (n = 2) matrix as the 3×3 matrix turning about z; 3×3 unchanged.

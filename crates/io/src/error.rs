@@ -1,0 +1,102 @@
+//! The error type of file input and output.
+
+use std::path::PathBuf;
+
+/// What went wrong reading or writing a file; every variant names the file
+/// and, where there is one, the line and column.
+#[derive(Debug, thiserror::Error)]
+pub enum IoError {
+    /// The file could not be opened, read or written.
+    #[error("{path}: {source}")]
+    File {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// The CSV reader could not parse a record (unequal field counts, bad UTF-8…).
+    #[error("{path}: {source}")]
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// The parser's reason, with its position.
+        source: csv::Error,
+    },
+    /// A field that must be a number is not one.
+    #[error("{path}:{line}:{column}: `{value}` in column `{name}` is not a finite number")]
+    Number {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line in the file.
+        line: u64,
+        /// 1-based column (field index).
+        column: usize,
+        /// The column's header.
+        name: String,
+        /// The offending text.
+        value: String,
+    },
+    /// A column the command needs is missing from the header.
+    #[error("{path}:1: no column `{name}` in the header ({header})")]
+    MissingColumn {
+        /// The file.
+        path: PathBuf,
+        /// The missing column.
+        name: String,
+        /// The header as read, comma separated.
+        header: String,
+    },
+    /// The file's shape does not fit what it is read as.
+    #[error("{path}: {reason}")]
+    Shape {
+        /// The file.
+        path: PathBuf,
+        /// What does not fit.
+        reason: String,
+    },
+    /// A row is not a point of the manifold.
+    #[error("{path}:{line}: columns {columns} are not a point of {manifold}: {source}")]
+    NotAPoint {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line in the file.
+        line: u64,
+        /// The columns of the point, e.g. `x..qz` with their 1-based indices.
+        columns: String,
+        /// Label of the manifold.
+        manifold: String,
+        /// The manifold's reason (names the violated constraint and residual).
+        source: riepbd_manifold_core::ManifoldError,
+    },
+    /// A manifold specification that does not parse or names an unknown manifold.
+    #[error("manifold spec `{spec}`, at character {at}: {reason}")]
+    Spec {
+        /// The whole specification.
+        spec: String,
+        /// 1-based character position of the problem.
+        at: usize,
+        /// What is wrong there.
+        reason: String,
+    },
+    /// A JSON file that does not parse.
+    #[error("{path}: {source}")]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// The parser's reason, with line and column.
+        source: serde_json::Error,
+    },
+    /// A JSON file that parses but holds a wrong value.
+    #[error("{path}: {at}: {reason}")]
+    Value {
+        /// The file.
+        path: PathBuf,
+        /// Where in the document, e.g. `demos[2].frames[0].b`.
+        at: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// Result with [`IoError`].
+pub type Result<T, E = IoError> = std::result::Result<T, E>;

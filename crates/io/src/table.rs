@@ -1,0 +1,451 @@
+//! CSV files of demonstrations and queries.
+//!
+//! The format: a header row naming the columns, then one sample per row.
+//! Columns are addressed by name. A demonstration column (by default `demo`;
+//! its values may be numbers or text) splits the rows into demonstrations in
+//! order of first appearance; without one the whole file is one
+//! demonstration. The point coordinates follow the ambient order of the
+//! manifold (for example `t, x, y, z, qw, qx, qy, qz` on R¹ × R³ × Quat).
+
+use std::path::{Path, PathBuf};
+
+use riepbd_manifold_core::Manifold;
+
+use crate::error::{IoError, Result};
+
+/// A CSV file read whole: its header and its records with their line numbers.
+#[derive(Debug, Clone)]
+pub struct Table {
+    path: PathBuf,
+    header: Vec<String>,
+    records: Vec<csv::StringRecord>,
+    lines: Vec<u64>,
+}
+
+impl Table {
+    /// Reads `path`.
+    ///
+    /// # Errors
+    /// The file cannot be read, a record does not parse or has another
+    /// number of fields than the header, the header repeats a name, or the
+    /// file has no header.
+    pub fn read(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref().to_path_buf();
+        let file = std::fs::File::open(&path).map_err(|source| IoError::File {
+            path: path.clone(),
+            source,
+        })?;
+        Self::from_reader(path, file)
+    }
+
+    /// Reads CSV text from `reader`; `path` names it in errors.
+    ///
+    /// # Errors
+    /// As [`read`](Self::read).
+    pub fn from_reader(path: PathBuf, reader: impl std::io::Read) -> Result<Self> {
+        let csv_error = |source| IoError::Csv {
+            path: path.clone(),
+            source,
+        };
+        let mut rdr = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .from_reader(reader);
+        let header: Vec<String> = rdr
+            .headers()
+            .map_err(csv_error)?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        if header.iter().all(String::is_empty) {
+            return Err(IoError::Shape {
+                path,
+                reason: "the file is empty; it needs a header row naming the columns".into(),
+            });
+        }
+        for (j, name) in header.iter().enumerate() {
+            if header[..j].contains(name) {
+                return Err(IoError::Shape {
+                    path,
+                    reason: format!("the header names column `{name}` twice"),
+                });
+            }
+        }
+        let mut records = Vec::new();
+        let mut lines = Vec::new();
+        for record in rdr.records() {
+            let record = record.map_err(csv_error)?;
+            lines.push(record.position().map_or(0, csv::Position::line));
+            records.push(record);
+        }
+        Ok(Table {
+            path,
+            header,
+            records,
+            lines,
+        })
+    }
+
+    /// The file this table came from.
+    #[must_use]
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The column names.
+    #[must_use]
+    pub fn header(&self) -> &[String] {
+        &self.header
+    }
+
+    /// Number of data rows.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.records.len()
+    }
+
+    /// Whether the file has no data rows.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.records.is_empty()
+    }
+
+    /// The 1-based line of data row `i`.
+    #[must_use]
+    pub fn line(&self, i: usize) -> u64 {
+        self.lines[i]
+    }
+
+    /// Whether the header has a column `name`.
+    #[must_use]
+    pub fn has_column(&self, name: &str) -> bool {
+        self.header.iter().any(|h| h == name)
+    }
+
+    /// The index of column `name`.
+    ///
+    /// # Errors
+    /// [`IoError::MissingColumn`] naming the header.
+    pub fn column(&self, name: &str) -> Result<usize> {
+        self.header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| IoError::MissingColumn {
+                path: self.path.clone(),
+                name: name.to_string(),
+                header: self.header.join(","),
+            })
+    }
+
+    /// The text of column `col` in every row.
+    #[must_use]
+    pub fn strings(&self, col: usize) -> Vec<&str> {
+        self.records.iter().map(|r| &r[col]).collect()
+    }
+
+    /// The numbers of columns `cols` of row `i`, appended to `out`.
+    ///
+    /// # Errors
+    /// [`IoError::Number`] naming line and column for a field that is not a
+    /// finite number.
+    pub fn row_numbers(&self, i: usize, cols: &[usize], out: &mut Vec<f64>) -> Result<()> {
+        let record = &self.records[i];
+        for &c in cols {
+            let text = &record[c];
+            match text.parse::<f64>() {
+                Ok(v) if v.is_finite() => out.push(v),
+                _ => {
+                    return Err(IoError::Number {
+                        path: self.path.clone(),
+                        line: self.lines[i],
+                        column: c + 1,
+                        name: self.header[c].clone(),
+                        value: text.to_string(),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Columns `cols` of every row, row-major (N × `cols.len()`).
+    ///
+    /// # Errors
+    /// As [`row_numbers`](Self::row_numbers).
+    pub fn numbers(&self, cols: &[usize]) -> Result<Vec<f64>> {
+        let mut out = Vec::with_capacity(self.len() * cols.len());
+        for i in 0..self.len() {
+            self.row_numbers(i, cols, &mut out)?;
+        }
+        Ok(out)
+    }
+
+    /// The indices of `names`, or of every column but `except` when `names`
+    /// is `None`.
+    ///
+    /// # Errors
+    /// A named column that is missing.
+    pub fn select(&self, names: Option<&[String]>, except: &[&str]) -> Result<Vec<usize>> {
+        match names {
+            Some(names) => names.iter().map(|n| self.column(n)).collect(),
+            None => Ok((0..self.header.len())
+                .filter(|&j| !except.contains(&self.header[j].as_str()))
+                .collect()),
+        }
+    }
+
+    /// Reads the points of `manifold` from columns `cols` of every row,
+    /// checking each against the manifold.
+    ///
+    /// # Errors
+    /// A wrong number of columns for the manifold, a field that is not a
+    /// number, or a row that is not a point ([`IoError::NotAPoint`] names the
+    /// line, the columns and the violated constraint, e.g. a quaternion norm).
+    pub fn points(&self, manifold: &dyn Manifold, cols: &[usize]) -> Result<Vec<f64>> {
+        let a = manifold.ambient_dim();
+        if cols.len() != a {
+            let names: Vec<&str> = cols.iter().map(|&c| self.header[c].as_str()).collect();
+            return Err(IoError::Shape {
+                path: self.path.clone(),
+                reason: format!(
+                    "{} has {a} coordinates per point but {} columns were selected ({})",
+                    manifold.label(),
+                    cols.len(),
+                    names.join(",")
+                ),
+            });
+        }
+        let mut out = Vec::with_capacity(self.len() * a);
+        for i in 0..self.len() {
+            let start = out.len();
+            self.row_numbers(i, cols, &mut out)?;
+            manifold
+                .check(&out[start..])
+                .map_err(|source| IoError::NotAPoint {
+                    path: self.path.clone(),
+                    line: self.lines[i],
+                    columns: self.describe(cols),
+                    manifold: manifold.label(),
+                    source,
+                })?;
+        }
+        Ok(out)
+    }
+
+    fn describe(&self, cols: &[usize]) -> String {
+        cols.iter()
+            .map(|&c| format!("{}({})", self.header[c], c + 1))
+            .collect::<Vec<_>>()
+            .join(",")
+    }
+}
+
+/// One demonstration read from a file.
+#[derive(Debug, Clone)]
+pub struct Demo {
+    /// Its value in the demonstration column (`"0"` without one).
+    pub id: String,
+    /// Its points, row-major (`len × ambient_dim`).
+    pub points: Vec<f64>,
+    /// The 1-based file line of each point.
+    pub lines: Vec<u64>,
+}
+
+impl Demo {
+    /// Number of samples.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.lines.len()
+    }
+
+    /// Whether it has no samples.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.lines.is_empty()
+    }
+}
+
+/// The demonstrations of a CSV file, as points of one manifold.
+#[derive(Debug, Clone)]
+pub struct Demonstrations {
+    /// The file.
+    pub path: PathBuf,
+    /// The names of the point columns, in ambient order.
+    pub columns: Vec<String>,
+    /// The demonstrations in order of first appearance.
+    pub demos: Vec<Demo>,
+}
+
+impl Demonstrations {
+    /// Reads `path`: the point columns `columns` (all but `demo_column` when
+    /// `None`), split by `demo_column` when the file has it.
+    ///
+    /// # Errors
+    /// As [`Table::read`] and [`Table::points`]; a file with no data rows.
+    pub fn read(
+        path: impl AsRef<Path>,
+        manifold: &dyn Manifold,
+        columns: Option<&[String]>,
+        demo_column: &str,
+    ) -> Result<Self> {
+        Self::from_table(&Table::read(path)?, manifold, columns, demo_column)
+    }
+
+    /// As [`read`](Self::read), from a table already read.
+    ///
+    /// # Errors
+    /// As [`read`](Self::read).
+    pub fn from_table(
+        table: &Table,
+        manifold: &dyn Manifold,
+        columns: Option<&[String]>,
+        demo_column: &str,
+    ) -> Result<Self> {
+        if table.is_empty() {
+            return Err(IoError::Shape {
+                path: table.path().to_path_buf(),
+                reason: "the file has a header but no data rows".into(),
+            });
+        }
+        if let Some(names) = columns {
+            if names.iter().any(|n| n == demo_column) {
+                return Err(IoError::Shape {
+                    path: table.path().to_path_buf(),
+                    reason: format!(
+                        "column `{demo_column}` names demonstrations and cannot be a coordinate"
+                    ),
+                });
+            }
+        }
+        let cols = table.select(columns, &[demo_column])?;
+        let points = table.points(manifold, &cols)?;
+        let a = manifold.ambient_dim();
+        let ids: Vec<&str> = if table.has_column(demo_column) {
+            table.strings(table.column(demo_column)?)
+        } else {
+            vec!["0"; table.len()]
+        };
+        let mut demos: Vec<Demo> = Vec::new();
+        for (i, id) in ids.iter().enumerate() {
+            let k = match demos.iter().position(|d| d.id == *id) {
+                Some(k) => k,
+                None => {
+                    demos.push(Demo {
+                        id: (*id).to_string(),
+                        points: Vec::new(),
+                        lines: Vec::new(),
+                    });
+                    demos.len() - 1
+                }
+            };
+            demos[k]
+                .points
+                .extend_from_slice(&points[i * a..(i + 1) * a]);
+            demos[k].lines.push(table.line(i));
+        }
+        Ok(Demonstrations {
+            path: table.path().to_path_buf(),
+            columns: cols.iter().map(|&c| table.header()[c].clone()).collect(),
+            demos,
+        })
+    }
+
+    /// All points of all demonstrations, concatenated.
+    #[must_use]
+    pub fn all_points(&self) -> Vec<f64> {
+        self.demos
+            .iter()
+            .flat_map(|d| d.points.iter().copied())
+            .collect()
+    }
+
+    /// The number of samples of each demonstration.
+    #[must_use]
+    pub fn lengths(&self) -> Vec<usize> {
+        self.demos.iter().map(Demo::len).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::parse_spec;
+    use riepbd_euclidean as _;
+    use riepbd_quaternion as _;
+
+    fn table(text: &str) -> Table {
+        Table::from_reader(PathBuf::from("demo.csv"), text.as_bytes()).unwrap()
+    }
+
+    #[test]
+    fn demonstrations_split_by_the_demo_column_in_order_of_appearance() {
+        let m = parse_spec("R1*R2").unwrap();
+        let t = table("demo,t,x,y\nb,0,1,2\na,0,3,4\nb,1,5,6\n");
+        let d = Demonstrations::from_table(&t, &*m, None, "demo").unwrap();
+        assert_eq!(d.columns, ["t", "x", "y"]);
+        assert_eq!(d.demos.len(), 2);
+        assert_eq!(d.demos[0].id, "b");
+        assert_eq!(d.demos[0].points, [0.0, 1.0, 2.0, 1.0, 5.0, 6.0]);
+        assert_eq!(d.demos[0].lines, [2, 4]);
+        assert_eq!(d.demos[1].points, [0.0, 3.0, 4.0]);
+    }
+
+    #[test]
+    fn selected_columns_are_read_in_the_given_order() {
+        let m = parse_spec("R2").unwrap();
+        let t = table("x,y,z\n1,2,3\n");
+        let cols = ["z".to_string(), "x".to_string()];
+        let d = Demonstrations::from_table(&t, &*m, Some(&cols), "demo").unwrap();
+        assert_eq!(d.demos[0].points, [3.0, 1.0]);
+    }
+
+    #[test]
+    fn bad_fields_are_named_by_line_and_column() {
+        let m = parse_spec("R1*R2").unwrap();
+        let t = table("t,x,y\n0,1,2\n1,oops,2\n");
+        let err = Demonstrations::from_table(&t, &*m, None, "demo").unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "demo.csv:3:2: `oops` in column `x` is not a finite number"
+        );
+        let t = table("t,x,y\n0,1,NaN\n");
+        let err = Demonstrations::from_table(&t, &*m, None, "demo").unwrap_err();
+        assert!(err.to_string().starts_with("demo.csv:2:3:"), "{err}");
+    }
+
+    #[test]
+    fn a_non_unit_quaternion_names_its_line_and_residual() {
+        let m = parse_spec("R1*Quat").unwrap();
+        let t = table("t,qw,qx,qy,qz\n0,1,0,0,0\n1,0.9,0,0,0\n");
+        let msg = Demonstrations::from_table(&t, &*m, None, "demo")
+            .unwrap_err()
+            .to_string();
+        assert!(msg.starts_with("demo.csv:3: columns"), "{msg}");
+        assert!(msg.contains("qw(2)") && msg.contains("Quat"), "{msg}");
+        assert!(
+            msg.contains("|x| - 1 | = 9.99"),
+            "the residual | |q| − 1 | = 0.1 is named: {msg}"
+        );
+    }
+
+    #[test]
+    fn missing_columns_and_wrong_widths_are_refused() {
+        let m = parse_spec("R1*R2").unwrap();
+        let t = table("t,x\n0,1\n");
+        let msg = Demonstrations::from_table(&t, &*m, None, "demo")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.contains("3 coordinates per point but 2 columns"),
+            "{msg}"
+        );
+        let cols = ["t".to_string(), "x".to_string(), "w".to_string()];
+        let msg = Demonstrations::from_table(&t, &*m, Some(&cols), "demo")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(msg, "demo.csv:1: no column `w` in the header (t,x)");
+        let msg = Table::from_reader(PathBuf::from("e.csv"), "t,x\n1,2,3\n".as_bytes())
+            .unwrap_err()
+            .to_string();
+        assert!(msg.starts_with("e.csv:"), "{msg}");
+    }
+}

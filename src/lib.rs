@@ -20,6 +20,8 @@
 //! | `tpgmm` | [`tpgmm`] | task-parameterized GMM: frames, synthesis, context inference, recognition |
 //! | `kinematics` | [`kinematics`] | URDF robots (Baxter, WAM, LWA4P): FK, Jacobians on R³ × Quat, gravity and task-space torques, IK |
 //! | `control` | [`control`] | Riccati solvers, tangent-space LQR, trajectory tracking, shared control |
+//! | (always) | [`io`] | manifold specs (`R1*R3*Quat`), demonstration CSV, frames JSON, atomic writes |
+//! | `plot` | [`experiments`] | the thesis experiments with their figures and reports (`riepbd demo`) |
 //!
 //! Naming a plugin crate here is also what links it, so every binary, test and
 //! example that uses this facade knows the wire names of the enabled plugins.
@@ -38,6 +40,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub use riepbd_io as io;
 pub use riepbd_manifold_core as manifold;
 pub use riepbd_stats as stats;
 #[cfg(feature = "tpgmm")]
@@ -45,6 +48,8 @@ pub use riepbd_tpgmm as tpgmm;
 
 #[cfg(feature = "control")]
 pub use riepbd_control as control;
+#[cfg(feature = "plot")]
+pub use riepbd_experiments as experiments;
 
 #[cfg(feature = "euclidean")]
 pub use riepbd_euclidean as euclidean;

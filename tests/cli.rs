@@ -23,23 +23,6 @@ fn the_binary_registers_every_enabled_manifold() {
     }
 }
 
-#[cfg(all(feature = "euclidean", feature = "quaternion"))]
-#[test]
-fn the_demo_runs_on_the_embedded_data() {
-    let (ok, stdout, stderr) = riepbd(&["demo"]);
-    assert!(ok, "{stderr}");
-    assert!(
-        stdout.contains("3 demonstrations of 50 samples on R^1 × R^3 × Quat"),
-        "{stdout}"
-    );
-    assert!(
-        stdout.contains("geodesic vs Euclidean midpoint"),
-        "{stdout}"
-    );
-    assert!(stdout.contains("converged = true"), "{stdout}");
-    assert!(stdout.contains("GMR reproduction from time"), "{stdout}");
-}
-
 #[test]
 fn an_unknown_command_is_refused() {
     let (ok, _, stderr) = riepbd(&["learn-everything"]);

@@ -66,7 +66,7 @@ pub enum IoError {
         /// Label of the manifold.
         manifold: String,
         /// The manifold's reason (names the violated constraint and residual).
-        source: riepbd_manifold_core::ManifoldError,
+        source: Box<riepbd_manifold_core::ManifoldError>,
     },
     /// A manifold specification that does not parse or names an unknown manifold.
     #[error("manifold spec `{spec}`, at character {at}: {reason}")]

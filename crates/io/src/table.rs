@@ -225,7 +225,7 @@ impl Table {
                     line: self.lines[i],
                     columns: self.describe(cols),
                     manifold: manifold.label(),
-                    source,
+                    source: Box::new(source),
                 })?;
         }
         Ok(out)
@@ -306,15 +306,15 @@ impl Demonstrations {
                 reason: "the file has a header but no data rows".into(),
             });
         }
-        if let Some(names) = columns {
-            if names.iter().any(|n| n == demo_column) {
-                return Err(IoError::Shape {
-                    path: table.path().to_path_buf(),
-                    reason: format!(
-                        "column `{demo_column}` names demonstrations and cannot be a coordinate"
-                    ),
-                });
-            }
+        if let Some(names) = columns
+            && names.iter().any(|n| n == demo_column)
+        {
+            return Err(IoError::Shape {
+                path: table.path().to_path_buf(),
+                reason: format!(
+                    "column `{demo_column}` names demonstrations and cannot be a coordinate"
+                ),
+            });
         }
         let cols = table.select(columns, &[demo_column])?;
         let points = table.points(manifold, &cols)?;

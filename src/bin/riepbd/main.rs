@@ -4,7 +4,11 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 
 mod demo;
+mod gmm;
+mod inspect;
 mod manifolds;
+mod model_file;
+mod tp;
 
 /// Programming by demonstration on Riemannian manifolds.
 #[derive(Debug, Parser)]
@@ -19,6 +23,15 @@ enum Command {
     /// Run a thesis experiment (or `all`) on embedded, seeded synthetic data;
     /// writes SVG figures and report.json into DIR/<name>/.
     Demo(demo::Args),
+    /// Fit a Riemannian GMM to a CSV file of demonstrations (EM, Alg. 2.1).
+    Fit(gmm::FitArgs),
+    /// Gaussian mixture regression from some parts of a GMM to the others.
+    Regress(gmm::RegressArgs),
+    /// Task-parameterized GMMs: fit, synth, infer, classify.
+    #[command(subcommand)]
+    Tp(tp::TpCommand),
+    /// A readable summary of a model file.
+    Inspect(inspect::Args),
     /// List the manifolds this build registers and check each loads from JSON.
     Manifolds,
 }
@@ -26,6 +39,10 @@ enum Command {
 fn main() -> std::process::ExitCode {
     let result = match Cli::parse().command {
         Command::Demo(args) => demo::run(&args),
+        Command::Fit(args) => gmm::fit(&args),
+        Command::Regress(args) => gmm::regress(&args),
+        Command::Tp(cmd) => tp::run(&cmd),
+        Command::Inspect(args) => inspect::run(&args),
         Command::Manifolds => manifolds::run(),
     };
     report(result)
@@ -36,9 +53,16 @@ fn report(result: Result<()>) -> std::process::ExitCode {
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            // Errors that name their cause in their own message (most of
+            // ours do) would otherwise print it twice.
+            let mut shown = e.to_string();
+            eprintln!("error: {shown}");
             for cause in e.chain().skip(1) {
-                eprintln!("  caused by: {cause}");
+                let text = cause.to_string();
+                if !shown.contains(&text) {
+                    eprintln!("  caused by: {text}");
+                    shown = text;
+                }
             }
             std::process::ExitCode::FAILURE
         }

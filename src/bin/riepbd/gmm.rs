@@ -1,0 +1,262 @@
+//! `riepbd fit` and `riepbd regress`: a Riemannian GMM from a CSV file of
+//! demonstrations (EM, Alg. 2.1), and Gaussian mixture regression from some
+//! of its parts to the others (eqs. 2.55–2.61).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use riepbd::io::{Demonstrations, Table, parse_spec, write_csv};
+use riepbd::manifold::{Manifold, Product, SharedManifold};
+use riepbd::stats::{self, EmOptions, Gmr, GmrOptions, Init, KMeansOptions, Regularization};
+
+use crate::model_file::{FORMAT_VERSION, FitSummary, Model, ModelFile};
+
+/// How EM starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum InitArg {
+    /// K equal bins over time (the first coordinate when the first part is
+    /// R1, the sample index within each demonstration otherwise).
+    Kbins,
+    /// Riemannian K-means with random restarts.
+    Kmeans,
+}
+
+/// What the data options of `fit` and `tp fit` share.
+#[derive(Debug, clap::Args)]
+pub(crate) struct DataArgs {
+    /// CSV file: a header row, an optional demonstration column, the point
+    /// coordinates in ambient order.
+    #[arg(long)]
+    pub(crate) data: PathBuf,
+    /// The manifold, e.g. `R1*R3*Quat`, `R1*S2`, `SPD3`, `R1*(R3*Quat)*(R3*Quat)`.
+    #[arg(long = "manifold")]
+    pub(crate) spec: String,
+    /// The point columns in ambient order (default: every column but the
+    /// demonstration column, in file order).
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) columns: Option<Vec<String>>,
+    /// The column naming the demonstration of each row.
+    #[arg(long = "label", default_value = "demo")]
+    pub(crate) label: String,
+    /// Number of Gaussian components K.
+    #[arg(long = "components")]
+    pub(crate) k: usize,
+    /// Initialisation of EM.
+    #[arg(long, value_enum, default_value = "kbins")]
+    pub(crate) init: InitArg,
+    /// Variance floor added to every covariance at each M-step.
+    #[arg(long, default_value_t = 1e-6)]
+    pub(crate) reg: f64,
+    /// Seed of the K-means restarts.
+    #[arg(long, default_value_t = 0)]
+    pub(crate) seed: u64,
+    /// Cap on EM iterations.
+    #[arg(long, default_value_t = 200)]
+    pub(crate) max_iter: usize,
+}
+
+impl DataArgs {
+    pub(crate) fn manifold(&self) -> Result<SharedManifold> {
+        Ok(parse_spec(&self.spec)?)
+    }
+
+    pub(crate) fn demonstrations(&self, m: &dyn Manifold) -> Result<Demonstrations> {
+        Ok(Demonstrations::read(
+            &self.data,
+            m,
+            self.columns.as_deref(),
+            &self.label,
+        )?)
+    }
+
+    pub(crate) fn em(&self) -> Result<EmOptions> {
+        let opts = EmOptions {
+            regularization: Regularization::floor(self.reg),
+            max_iter: self.max_iter,
+            ..EmOptions::default()
+        };
+        opts.validate().context("--reg / --max-iter")?;
+        Ok(opts)
+    }
+
+    pub(crate) fn kmeans(&self) -> KMeansOptions {
+        KMeansOptions {
+            seed: self.seed,
+            regularization: Regularization::floor(self.reg),
+            ..KMeansOptions::default()
+        }
+    }
+}
+
+#[derive(Debug, clap::Args)]
+pub(crate) struct FitArgs {
+    #[command(flatten)]
+    data: DataArgs,
+    /// The model file to write (JSON).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// One K-bins label per row: time when the first part is R¹, the sample's
+/// position within its demonstration (0 to 1) otherwise.
+fn kbins_labels(m: &dyn Manifold, demos: &Demonstrations) -> Vec<f64> {
+    let first_is_time = match m.as_product() {
+        Some(p) => p.parts()[0].dim() == 1 && p.parts()[0].ambient_dim() == 1,
+        None => false,
+    };
+    let a = m.ambient_dim();
+    demos
+        .demos
+        .iter()
+        .flat_map(|d| {
+            let n = d.len();
+            (0..n).map(move |i| {
+                if first_is_time {
+                    d.points[i * a]
+                } else {
+                    i as f64 / (n.max(2) - 1) as f64
+                }
+            })
+        })
+        .collect()
+}
+
+pub(crate) fn fit(args: &FitArgs) -> Result<()> {
+    let a = &args.data;
+    let m = a.manifold()?;
+    let demos = a.demonstrations(&*m)?;
+    let data = demos.all_points();
+    let samples = data.len() / m.ambient_dim();
+    let labels;
+    let init = match a.init {
+        InitArg::Kbins => {
+            labels = kbins_labels(&*m, &demos);
+            Init::KBins(&labels)
+        }
+        InitArg::Kmeans => Init::KMeans(a.kmeans()),
+    };
+    let (gmm, report) = stats::fit(m.clone(), &data, a.k, init, &a.em()?)
+        .with_context(|| format!("fitting {} components to {}", a.k, a.data.display()))?;
+    let ll = report.log_likelihood.last().copied().unwrap_or(f64::NAN);
+    let bic = -2.0 * ll * samples as f64 + gmm.parameter_count() as f64 * (samples as f64).ln();
+    let file = ModelFile {
+        format_version: FORMAT_VERSION,
+        spec: a.spec.clone(),
+        columns: demos.columns.clone(),
+        fit: FitSummary {
+            data: a.data.display().to_string(),
+            demonstrations: demos.demos.len(),
+            samples,
+            iterations: report.iterations,
+            converged: report.converged,
+            log_likelihood: ll,
+            bic,
+        },
+        model: Model::Gmm(gmm),
+    };
+    file.write(&args.out)?;
+    println!(
+        "GMM with K = {} on {} ({} demonstrations, {samples} samples): average log-likelihood {ll:.4}, \
+         BIC {bic:.1}, {} EM iterations{}; written to {}",
+        a.k,
+        m.label(),
+        demos.demos.len(),
+        report.iterations,
+        if report.converged {
+            ""
+        } else {
+            " (NOT converged: raise --max-iter)"
+        },
+        args.out.display()
+    );
+    Ok(())
+}
+
+#[derive(Debug, clap::Args)]
+pub(crate) struct RegressArgs {
+    /// A GMM written by `riepbd fit`.
+    #[arg(long)]
+    model: PathBuf,
+    /// The input parts (indices into the manifold's parts), e.g. `0` for time.
+    #[arg(long = "in", value_delimiter = ',', required = true)]
+    input: Vec<usize>,
+    /// CSV of queries whose header names the input columns.
+    #[arg(long)]
+    data: PathBuf,
+    /// CSV to write: the input columns, mean_0…, then cov_0_0… (row-major,
+    /// in the output tangent space).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// The column names of parts `parts` of a product with columns `columns`.
+pub(crate) fn part_columns(product: &Product, columns: &[String], parts: &[usize]) -> Vec<String> {
+    parts
+        .iter()
+        .flat_map(|&p| columns[product.point_range(p)].iter().cloned())
+        .collect()
+}
+
+/// Checks part indices against a product of `len` parts.
+pub(crate) fn check_parts(parts: &[usize], len: usize, model: &Path, spec: &str) -> Result<()> {
+    for (i, &p) in parts.iter().enumerate() {
+        if p >= len {
+            bail!(
+                "--in {p}: {} ({spec}) has parts 0..{}",
+                model.display(),
+                len.saturating_sub(1)
+            );
+        }
+        if parts[..i].contains(&p) {
+            bail!("--in names part {p} twice");
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn regress(args: &RegressArgs) -> Result<()> {
+    let file = ModelFile::read(&args.model)?;
+    let gmm = file.gmm(&args.model)?;
+    let Some(product) = gmm.manifold().as_product() else {
+        bail!(
+            "{}: regression needs a product manifold with input and output parts, not {}",
+            args.model.display(),
+            file.spec
+        );
+    };
+    check_parts(&args.input, product.len(), &args.model, &file.spec)?;
+    let gmr = Gmr::new(gmm, &args.input, GmrOptions::default())
+        .with_context(|| format!("preparing regression from parts {:?}", args.input))?;
+    let input_columns = part_columns(product, &file.columns, &args.input);
+    let query = Table::read(&args.data)?;
+    let cols = query.select(Some(&input_columns), &[])?;
+    let inputs = query.points(&**gmr.input_manifold(), &cols)?;
+    let predictions = gmr
+        .predict_batch(&inputs)
+        .with_context(|| format!("regression on {}", args.data.display()))?;
+    let out_m = gmr.output_manifold();
+    let (m, d) = (out_m.ambient_dim(), out_m.dim());
+    let mut header = input_columns.clone();
+    header.extend((0..m).map(|i| format!("mean_{i}")));
+    header.extend((0..d).flat_map(|i| (0..d).map(move |j| format!("cov_{i}_{j}"))));
+    let w = input_columns.len();
+    let rows: Vec<Vec<f64>> = predictions
+        .iter()
+        .zip(inputs.chunks_exact(w))
+        .map(|(g, x)| {
+            let mut row = x.to_vec();
+            row.extend_from_slice(g.mean());
+            row.extend_from_slice(g.cov());
+            row
+        })
+        .collect();
+    write_csv(&args.out, &header, &rows)?;
+    println!(
+        "{} predictions of {} from {} written to {}",
+        rows.len(),
+        out_m.label(),
+        gmr.input_manifold().label(),
+        args.out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,123 @@
+//! The model files the command line writes and reads: a GMM from `fit` or
+//! a TP-GMM from `tp fit`, with the specification and column names they
+//! were fitted on, so later commands can find their columns by name.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use riepbd::io::{IoError, write_json};
+use riepbd::stats::Gmm;
+use riepbd::tpgmm::TpGmm;
+use serde::{Deserialize, Serialize};
+
+/// Version of the model file layout (the models inside carry their own).
+pub(crate) const FORMAT_VERSION: u32 = 1;
+
+/// How a model was fitted.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub(crate) struct FitSummary {
+    /// The data file.
+    pub(crate) data: String,
+    /// Number of demonstrations in it.
+    pub(crate) demonstrations: usize,
+    /// Number of samples (stacked over frames for a TP-GMM).
+    pub(crate) samples: usize,
+    /// EM iterations.
+    pub(crate) iterations: usize,
+    /// Whether EM converged before its cap.
+    pub(crate) converged: bool,
+    /// Average log-likelihood per sample of the training data.
+    pub(crate) log_likelihood: f64,
+    /// −2 L + p ln N.
+    pub(crate) bic: f64,
+}
+
+/// The payload of a model file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(tag = "model_type", rename_all = "snake_case")]
+pub(crate) enum Model {
+    /// A Riemannian GMM (`riepbd fit`).
+    Gmm(Gmm),
+    /// A TP-GMM (`riepbd tp fit`).
+    TpGmm(TpGmm),
+}
+
+/// A model file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub(crate) struct ModelFile {
+    pub(crate) format_version: u32,
+    /// The manifold specification, e.g. `R1*R3*Quat`.
+    pub(crate) spec: String,
+    /// The data columns of the manifold's coordinates, in ambient order.
+    pub(crate) columns: Vec<String>,
+    pub(crate) fit: FitSummary,
+    pub(crate) model: Model,
+}
+
+impl ModelFile {
+    pub(crate) fn read(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| IoError::File {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let version: serde_json::Value =
+            serde_json::from_str(&text).map_err(|source| IoError::Json {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        match version
+            .get("format_version")
+            .and_then(serde_json::Value::as_u64)
+        {
+            Some(v) if v == u64::from(FORMAT_VERSION) => {}
+            Some(v) => bail!(
+                "{}: model file format_version {v}; this riepbd reads version {FORMAT_VERSION}",
+                path.display()
+            ),
+            None => bail!(
+                "{}: not a riepbd model file (no `format_version`; write one with `riepbd fit` or `riepbd tp fit`)",
+                path.display()
+            ),
+        }
+        let file: ModelFile = serde_json::from_str(&text).map_err(|source| IoError::Json {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let ambient = match &file.model {
+            Model::Gmm(g) => g.manifold().ambient_dim(),
+            Model::TpGmm(t) => t.task().manifold().ambient_dim(),
+        };
+        if file.columns.len() != ambient {
+            bail!(
+                "{}: {} column names for a manifold with {ambient} coordinates",
+                path.display(),
+                file.columns.len()
+            );
+        }
+        Ok(file)
+    }
+
+    pub(crate) fn write(&self, path: &Path) -> Result<()> {
+        write_json(path, self).with_context(|| format!("writing the model to {}", path.display()))
+    }
+
+    pub(crate) fn gmm(&self, path: &Path) -> Result<&Gmm> {
+        match &self.model {
+            Model::Gmm(g) => Ok(g),
+            Model::TpGmm(_) => bail!(
+                "{} holds a TP-GMM; this command needs a GMM from `riepbd fit` (use the `riepbd tp` commands)",
+                path.display()
+            ),
+        }
+    }
+
+    pub(crate) fn tpgmm(&self, path: &Path) -> Result<&TpGmm> {
+        match &self.model {
+            Model::TpGmm(t) => Ok(t),
+            Model::Gmm(_) => bail!(
+                "{} holds a GMM; this command needs a TP-GMM from `riepbd tp fit`",
+                path.display()
+            ),
+        }
+    }
+}

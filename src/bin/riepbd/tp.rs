@@ -1,0 +1,524 @@
+//! `riepbd tp fit|synth|infer|classify`: task-parameterized GMMs (thesis
+//! ch. 4) from CSV demonstrations and JSON frames.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use anyhow::{Context, Result, bail};
+use riepbd::io::{ContextFile, FrameSpec, FramesFile, Table, write_csv};
+use riepbd::manifold::{Product, SharedManifold};
+use riepbd::tpgmm::{
+    Demonstration, FitOptions, Frame, Group, InferenceOptions, InitMethod, ModelKind, Role,
+    SynthesisOptions, TaskSpace, TpGmm, infer, recognize,
+};
+
+use crate::gmm::{DataArgs, InitArg, part_columns};
+use crate::model_file::{FORMAT_VERSION, FitSummary, Model, ModelFile};
+
+#[derive(Debug, clap::Subcommand)]
+pub(crate) enum TpCommand {
+    /// Fit a TP-GMM to demonstrations seen from their frames (Alg. 4.1).
+    Fit(FitArgs),
+    /// Synthesise a trajectory in a new context (Alg. 4.2).
+    Synth(SynthArgs),
+    /// Infer the context (frames) in which a trajectory was made (§4.3.4).
+    Infer(InferArgs),
+    /// Say which of several TP-GMMs produced a trajectory (§4.4.1).
+    Classify(ClassifyArgs),
+}
+
+pub(crate) fn run(cmd: &TpCommand) -> Result<()> {
+    match cmd {
+        TpCommand::Fit(a) => fit(a),
+        TpCommand::Synth(a) => synth(a),
+        TpCommand::Infer(a) => infer_cmd(a),
+        TpCommand::Classify(a) => classify(a),
+    }
+}
+
+/// The role of each part, named on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum RoleArg {
+    Time,
+    Position,
+    Orientation,
+    Extra,
+}
+
+/// Joint (Alg. 4.1) or classic TP-GMM.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum KindArg {
+    Joint,
+    Classic,
+}
+
+#[derive(Debug, clap::Args)]
+pub(crate) struct FitArgs {
+    #[command(flatten)]
+    data: DataArgs,
+    /// Frames of every demonstration (JSON); without it, one identity frame.
+    #[arg(long)]
+    frames: Option<PathBuf>,
+    /// Role of each part, comma separated (default: an R1 first part is
+    /// time, R2/R3 are positions, Quat orientations, the rest extras).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    roles: Option<Vec<RoleArg>>,
+    /// Joint model (one EM on the stacked views) or Calinon's classic TP-GMM.
+    #[arg(long, value_enum, default_value = "joint")]
+    kind: KindArg,
+    /// The model file to write (JSON).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// The default roles: time for an R¹ first part, positions for R² and R³,
+/// orientations for quaternions, extras otherwise.
+fn default_roles(product: &Product) -> Vec<Role> {
+    product
+        .parts()
+        .iter()
+        .enumerate()
+        .map(|(i, part)| match part.label().as_str() {
+            "R^1" if i == 0 => Role::Time,
+            "R^2" | "R^3" => Role::Position,
+            "Quat" => Role::Orientation,
+            _ => Role::Extra,
+        })
+        .collect()
+}
+
+fn fit(args: &FitArgs) -> Result<()> {
+    let a = &args.data;
+    let m = a.manifold()?;
+    let product = m
+        .as_product()
+        .cloned()
+        .unwrap_or_else(|| Product::wrap(m.clone()));
+    let roles = match &args.roles {
+        Some(r) => r
+            .iter()
+            .map(|r| match r {
+                RoleArg::Time => Role::Time,
+                RoleArg::Position => Role::Position,
+                RoleArg::Orientation => Role::Orientation,
+                RoleArg::Extra => Role::Extra,
+            })
+            .collect(),
+        None => default_roles(&product),
+    };
+    let task =
+        TaskSpace::new(m.clone(), roles).with_context(|| format!("the task space {}", a.spec))?;
+    let demos = a.demonstrations(&*m)?;
+    let ids: Vec<&str> = demos.demos.iter().map(|d| d.id.as_str()).collect();
+    let frames: Vec<Vec<Frame>> = match &args.frames {
+        Some(path) => {
+            let file = FramesFile::read(path)?;
+            file.for_demos(&ids)?
+                .into_iter()
+                .zip(&ids)
+                .map(|(specs, id)| {
+                    specs
+                        .iter()
+                        .enumerate()
+                        .map(|(p, s)| {
+                            s.frame(&task).with_context(|| {
+                                format!("{}: frame {p} of demonstration `{id}`", path.display())
+                            })
+                        })
+                        .collect::<Result<Vec<_>>>()
+                })
+                .collect::<Result<_>>()?
+        }
+        None => vec![vec![Frame::identity(m.clone())]; ids.len()],
+    };
+    let demonstrations: Vec<Demonstration> = demos
+        .demos
+        .iter()
+        .zip(frames)
+        .map(|(d, f)| Demonstration::new(d.points.clone(), f))
+        .collect();
+    let opts = FitOptions {
+        k: a.k,
+        kind: match args.kind {
+            KindArg::Joint => ModelKind::Joint,
+            KindArg::Classic => ModelKind::Classic,
+        },
+        init: match a.init {
+            InitArg::Kbins => InitMethod::KBins,
+            InitArg::Kmeans => InitMethod::KMeans(a.kmeans()),
+        },
+        em: a.em()?,
+    };
+    let (model, report) = TpGmm::fit(&task, &demonstrations, &opts).with_context(|| {
+        format!(
+            "fitting a TP-GMM with {} components to {}",
+            a.k,
+            a.data.display()
+        )
+    })?;
+    let ll = report.em.log_likelihood.last().copied().unwrap_or(f64::NAN);
+    let n = report.samples as f64;
+    let bic = -2.0 * ll * n + model.stacked().parameter_count() as f64 * n.ln();
+    let frames = model.frame_count();
+    let file = ModelFile {
+        format_version: FORMAT_VERSION,
+        spec: a.spec.clone(),
+        columns: demos.columns.clone(),
+        fit: FitSummary {
+            data: a.data.display().to_string(),
+            demonstrations: demos.demos.len(),
+            samples: report.samples,
+            iterations: report.em.iterations,
+            converged: report.em.converged,
+            log_likelihood: ll,
+            bic,
+        },
+        model: Model::TpGmm(model),
+    };
+    file.write(&args.out)?;
+    println!(
+        "TP-GMM with K = {} and {frames} frame(s) on {} ({} demonstrations, {} stacked samples): \
+         average log-likelihood {ll:.4}, {} EM iterations{}; written to {}",
+        a.k,
+        m.label(),
+        ids.len(),
+        report.samples,
+        report.em.iterations,
+        if report.em.converged {
+            ""
+        } else {
+            " (NOT converged: raise --max-iter)"
+        },
+        args.out.display()
+    );
+    Ok(())
+}
+
+#[derive(Debug, clap::Args)]
+pub(crate) struct SynthArgs {
+    /// A TP-GMM written by `riepbd tp fit`.
+    #[arg(long)]
+    model: PathBuf,
+    /// The new context: `{"frames": [...]}` with one frame per model frame.
+    #[arg(long)]
+    frames: PathBuf,
+    /// Time queries start:stop:count, e.g. 0:1:200.
+    #[arg(long, default_value = "0:1:200")]
+    grid: String,
+    /// λ of the covariance shrinkage (B.1) of each frame's prediction.
+    #[arg(long, default_value_t = 0.0)]
+    shrinkage: f64,
+    /// CSV to write: time, the model's other columns (the mean), then
+    /// cov_0_0… of the output tangent space.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Parses `start:stop:count` into `count` evenly spaced values.
+fn parse_grid(grid: &str) -> Result<Vec<f64>> {
+    let fields: Vec<&str> = grid.split(':').collect();
+    let bad = || format!("--grid `{grid}`: expected start:stop:count, e.g. 0:1:200");
+    let [start, stop, count] = fields.as_slice() else {
+        bail!(bad());
+    };
+    let start: f64 = start.trim().parse().with_context(bad)?;
+    let stop: f64 = stop.trim().parse().with_context(bad)?;
+    let count: usize = count.trim().parse().with_context(bad)?;
+    if !(start.is_finite() && stop.is_finite()) || count == 0 {
+        bail!("{}: finite bounds and a count of at least 1", bad());
+    }
+    Ok((0..count)
+        .map(|i| {
+            if count == 1 {
+                start
+            } else {
+                start + (stop - start) * i as f64 / (count - 1) as f64
+            }
+        })
+        .collect())
+}
+
+/// The frames of a context file on the model's task space.
+fn context_frames(model: &TpGmm, path: &std::path::Path) -> Result<Vec<Frame>> {
+    let ctx = ContextFile::read(path)?;
+    if ctx.frames.len() != model.frame_count() {
+        bail!(
+            "{}: {} frames, but the model has {}",
+            path.display(),
+            ctx.frames.len(),
+            model.frame_count()
+        );
+    }
+    ctx.frames
+        .iter()
+        .enumerate()
+        .map(|(p, s)| {
+            s.frame(model.task())
+                .with_context(|| format!("{}: frames[{p}]", path.display()))
+        })
+        .collect()
+}
+
+fn synth(args: &SynthArgs) -> Result<()> {
+    let file = ModelFile::read(&args.model)?;
+    let model = file.tpgmm(&args.model)?;
+    let time = model.task().parts_with(Role::Time);
+    if time.len() != 1 {
+        bail!(
+            "{}: synthesis along a time grid needs exactly one time part, the model has {}",
+            args.model.display(),
+            time.len()
+        );
+    }
+    let frames = context_frames(model, &args.frames)?;
+    let inputs = parse_grid(&args.grid)?;
+    let opts = SynthesisOptions {
+        shrinkage: args.shrinkage,
+        ..SynthesisOptions::default()
+    };
+    let synth = model
+        .synthesizer(&frames, &opts)
+        .context("contextualising the model")?;
+    let traj = synth.trajectory(&inputs).context("synthesis")?;
+    let product = model.task().product();
+    let outputs: Vec<usize> = (0..product.len()).filter(|i| !time.contains(i)).collect();
+    let mut header = part_columns(product, &file.columns, &time);
+    header.extend(part_columns(product, &file.columns, &outputs));
+    let d = synth.output_manifold().dim();
+    header.extend((0..d).flat_map(|i| (0..d).map(move |j| format!("cov_{i}_{j}"))));
+    let rows: Vec<Vec<f64>> = traj
+        .steps
+        .iter()
+        .zip(&inputs)
+        .map(|(g, &t)| {
+            let mut row = vec![t];
+            row.extend_from_slice(g.mean());
+            row.extend_from_slice(g.cov());
+            row
+        })
+        .collect();
+    write_csv(&args.out, &header, &rows)?;
+    if let Some(w) = traj.warnings.first() {
+        eprintln!(
+            "warning: {} of {} queries lie outside the modelled time range [{}, {}] (first: {})",
+            traj.warnings.len(),
+            inputs.len(),
+            w.range[0],
+            w.range[1],
+            w.value
+        );
+    }
+    println!(
+        "{} steps of {} written to {}",
+        rows.len(),
+        synth.output_manifold().label(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// The context group, acting on R² or R³.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum GroupArg {
+    Se2,
+    Se3,
+    Aff2,
+    Aff3,
+}
+
+#[derive(Debug, clap::Args)]
+struct InferenceArgs {
+    /// CSV of the trajectory; columns are found by the model's names, and
+    /// parts whose columns are all absent (e.g. time) are left unobserved.
+    #[arg(long)]
+    data: PathBuf,
+    /// The group the context is searched in.
+    #[arg(long, value_enum)]
+    group: GroupArg,
+    /// λ of the E-step regularisation (4.15); with it, the thesis's
+    /// procedure: identity start, λ for the first --reg-steps iterations.
+    #[arg(long)]
+    lambda: Option<f64>,
+    /// Iterations that use λ.
+    #[arg(long = "reg-steps", default_value_t = 5)]
+    reg_steps: usize,
+    /// Use the model's state order as an HMM in the E-step.
+    #[arg(long)]
+    hmm: bool,
+}
+
+#[derive(Debug, clap::Args)]
+pub(crate) struct InferArgs {
+    /// A TP-GMM written by `riepbd tp fit`.
+    #[arg(long)]
+    model: PathBuf,
+    #[command(flatten)]
+    inference: InferenceArgs,
+}
+
+impl InferenceArgs {
+    /// The observed parts of the model found in the data, and their points.
+    fn observed(
+        &self,
+        model: &TpGmm,
+        columns: &[String],
+        spec: &str,
+    ) -> Result<(Vec<usize>, Vec<f64>)> {
+        let table = Table::read(&self.data)?;
+        let product = model.task().product();
+        let mut parts = Vec::new();
+        for i in 0..product.len() {
+            let names = part_columns(product, columns, &[i]);
+            let present = names.iter().filter(|n| table.has_column(n)).count();
+            if present == names.len() {
+                parts.push(i);
+            } else if present > 0 {
+                let missing: Vec<&str> = names
+                    .iter()
+                    .filter(|n| !table.has_column(n))
+                    .map(String::as_str)
+                    .collect();
+                bail!(
+                    "{}: part {i} ({}) of {spec} is only partly present: missing {}",
+                    self.data.display(),
+                    product.parts()[i].label(),
+                    missing.join(",")
+                );
+            }
+        }
+        if parts.is_empty() {
+            bail!(
+                "{}: none of the model's columns ({}) is in the header",
+                self.data.display(),
+                columns.join(",")
+            );
+        }
+        let observed: SharedManifold = if parts.len() == 1 {
+            product.parts()[parts[0]].clone()
+        } else {
+            Arc::new(Product::new(
+                parts.iter().map(|&i| product.parts()[i].clone()).collect(),
+            )?)
+        };
+        let cols = table.select(Some(&part_columns(product, columns, &parts)), &[])?;
+        let points = table.points(&*observed, &cols)?;
+        Ok((parts, points))
+    }
+
+    fn options(&self, model: &TpGmm, observed: Vec<usize>) -> Result<InferenceOptions> {
+        let (group, n) = match self.group {
+            GroupArg::Se2 => (Group::Rigid, 2),
+            GroupArg::Se3 => (Group::Rigid, 3),
+            GroupArg::Aff2 => (Group::Affine, 2),
+            GroupArg::Aff3 => (Group::Affine, 3),
+        };
+        let spatial = model.task().spatial_dim();
+        if n != spatial {
+            bail!("--group acts on R^{n}, but the model's positions are {spatial}-D");
+        }
+        let mut opts = match self.lambda {
+            Some(l) => InferenceOptions::thesis(group, l, self.reg_steps),
+            None => InferenceOptions::new(group),
+        };
+        opts.observed = Some(observed);
+        opts.hmm = self.hmm;
+        Ok(opts)
+    }
+}
+
+fn infer_cmd(args: &InferArgs) -> Result<()> {
+    let file = ModelFile::read(&args.model)?;
+    let model = file.tpgmm(&args.model)?;
+    let (parts, points) = args.inference.observed(model, &file.columns, &file.spec)?;
+    let opts = args.inference.options(model, parts)?;
+    let result = infer(model, &points, &opts).context("context inference")?;
+    let first = &result.transforms[0];
+    let n = first.dim();
+    let json = serde_json::json!({
+        "A": first.linear().chunks(n).collect::<Vec<_>>(),
+        "b": first.translation_part(),
+        "log_likelihood": result.log_likelihood,
+        "iterations": result.iterations,
+        "converged": result.converged,
+        "frames": result.transforms.iter().map(FrameSpec::transform_json).collect::<Vec<_>>(),
+    });
+    println!("{json}");
+    Ok(())
+}
+
+#[derive(Debug, clap::Args)]
+pub(crate) struct ClassifyArgs {
+    /// The candidate TP-GMMs (one per class; the label is the file stem).
+    #[arg(long, num_args = 1.., required = true)]
+    models: Vec<PathBuf>,
+    #[command(flatten)]
+    inference: InferenceArgs,
+    /// The result is reliable when the best average log-likelihood per
+    /// sample is at least this (default: the best model's training
+    /// average minus --tolerance).
+    #[arg(long = "min-log-likelihood")]
+    min_log_likelihood: Option<f64>,
+    /// Nats per sample below the training average still called reliable.
+    #[arg(long, default_value_t = 2.0)]
+    tolerance: f64,
+}
+
+fn classify(args: &ClassifyArgs) -> Result<()> {
+    let mut files = Vec::with_capacity(args.models.len());
+    let mut labels: Vec<String> = Vec::with_capacity(args.models.len());
+    for path in &args.models {
+        let file = ModelFile::read(path)?;
+        file.tpgmm(path)?;
+        let label = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        if labels.contains(&label) {
+            bail!("two models have the file stem `{label}`; the label must be unique");
+        }
+        if let Some(first) = files.first() {
+            let first: &ModelFile = first;
+            if first.spec != file.spec || first.columns != file.columns {
+                bail!(
+                    "{} is on {} with columns {}, but {} is on {} with columns {}: classification compares models of one task space",
+                    path.display(),
+                    file.spec,
+                    file.columns.join(","),
+                    args.models[0].display(),
+                    first.spec,
+                    first.columns.join(",")
+                );
+            }
+        }
+        labels.push(label);
+        files.push(file);
+    }
+    let models: Vec<&TpGmm> = files
+        .iter()
+        .zip(&args.models)
+        .map(|(f, p)| f.tpgmm(p))
+        .collect::<Result<_>>()?;
+    let (parts, points) = args
+        .inference
+        .observed(models[0], &files[0].columns, &files[0].spec)?;
+    let opts = args.inference.options(models[0], parts)?;
+    let r = recognize(&models, &points, &opts, f64::NEG_INFINITY).context("recognition")?;
+    let threshold = args
+        .min_log_likelihood
+        .unwrap_or(files[r.best].fit.log_likelihood - args.tolerance);
+    let best_ll = r.log_likelihoods[r.best];
+    let lls: BTreeMap<&str, f64> = labels
+        .iter()
+        .map(String::as_str)
+        .zip(r.log_likelihoods.iter().copied())
+        .collect();
+    let json = serde_json::json!({
+        "label": labels[r.best],
+        "log_likelihoods": lls,
+        "reliable": best_ll >= threshold,
+        "threshold": threshold,
+    });
+    println!("{json}");
+    Ok(())
+}

@@ -1,0 +1,534 @@
+//! End to end through the `riepbd` binary on generated files: fit → regress,
+//! tp fit → synth → infer, classify, and malformed inputs.
+//!
+//! The data: planar strokes c(t) (an arc and a zig-zag) demonstrated in
+//! frames placed at random rigid poses, x = R(θ) c(t) + v, with a little
+//! deterministic noise. The frames are known, so every number the command
+//! line prints can be checked against the truth.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+struct Out {
+    ok: bool,
+    code: Option<i32>,
+    stdout: String,
+    stderr: String,
+}
+
+fn riepbd(args: &[&str]) -> Out {
+    let out = Command::new(env!("CARGO_BIN_EXE_riepbd"))
+        .args(args)
+        .output()
+        .expect("the riepbd binary runs");
+    Out {
+        ok: out.status.success(),
+        code: out.status.code(),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = riepbd(args);
+    assert!(out.ok, "riepbd {args:?} failed:\n{}", out.stderr);
+    out.stdout
+}
+
+/// A fresh folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("riepbd-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The two strokes, in their own frame.
+fn stroke(shape: usize, t: f64) -> [f64; 2] {
+    match shape {
+        0 => {
+            let a = std::f64::consts::PI * (0.25 + 1.5 * t);
+            [2.0 * a.cos(), 2.0 * a.sin()]
+        }
+        _ => [
+            4.0 * t - 2.0,
+            if (4.0 * t).floor() as i64 % 2 == 0 {
+                4.0 * t.fract()
+            } else {
+                1.0 - 4.0 * t.fract()
+            },
+        ],
+    }
+}
+
+fn rigid(theta: f64, v: [f64; 2], p: [f64; 2]) -> [f64; 2] {
+    let (s, c) = theta.sin_cos();
+    [c * p[0] - s * p[1] + v[0], s * p[0] + c * p[1] + v[1]]
+}
+
+/// Deterministic noise in [−1, 1].
+fn noise(i: usize) -> f64 {
+    ((i as f64 * 12.9898).sin() * 43758.5453).fract()
+}
+
+const STEPS: usize = 60;
+
+/// The poses of the demonstrations' frames.
+fn poses() -> Vec<(f64, [f64; 2])> {
+    (0..6)
+        .map(|i| {
+            let i = i as f64;
+            (
+                0.9 * i - 2.0,
+                [3.0 * (1.3 * i).cos(), 2.0 * (0.7 * i).sin() - 1.0],
+            )
+        })
+        .collect()
+}
+
+/// Writes the demonstrations of `shape` (CSV) and their frames (JSON).
+fn write_demos(dir: &Path, shape: usize) -> (PathBuf, PathBuf) {
+    let mut csv = String::from("demo,t,x,y\n");
+    let mut frames = Vec::new();
+    for (d, (theta, v)) in poses().into_iter().enumerate() {
+        for i in 0..STEPS {
+            let t = i as f64 / (STEPS - 1) as f64;
+            let c = stroke(shape, t);
+            let k = 1000 * shape + 100 * d + i;
+            let local = [c[0] + 0.02 * noise(2 * k), c[1] + 0.02 * noise(2 * k + 1)];
+            let x = rigid(theta, v, local);
+            csv.push_str(&format!("d{d},{t},{},{}\n", x[0], x[1]));
+        }
+        frames.push(format!(
+            r#"{{"demo": "d{d}", "frames": [{{"se2": {{"angle": {theta}, "translation": [{}, {}]}}}}]}}"#,
+            v[0], v[1]
+        ));
+    }
+    let data = dir.join(format!("shape{shape}.csv"));
+    let json = dir.join(format!("shape{shape}-frames.json"));
+    std::fs::write(&data, csv).unwrap();
+    std::fs::write(&json, format!(r#"{{"demos": [{}]}}"#, frames.join(","))).unwrap();
+    (data, json)
+}
+
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn fit_then_regress_reproduces_a_demonstrated_stroke() {
+    let dir = scratch("gmm");
+    // One frame pose for all: the GMM sees the stroke itself.
+    let mut csv = String::from("demo,t,x,y\n");
+    for d in 0..5 {
+        for i in 0..STEPS {
+            let t = i as f64 / (STEPS - 1) as f64;
+            let c = stroke(0, t);
+            let k = 100 * d + i;
+            csv.push_str(&format!(
+                "{d},{t},{},{}\n",
+                c[0] + 0.02 * noise(2 * k),
+                c[1] + 0.02 * noise(2 * k + 1)
+            ));
+        }
+    }
+    let data = dir.join("arc.csv");
+    std::fs::write(&data, csv).unwrap();
+    let model = dir.join("arc.json");
+    let msg = ok(&[
+        "fit",
+        "--data",
+        s(&data),
+        "--manifold",
+        "R1*R2",
+        "--components",
+        "8",
+        "--out",
+        s(&model),
+    ]);
+    assert!(msg.contains("5 demonstrations, 300 samples"), "{msg}");
+    let query = dir.join("query.csv");
+    std::fs::write(&query, "t\n0.1\n0.5\n0.9\n").unwrap();
+    let out = dir.join("out.csv");
+    ok(&[
+        "regress",
+        "--model",
+        s(&model),
+        "--in",
+        "0",
+        "--data",
+        s(&query),
+        "--out",
+        s(&out),
+    ]);
+    let (header, rows) = read_csv(&out);
+    assert_eq!(
+        header,
+        [
+            "t", "mean_0", "mean_1", "cov_0_0", "cov_0_1", "cov_1_0", "cov_1_1"
+        ]
+    );
+    assert_eq!(rows.len(), 3);
+    for r in &rows {
+        let truth = stroke(0, r[0]);
+        let err = ((r[1] - truth[0]).powi(2) + (r[2] - truth[1]).powi(2)).sqrt();
+        assert!(
+            err < 0.1,
+            "t = {}: GMR mean {:?} vs {truth:?}",
+            r[0],
+            &r[1..3]
+        );
+        assert_eq!(r[4], r[5], "the covariance is symmetric");
+        assert!(
+            r[3] > 0.0 && r[6] > 0.0 && r[3] * r[6] > r[4] * r[4],
+            "and positive definite: {r:?}"
+        );
+    }
+    let summary = ok(&["inspect", s(&model)]);
+    assert!(
+        summary.contains("GMM on R^1 × R^2") && summary.contains("K = 8"),
+        "{summary}"
+    );
+    assert_eq!(summary.matches("component ").count(), 8, "{summary}");
+}
+
+#[test]
+fn tp_fit_synth_infer_and_classify_recover_the_context() {
+    let dir = scratch("tp");
+    let mut models = Vec::new();
+    for shape in 0..2 {
+        let (data, frames) = write_demos(&dir, shape);
+        let model = dir.join(format!("{}.json", ["arc", "zigzag"][shape]));
+        let msg = ok(&[
+            "tp",
+            "fit",
+            "--data",
+            s(&data),
+            "--manifold",
+            "R1*R2",
+            "--frames",
+            s(&frames),
+            "--components",
+            "8",
+            "--out",
+            s(&model),
+        ]);
+        assert!(
+            msg.contains("1 frame(s)") && msg.contains("6 demonstrations"),
+            "{msg}"
+        );
+        models.push(model);
+    }
+    // A new context, outside the demonstrated ones.
+    let (theta, v) = (2.6, [-4.0, 5.0]);
+    let context = dir.join("context.json");
+    std::fs::write(
+        &context,
+        format!(
+            r#"{{"frames": [{{"se2": {{"angle": {theta}, "translation": [{}, {}]}}}}]}}"#,
+            v[0], v[1]
+        ),
+    )
+    .unwrap();
+    let traj = dir.join("traj.csv");
+    ok(&[
+        "tp",
+        "synth",
+        "--model",
+        s(&models[0]),
+        "--frames",
+        s(&context),
+        "--grid",
+        "0:1:50",
+        "--out",
+        s(&traj),
+    ]);
+    let (header, rows) = read_csv(&traj);
+    assert_eq!(&header[..3], ["t", "x", "y"]);
+    assert_eq!(header.len(), 3 + 4);
+    assert_eq!(rows.len(), 50);
+    let worst = rows
+        .iter()
+        .map(|r| {
+            let truth = rigid(theta, v, stroke(0, r[0]));
+            ((r[1] - truth[0]).powi(2) + (r[2] - truth[1]).powi(2)).sqrt()
+        })
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 0.15,
+        "synthesis in the new context is off by {worst} (stroke radius 2)"
+    );
+
+    // Inference from the synthesised trajectory finds the context again.
+    let json = ok(&[
+        "tp",
+        "infer",
+        "--model",
+        s(&models[0]),
+        "--data",
+        s(&traj),
+        "--group",
+        "se2",
+    ]);
+    let v_json: serde_json::Value = serde_json::from_str(json.trim()).unwrap();
+    let a = &v_json["A"];
+    let angle = a[1][0].as_f64().unwrap().atan2(a[0][0].as_f64().unwrap());
+    let b: Vec<f64> = v_json["b"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let wrapped = (angle - theta + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+        - std::f64::consts::PI;
+    assert!(
+        wrapped.abs() < 0.02,
+        "inferred angle {angle} vs {theta}: {json}"
+    );
+    assert!(
+        (b[0] - v[0]).abs() < 0.05 && (b[1] - v[1]).abs() < 0.05,
+        "inferred b {b:?} vs {v:?}"
+    );
+    assert!(v_json["log_likelihood"].as_f64().unwrap().is_finite());
+    // The printed context is itself a context file.
+    let again = dir.join("again.json");
+    std::fs::write(&again, json).unwrap();
+    let traj2 = dir.join("traj2.csv");
+    ok(&[
+        "tp",
+        "synth",
+        "--model",
+        s(&models[0]),
+        "--frames",
+        s(&again),
+        "--grid",
+        "0:1:50",
+        "--out",
+        s(&traj2),
+    ]);
+
+    // Classification between the two skills, on a zig-zag moved elsewhere.
+    let moved = dir.join("moved.csv");
+    let mut csv = String::from("t,x,y\n");
+    for i in 0..STEPS {
+        let t = i as f64 / (STEPS - 1) as f64;
+        let x = rigid(-1.0, [1.0, 2.0], stroke(1, t));
+        csv.push_str(&format!("{t},{},{}\n", x[0], x[1]));
+    }
+    std::fs::write(&moved, csv).unwrap();
+    let json = ok(&[
+        "tp",
+        "classify",
+        "--models",
+        s(&models[0]),
+        s(&models[1]),
+        "--data",
+        s(&moved),
+        "--group",
+        "se2",
+    ]);
+    let r: serde_json::Value = serde_json::from_str(json.trim()).unwrap();
+    assert_eq!(r["label"], "zigzag", "{json}");
+    let ll = &r["log_likelihoods"];
+    assert!(
+        ll["zigzag"].as_f64().unwrap() > ll["arc"].as_f64().unwrap() + 1.0,
+        "{json}"
+    );
+    assert_eq!(r["reliable"], true, "{json}");
+
+    let summary = ok(&["inspect", s(&models[0])]);
+    assert!(
+        summary.contains("TP-GMM")
+            && summary.contains("R^2 (position)")
+            && summary.contains("invariance"),
+        "{summary}"
+    );
+}
+
+/// Runs a command that must fail: a non-zero exit, a message containing
+/// `needles`, and no file at `out`.
+fn refused(args: &[&str], needles: &[&str], out: &Path) {
+    let r = riepbd(args);
+    assert!(!r.ok, "riepbd {args:?} succeeded:\n{}", r.stdout);
+    assert_eq!(r.code, Some(1), "{}", r.stderr);
+    for n in needles {
+        assert!(r.stderr.contains(n), "`{n}` not in:\n{}", r.stderr);
+    }
+    assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
+    assert!(!out.exists(), "{} was written", out.display());
+    let leftovers: Vec<_> = std::fs::read_dir(out.parent().unwrap())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+}
+
+#[test]
+fn malformed_inputs_are_named_and_write_nothing() {
+    let dir = scratch("bad");
+    let out = dir.join("model.json");
+    let file = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let pose_rows = "t,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n0.5,1,0,0,1,0,0,0\n1,2,0,0,1,0,0,0\n";
+    let good = file("good.csv", pose_rows);
+    let fit = |data: &Path, spec: &str| {
+        vec![
+            "fit".to_string(),
+            "--data".into(),
+            s(data).into(),
+            "--manifold".into(),
+            spec.into(),
+            "--components".into(),
+            "1".into(),
+            "--out".into(),
+            s(&out).into(),
+        ]
+    };
+    let run = |args: Vec<String>, needles: &[&str]| {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        refused(&args, needles, &out);
+    };
+    // An unknown manifold in the spec.
+    run(
+        fit(&good, "R1*R3*Hyp3"),
+        &[
+            "manifold spec `R1*R3*Hyp3`",
+            "character 7",
+            "unknown manifold `Hyp3`",
+        ],
+    );
+    // A missing column.
+    let mut missing = fit(&good, "R1*R3*Quat");
+    missing.extend(["--columns".into(), "t,x,y,z,qw,qx,qy,qw2".into()]);
+    run(missing, &["good.csv:1:", "no column `qw2`"]);
+    // Text in a number field.
+    let text = file(
+        "text.csv",
+        "t,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n0.5,1,zero,0,1,0,0,0\n",
+    );
+    run(
+        fit(&text, "R1*R3*Quat"),
+        &["text.csv:3:3:", "`zero`", "column `y`"],
+    );
+    // A quaternion that is not of unit norm.
+    let norm = file(
+        "norm.csv",
+        "t,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n0.5,1,0,0,0.5,0.5,0,0\n",
+    );
+    run(fit(&norm, "R1*R3*Quat"), &["norm.csv:3:", "qw(5)", "Quat"]);
+    // Too few columns for the manifold.
+    run(
+        fit(&good, "R1*R3*Quat*R1"),
+        &["good.csv", "9 coordinates per point but 8 columns"],
+    );
+    // Ragged rows.
+    let ragged = file("ragged.csv", "t,x\n0,1\n1,2,3\n");
+    run(fit(&ragged, "R1*R1"), &["ragged.csv"]);
+    // A malformed frames file, and a context with a bad quaternion.
+    let frames = file(
+        "frames.json",
+        r#"{"demos": [{"frames": [{"se3": {"quaternion": [1, 0, 0], "translation": [0, 0, 0]}}]}]}"#,
+    );
+    let args: Vec<String> = [
+        "tp",
+        "fit",
+        "--data",
+        s(&good),
+        "--manifold",
+        "R1*R3*Quat",
+        "--frames",
+        s(&frames),
+        "--components",
+        "1",
+        "--out",
+        s(&out),
+    ]
+    .map(String::from)
+    .to_vec();
+    run(
+        args,
+        &[
+            "frames.json",
+            "demos[0].frames[0].se3.quaternion",
+            "needs 4 numbers",
+        ],
+    );
+    let broken = file("broken.json", r#"{"demos": [ {"frames": [}"#);
+    let args: Vec<String> = [
+        "tp",
+        "fit",
+        "--data",
+        s(&good),
+        "--manifold",
+        "R1*R3*Quat",
+        "--frames",
+        s(&broken),
+        "--components",
+        "1",
+        "--out",
+        s(&out),
+    ]
+    .map(String::from)
+    .to_vec();
+    run(args, &["broken.json", "line 1 column"]);
+    // A model file that is not one.
+    let not_model = file("not-model.json", r#"{"priors": [1]}"#);
+    let query = file("q.csv", "t\n0\n");
+    run(
+        [
+            "regress",
+            "--model",
+            s(&not_model),
+            "--in",
+            "0",
+            "--data",
+            s(&query),
+            "--out",
+            s(&out),
+        ]
+        .map(String::from)
+        .to_vec(),
+        &["not-model.json", "not a riepbd model file"],
+    );
+}
+
+#[test]
+fn a_failed_write_keeps_an_existing_output() {
+    let dir = scratch("keep");
+    let data = dir.join("d.csv");
+    std::fs::write(&data, "t,x\n0,0\n0.5,1\n1,2\n").unwrap();
+    let out = dir.join("m.json");
+    std::fs::write(&out, "previous").unwrap();
+    let r = riepbd(&[
+        "fit",
+        "--data",
+        s(&data),
+        "--manifold",
+        "R1*R1",
+        "--components",
+        "9",
+        "--out",
+        s(&out),
+    ]);
+    assert!(!r.ok, "K = 9 > 3 samples must fail");
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "previous");
+}

@@ -532,3 +532,136 @@ fn a_failed_write_keeps_an_existing_output() {
     assert!(!r.ok, "K = 9 > 3 samples must fail");
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "previous");
 }
+
+/// Hamilton product of quaternions (w, x, y, z).
+fn qmul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
+    [
+        a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+        a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+        a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+        a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
+    ]
+}
+
+/// The rotation of quaternion q applied to p.
+fn qrot(q: [f64; 4], p: [f64; 3]) -> [f64; 3] {
+    let r = qmul(
+        qmul(q, [0.0, p[0], p[1], p[2]]),
+        [q[0], -q[1], -q[2], -q[3]],
+    );
+    [r[1], r[2], r[3]]
+}
+
+/// The unit quaternion of angle a about the unit axis u.
+fn axis_angle(u: [f64; 3], a: f64) -> [f64; 4] {
+    let (s, c) = (0.5 * a).sin_cos();
+    [c, s * u[0], s * u[1], s * u[2]]
+}
+
+#[test]
+fn poses_in_se3_frames_move_positions_and_rotate_quaternions() {
+    let dir = scratch("se3");
+    // In the frame: a reach along x while the hand turns about z.
+    let local = |t: f64| -> ([f64; 3], [f64; 4]) {
+        (
+            [0.3 * t, 0.05 * (3.0 * t).sin(), 0.1],
+            axis_angle([0.0, 0.0, 1.0], 1.2 * t),
+        )
+    };
+    let frame = |d: usize| -> ([f64; 4], [f64; 3]) {
+        let a = d as f64;
+        let u = [(0.7 * a).cos() * 0.6, (0.7 * a).sin() * 0.6, 0.8];
+        (
+            axis_angle(u, 0.5 * a - 1.0),
+            [0.4 * a.cos(), 0.3 * a.sin(), 0.2 * a],
+        )
+    };
+    let mut csv = String::from("demo,t,x,y,z,qw,qx,qy,qz\n");
+    let mut frames = Vec::new();
+    for d in 0..5 {
+        let (q, v) = frame(d);
+        for i in 0..40 {
+            let t = i as f64 / 39.0;
+            let (p, o) = local(t);
+            let x = qrot(q, p);
+            let o = qmul(q, o);
+            let o = if i % 2 == 1 { o.map(|c| -c) } else { o }; // q ≡ −q
+            csv.push_str(&format!(
+                "{d},{t},{},{},{},{},{},{},{}\n",
+                x[0] + v[0],
+                x[1] + v[1],
+                x[2] + v[2],
+                o[0],
+                o[1],
+                o[2],
+                o[3]
+            ));
+        }
+        frames.push(format!(
+            r#"{{"demo": "{d}", "frames": [{{"se3": {{"quaternion": [{}, {}, {}, {}], "translation": [{}, {}, {}]}}}}]}}"#,
+            q[0], q[1], q[2], q[3], v[0], v[1], v[2]
+        ));
+    }
+    let data = dir.join("reach.csv");
+    std::fs::write(&data, csv).unwrap();
+    let frames_file = dir.join("frames.json");
+    std::fs::write(
+        &frames_file,
+        format!(r#"{{"demos": [{}]}}"#, frames.join(",")),
+    )
+    .unwrap();
+    let model = dir.join("reach.json");
+    ok(&[
+        "tp",
+        "fit",
+        "--data",
+        s(&data),
+        "--manifold",
+        "R1*(R3*Quat)",
+        "--frames",
+        s(&frames_file),
+        "--components",
+        "5",
+        "--out",
+        s(&model),
+    ]);
+    let (q, v) = (axis_angle([1.0, 0.0, 0.0], 2.0), [1.0, -2.0, 0.5]);
+    let context = dir.join("context.json");
+    std::fs::write(
+        &context,
+        format!(
+            r#"{{"frames": [{{"se3": {{"quaternion": [{}, {}, {}, {}], "translation": [{}, {}, {}]}}}}]}}"#,
+            q[0], q[1], q[2], q[3], v[0], v[1], v[2]
+        ),
+    )
+    .unwrap();
+    let traj = dir.join("traj.csv");
+    ok(&[
+        "tp",
+        "synth",
+        "--model",
+        s(&model),
+        "--frames",
+        s(&context),
+        "--grid",
+        "0:1:20",
+        "--out",
+        s(&traj),
+    ]);
+    let (header, rows) = read_csv(&traj);
+    assert_eq!(&header[..8], ["t", "x", "y", "z", "qw", "qx", "qy", "qz"]);
+    assert_eq!(header.len(), 8 + 36, "a 6 × 6 output covariance");
+    for r in &rows {
+        let (p, o) = local(r[0]);
+        let x = qrot(q, p);
+        let pos_err = (0..3)
+            .map(|i| (r[1 + i] - x[i] - v[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let truth = qmul(q, o);
+        let dot: f64 = (0..4).map(|i| r[4 + i] * truth[i]).sum();
+        let angle = 2.0 * dot.abs().min(1.0).acos();
+        assert!(pos_err < 0.01, "t = {}: position off by {pos_err} m", r[0]);
+        assert!(angle < 0.02, "t = {}: orientation off by {angle} rad", r[0]);
+    }
+}

@@ -64,6 +64,13 @@ pub use riepbd_spd as spd;
 #[cfg(feature = "sphere")]
 pub use riepbd_sphere as sphere;
 
+/// The user guide (`docs/guide.md`): from a CSV file of demonstrations to a
+/// synthesised trajectory, a context inference and joint torques. Its Rust
+/// examples are compiled and run as doc tests.
+#[cfg(all(feature = "euclidean", feature = "quaternion", feature = "kinematics"))]
+#[doc = include_str!("../docs/guide.md")]
+pub mod guide {}
+
 /// The wire names of the manifolds this build registers, each with an example
 /// of its serialised form (the product example is built from the enabled plugins).
 #[must_use]

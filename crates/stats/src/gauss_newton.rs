@@ -85,6 +85,31 @@ pub(crate) fn iterate(
     opts: &GaussNewton,
     what: &dyn Fn() -> String,
     mean: &mut [f64],
+    step: impl FnMut(&[f64], &mut [f64]) -> Result<f64>,
+) -> Result<GnReport> {
+    iterate_with(manifold, opts, what, mean, None, step)
+}
+
+/// As [`iterate`], with the moves extrapolated by Anderson acceleration
+/// (see [`Anderson`]); the stopping rule still tests the plain
+/// Gauss–Newton step, so the estimate returned is the same fixed point.
+pub(crate) fn iterate_accelerated(
+    manifold: &dyn Manifold,
+    opts: &GaussNewton,
+    what: &dyn Fn() -> String,
+    mean: &mut [f64],
+    step: impl FnMut(&[f64], &mut [f64]) -> Result<f64>,
+) -> Result<GnReport> {
+    let mut anderson = Anderson::new(manifold.dim());
+    iterate_with(manifold, opts, what, mean, Some(&mut anderson), step)
+}
+
+fn iterate_with(
+    manifold: &dyn Manifold,
+    opts: &GaussNewton,
+    what: &dyn Fn() -> String,
+    mean: &mut [f64],
+    mut anderson: Option<&mut Anderson>,
     mut step: impl FnMut(&[f64], &mut [f64]) -> Result<f64>,
 ) -> Result<GnReport> {
     opts.validate()?;
@@ -107,6 +132,9 @@ pub(crate) fn iterate(
                 last_step,
             });
         }
+        if let Some(a) = anderson.as_deref_mut() {
+            a.extrapolate(&mut delta);
+        }
         manifold
             .exp_into(mean, &delta, &mut next)
             .map_err(|e| StatsError::at(format!("Gauss-Newton update of the {}", what()), e))?;
@@ -118,4 +146,206 @@ pub(crate) fn iterate(
         last_step,
         tol: opts.tol,
     })
+}
+
+/// Anderson acceleration of the fixed-point map μ ↦ Exp_μ(Δ(μ)).
+///
+/// Gauss–Newton converges only linearly on curved spaces (the residuals'
+/// Jacobian is −I only at zero distance, and the transported weights move
+/// with the estimate): each step shrinks by a roughly constant factor along a
+/// few dominant directions. Anderson acceleration keeps the differences of
+/// the last m plain steps, ΔG = [g_k − g_{k−1}, …], and of the moves, ΔX, and
+/// moves by
+///
+/// s = g − (ΔX + ΔG) γ,  γ = argmin ‖g − ΔG γ‖,
+///
+/// which for a linear map g(x) = A (x* − x) lands on x* once the history
+/// spans the error. Moves are taken in successive tangent spaces whose
+/// coordinates differ by O(‖s‖²), which the acceleration absorbs. A move that
+/// is not finite or more than `MAX_GAIN` times the plain step is replaced by
+/// the plain step, and the history restarts.
+#[derive(Debug, Clone)]
+pub(crate) struct Anderson {
+    dim: usize,
+    /// The last plain step and move.
+    last_step: Vec<f64>,
+    last_move: Vec<f64>,
+    primed: bool,
+    /// Columns of ΔG and ΔX, newest last, at most `DEPTH`.
+    dg: Vec<Vec<f64>>,
+    dx: Vec<Vec<f64>>,
+}
+
+impl Anderson {
+    /// Largest ratio ‖s‖ / ‖g‖ accepted.
+    const MAX_GAIN: f64 = 10.0;
+    /// History length m.
+    const DEPTH: usize = 3;
+
+    pub(crate) fn new(dim: usize) -> Self {
+        Anderson {
+            dim,
+            last_step: vec![0.0; dim],
+            last_move: vec![0.0; dim],
+            primed: false,
+            dg: Vec::new(),
+            dx: Vec::new(),
+        }
+    }
+
+    fn restart(&mut self, delta: &[f64]) {
+        self.dg.clear();
+        self.dx.clear();
+        self.last_step.copy_from_slice(delta);
+        self.last_move.copy_from_slice(delta);
+        self.primed = true;
+    }
+
+    /// Turns the plain step `delta` into the move to take, in place.
+    pub(crate) fn extrapolate(&mut self, delta: &mut [f64]) {
+        if !self.primed {
+            self.restart(delta);
+            return;
+        }
+        if self.dg.len() == Self::DEPTH {
+            self.dg.remove(0);
+            self.dx.remove(0);
+        }
+        self.dg.push(
+            delta
+                .iter()
+                .zip(&self.last_step)
+                .map(|(g, g0)| g - g0)
+                .collect(),
+        );
+        self.dx.push(self.last_move.clone());
+        // Normal equations (ΔGᵀ ΔG) γ = ΔGᵀ g, solved by Cholesky with a
+        // relative ridge so that nearly dependent columns do not blow up.
+        let m = self.dg.len();
+        let mut gram = [[0.0; Self::DEPTH]; Self::DEPTH];
+        let mut rhs = [0.0; Self::DEPTH];
+        for a in 0..m {
+            for b in 0..=a {
+                let v: f64 = self.dg[a].iter().zip(&self.dg[b]).map(|(x, y)| x * y).sum();
+                gram[a][b] = v;
+                gram[b][a] = v;
+            }
+            rhs[a] = self.dg[a]
+                .iter()
+                .zip(delta.iter())
+                .map(|(x, y)| x * y)
+                .sum();
+        }
+        let gamma = solve_ridge(&mut gram, &mut rhs, m);
+        let plain_norm = riepbd_manifold_core::numeric::norm(delta);
+        let mut next = delta.to_vec();
+        if let Some(gamma) = gamma {
+            for (c, &gc) in gamma.iter().enumerate().take(m) {
+                for i in 0..self.dim {
+                    next[i] -= gc * (self.dx[c][i] + self.dg[c][i]);
+                }
+            }
+        }
+        let norm = riepbd_manifold_core::numeric::norm(&next);
+        if gamma.is_none() || !norm.is_finite() || norm > Self::MAX_GAIN * plain_norm {
+            self.restart(delta);
+            return;
+        }
+        self.last_step.copy_from_slice(delta);
+        self.last_move.copy_from_slice(&next);
+        delta.copy_from_slice(&next);
+    }
+}
+
+/// Solves the m × m SPD system `gram` γ = `rhs` (m ≤ 3) after adding
+/// 1e-12 · trace to the diagonal; `None` when it is still not positive definite.
+fn solve_ridge(
+    gram: &mut [[f64; Anderson::DEPTH]; Anderson::DEPTH],
+    rhs: &mut [f64; Anderson::DEPTH],
+    m: usize,
+) -> Option<[f64; Anderson::DEPTH]> {
+    let trace: f64 = (0..m).map(|i| gram[i][i]).sum();
+    if !(trace > 0.0 && trace.is_finite()) {
+        return None;
+    }
+    for i in 0..m {
+        gram[i][i] += 1e-12 * trace;
+    }
+    // Cholesky in place (lower), then forward and back substitution.
+    for j in 0..m {
+        let mut d = gram[j][j];
+        for k in 0..j {
+            d -= gram[j][k] * gram[j][k];
+        }
+        if d <= 0.0 {
+            return None;
+        }
+        let d = d.sqrt();
+        gram[j][j] = d;
+        for i in j + 1..m {
+            let mut v = gram[i][j];
+            for k in 0..j {
+                v -= gram[i][k] * gram[j][k];
+            }
+            gram[i][j] = v / d;
+        }
+    }
+    let mut y = *rhs;
+    for i in 0..m {
+        for k in 0..i {
+            y[i] -= gram[i][k] * y[k];
+        }
+        y[i] /= gram[i][i];
+    }
+    for i in (0..m).rev() {
+        for k in i + 1..m {
+            y[i] -= gram[k][i] * y[k];
+        }
+        y[i] /= gram[i][i];
+    }
+    Some(y)
+}
+
+#[cfg(test)]
+mod anderson_tests {
+    use super::Anderson;
+
+    #[test]
+    fn a_linear_contraction_is_solved_once_the_history_spans_it() {
+        // x ↦ x + g(x), g(x) = A (x* − x) with A = diag(0.3, 0.8): plain
+        // iteration contracts by 0.7 and 0.2 per step; with two differences
+        // in the history Anderson lands on x*.
+        let target = [1.0, -2.0];
+        let g = |x: &[f64; 2]| [0.3 * (target[0] - x[0]), 0.8 * (target[1] - x[1])];
+        let mut a = Anderson::new(2);
+        let mut x = [0.0, 0.0];
+        for _ in 0..3 {
+            let mut d = g(&x);
+            a.extrapolate(&mut d);
+            x = [x[0] + d[0], x[1] + d[1]];
+        }
+        // Exact but for the 1e-12 relative ridge of the normal equations,
+        // amplified by their conditioning (the two columns are 0.5 apart).
+        assert!(
+            (x[0] - 1.0).abs() < 1e-8 && (x[1] + 2.0).abs() < 1e-8,
+            "{x:?}"
+        );
+        let mut d = g(&x);
+        a.extrapolate(&mut d);
+        assert!(
+            d[0].abs() < 1e-8 && d[1].abs() < 1e-8,
+            "at x* the move is ~0: {d:?}"
+        );
+    }
+
+    #[test]
+    fn a_wild_extrapolation_falls_back_to_the_plain_step() {
+        let mut a = Anderson::new(1);
+        let mut d = [1.0];
+        a.extrapolate(&mut d);
+        // Almost the same step again: γ is huge, the move is rejected.
+        let mut d = [0.999_999];
+        a.extrapolate(&mut d);
+        assert_eq!(d, [0.999_999]);
+    }
 }

@@ -76,7 +76,7 @@ pub fn product(gaussians: &[&Gaussian], gn: &GaussNewton) -> Result<(Gaussian, G
     let mut eta = vec![0.0; d];
     let mut u = vec![0.0; d];
     let mut last_info: Option<Cholesky> = None;
-    let report = gauss_newton::iterate(
+    let report = gauss_newton::iterate_accelerated(
         m,
         gn,
         &|| "product of Gaussians".into(),

@@ -351,17 +351,34 @@ fn square_mul_n<const N: usize>(a: &[f64], b: &[f64], out: &mut [f64]) {
 /// covariance S), using `scratch` (n·n numbers). The result is exactly
 /// symmetric.
 pub fn congruence(t: &[f64], s: &[f64], n: usize, scratch: &mut [f64], out: &mut [f64]) {
-    square_mul(t, s, n, scratch);
-    with_const_dim!(n, N => times_transpose_n::<N>(scratch, t, out), _ => {
+    with_const_dim!(n, N => {
+        square_mul(t, s, n, scratch);
+        times_transpose_n::<N>(scratch, t, out);
+    }, _ => {
         // Larger T are mostly the block-diagonal transports of products:
-        // visit only the non-zeros of each row of T.
-        let mut nz: Vec<(usize, f64)> = Vec::with_capacity(n);
+        // both products visit only the non-zeros of T, listed once by row.
+        // Skipping exact zeros leaves every sum unchanged.
+        let mut nz: Vec<(usize, f64)> = Vec::with_capacity(n * n);
+        let mut start: Vec<usize> = Vec::with_capacity(n + 1);
+        for i in 0..n {
+            start.push(nz.len());
+            nz.extend((0..n).map(|k| (k, t[i * n + k])).filter(|&(_, v)| v != 0.0));
+        }
+        start.push(nz.len());
+        for i in 0..n {
+            let row = &mut scratch[i * n..(i + 1) * n];
+            row.iter_mut().for_each(|v| *v = 0.0);
+            for &(k, tik) in &nz[start[i]..start[i + 1]] {
+                for (r, &skj) in row.iter_mut().zip(&s[k * n..(k + 1) * n]) {
+                    *r += tik * skj;
+                }
+            }
+        }
         for j in 0..n {
-            nz.clear();
-            nz.extend((0..n).map(|k| (k, t[j * n + k])).filter(|&(_, v)| v != 0.0));
+            let tj = &nz[start[j]..start[j + 1]];
             for i in j..n {
                 let row = &scratch[i * n..(i + 1) * n];
-                let v: f64 = nz.iter().map(|&(k, tj)| row[k] * tj).sum();
+                let v: f64 = tj.iter().map(|&(k, tjk)| row[k] * tjk).sum();
                 out[i * n + j] = v;
                 out[j * n + i] = v;
             }
@@ -617,6 +634,42 @@ mod tests {
         assert_eq!(out[4], 4.0);
         assert_eq!(out[1], -2.0);
         assert_eq!(out[8], 3.0);
+    }
+
+    #[test]
+    fn block_diagonal_congruence_matches_explicit_product() {
+        // A 12 × 12 transport of R³ × Quat × R³ × Quat: 3 × 3 blocks.
+        let n = 12;
+        let mut t = vec![0.0; n * n];
+        for b in 0..4 {
+            for i in 0..3 {
+                for j in 0..3 {
+                    t[(3 * b + i) * n + 3 * b + j] = ((b * 9 + i * 3 + j) as f64 * 0.7).cos();
+                }
+            }
+        }
+        let s: Vec<f64> = (0..n * n)
+            .map(|k| {
+                let (i, j) = (k / n, k % n);
+                1.0 / (1.0 + (i as f64 - j as f64).abs()) + if i == j { 2.0 } else { 0.0 }
+            })
+            .collect();
+        let (mut scratch, mut out) = (vec![0.0; n * n], vec![0.0; n * n]);
+        congruence(&t, &s, n, &mut scratch, &mut out);
+        for i in 0..n {
+            for j in 0..n {
+                let v: f64 = (0..n)
+                    .flat_map(|p| (0..n).map(move |q| (p, q)))
+                    .map(|(p, q)| t[i * n + p] * s[p * n + q] * t[j * n + q])
+                    .sum();
+                assert!(
+                    (out[i * n + j] - v).abs() < 1e-13,
+                    "({i}, {j}): {} vs {v}",
+                    out[i * n + j]
+                );
+                assert_eq!(out[i * n + j], out[j * n + i]);
+            }
+        }
     }
 
     #[test]

@@ -533,6 +533,14 @@ fn a_failed_write_keeps_an_existing_output() {
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "previous");
 }
 
+/// A JSON `se3` frame.
+fn se3_json(q: [f64; 4], v: [f64; 3]) -> String {
+    format!(
+        r#"{{"se3": {{"quaternion": [{}, {}, {}, {}], "translation": [{}, {}, {}]}}}}"#,
+        q[0], q[1], q[2], q[3], v[0], v[1], v[2]
+    )
+}
+
 /// Hamilton product of quaternions (w, x, y, z).
 fn qmul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
     [
@@ -598,8 +606,8 @@ fn poses_in_se3_frames_move_positions_and_rotate_quaternions() {
             ));
         }
         frames.push(format!(
-            r#"{{"demo": "{d}", "frames": [{{"se3": {{"quaternion": [{}, {}, {}, {}], "translation": [{}, {}, {}]}}}}]}}"#,
-            q[0], q[1], q[2], q[3], v[0], v[1], v[2]
+            r#"{{"demo": "{d}", "frames": [{}]}}"#,
+            se3_json(q, v)
         ));
     }
     let data = dir.join("reach.csv");
@@ -627,14 +635,7 @@ fn poses_in_se3_frames_move_positions_and_rotate_quaternions() {
     ]);
     let (q, v) = (axis_angle([1.0, 0.0, 0.0], 2.0), [1.0, -2.0, 0.5]);
     let context = dir.join("context.json");
-    std::fs::write(
-        &context,
-        format!(
-            r#"{{"frames": [{{"se3": {{"quaternion": [{}, {}, {}, {}], "translation": [{}, {}, {}]}}}}]}}"#,
-            q[0], q[1], q[2], q[3], v[0], v[1], v[2]
-        ),
-    )
-    .unwrap();
+    std::fs::write(&context, format!(r#"{{"frames": [{}]}}"#, se3_json(q, v))).unwrap();
     let traj = dir.join("traj.csv");
     ok(&[
         "tp",

@@ -9,7 +9,7 @@ use riepbd::io::{Demonstrations, Table, parse_spec, write_csv};
 use riepbd::manifold::{Manifold, Product, SharedManifold};
 use riepbd::stats::{self, EmOptions, Gmr, GmrOptions, Init, KMeansOptions, Regularization};
 
-use crate::model_file::{FORMAT_VERSION, FitSummary, Model, ModelFile};
+use crate::model_file::{Model, ModelFile};
 
 /// How EM starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -137,23 +137,9 @@ pub(crate) fn fit(args: &FitArgs) -> Result<()> {
     };
     let (gmm, report) = stats::fit(m.clone(), &data, a.k, init, &a.em()?)
         .with_context(|| format!("fitting {} components to {}", a.k, a.data.display()))?;
-    let ll = report.log_likelihood.last().copied().unwrap_or(f64::NAN);
-    let bic = -2.0 * ll * samples as f64 + gmm.parameter_count() as f64 * (samples as f64).ln();
-    let file = ModelFile {
-        format_version: FORMAT_VERSION,
-        spec: a.spec.clone(),
-        columns: demos.columns.clone(),
-        fit: FitSummary {
-            data: a.data.display().to_string(),
-            demonstrations: demos.demos.len(),
-            samples,
-            iterations: report.iterations,
-            converged: report.converged,
-            log_likelihood: ll,
-            bic,
-        },
-        model: Model::Gmm(gmm),
-    };
+    let params = gmm.parameter_count();
+    let file = ModelFile::fitted(a, &demos, samples, params, &report, Model::Gmm(gmm));
+    let (ll, bic) = (file.fit.log_likelihood, file.fit.bic);
     file.write(&args.out)?;
     println!(
         "GMM with K = {} on {} ({} demonstrations, {samples} samples): average log-likelihood {ll:.4}, \

@@ -32,6 +32,38 @@ pub(crate) struct FitSummary {
     pub(crate) bic: f64,
 }
 
+impl ModelFile {
+    /// A model file for `model` fitted by EM (`report`) on the
+    /// demonstrations of `args`, with `samples` rows and `parameters` free
+    /// parameters (for the BIC).
+    pub(crate) fn fitted(
+        args: &crate::gmm::DataArgs,
+        demos: &riepbd::io::Demonstrations,
+        samples: usize,
+        parameters: usize,
+        report: &riepbd::stats::EmReport,
+        model: Model,
+    ) -> Self {
+        let ll = report.log_likelihood.last().copied().unwrap_or(f64::NAN);
+        let n = samples as f64;
+        ModelFile {
+            format_version: FORMAT_VERSION,
+            spec: args.spec.clone(),
+            columns: demos.columns.clone(),
+            fit: FitSummary {
+                data: args.data.display().to_string(),
+                demonstrations: demos.demos.len(),
+                samples,
+                iterations: report.iterations,
+                converged: report.converged,
+                log_likelihood: ll,
+                bic: -2.0 * ll * n + parameters as f64 * n.ln(),
+            },
+            model,
+        }
+    }
+}
+
 /// The payload of a model file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(tag = "model_type", rename_all = "snake_case")]
@@ -39,7 +71,7 @@ pub(crate) enum Model {
     /// A Riemannian GMM (`riepbd fit`).
     Gmm(Gmm),
     /// A TP-GMM (`riepbd tp fit`).
-    TpGmm(TpGmm),
+    TpGmm(Box<TpGmm>),
 }
 
 /// A model file.
@@ -113,7 +145,7 @@ impl ModelFile {
 
     pub(crate) fn tpgmm(&self, path: &Path) -> Result<&TpGmm> {
         match &self.model {
-            Model::TpGmm(t) => Ok(t),
+            Model::TpGmm(t) => Ok(t.as_ref()),
             Model::Gmm(_) => bail!(
                 "{} holds a GMM; this command needs a TP-GMM from `riepbd tp fit`",
                 path.display()

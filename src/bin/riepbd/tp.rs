@@ -14,7 +14,7 @@ use riepbd::tpgmm::{
 };
 
 use crate::gmm::{DataArgs, InitArg, part_columns};
-use crate::model_file::{FORMAT_VERSION, FitSummary, Model, ModelFile};
+use crate::model_file::{Model, ModelFile};
 
 #[derive(Debug, clap::Subcommand)]
 pub(crate) enum TpCommand {
@@ -157,25 +157,17 @@ fn fit(args: &FitArgs) -> Result<()> {
             a.data.display()
         )
     })?;
-    let ll = report.em.log_likelihood.last().copied().unwrap_or(f64::NAN);
-    let n = report.samples as f64;
-    let bic = -2.0 * ll * n + model.stacked().parameter_count() as f64 * n.ln();
     let frames = model.frame_count();
-    let file = ModelFile {
-        format_version: FORMAT_VERSION,
-        spec: a.spec.clone(),
-        columns: demos.columns.clone(),
-        fit: FitSummary {
-            data: a.data.display().to_string(),
-            demonstrations: demos.demos.len(),
-            samples: report.samples,
-            iterations: report.em.iterations,
-            converged: report.em.converged,
-            log_likelihood: ll,
-            bic,
-        },
-        model: Model::TpGmm(model),
-    };
+    let params = model.stacked().parameter_count();
+    let file = ModelFile::fitted(
+        a,
+        &demos,
+        report.samples,
+        params,
+        &report.em,
+        Model::TpGmm(Box::new(model)),
+    );
+    let ll = file.fit.log_likelihood;
     file.write(&args.out)?;
     println!(
         "TP-GMM with K = {} and {frames} frame(s) on {} ({} demonstrations, {} stacked samples): \

@@ -18,9 +18,12 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
+mod car_door;
 mod error;
+mod motion_profiles;
 pub mod plot;
 mod report;
+mod shared_control;
 
 pub use error::{ExperimentError, Result};
 pub use report::{Metric, Report};
@@ -130,7 +133,18 @@ pub struct Demo {
 }
 
 /// Every demo, in the order of the thesis.
-pub const DEMOS: &[Demo] = &[];
+pub const DEMOS: &[Demo] = &[
+    Demo {
+        name: "shared-control",
+        summary: "Collimator cap: SSC and HSC with the variant prior in a simulated teleoperation, authority inside/outside the task area (§5.3-5.4)",
+        run: shared_control::run,
+    },
+    Demo {
+        name: "car-door",
+        summary: "Car door: K by BIC, GMR in a new door pose, covariance-weighted IK on the Schunk LWA4P, re-timing to the joint velocity limits (§B.1.3)",
+        run: car_door::run,
+    },
+];
 
 /// The demo called `name`.
 ///

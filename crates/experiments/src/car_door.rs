@@ -494,44 +494,50 @@ fn model_figure(v: &Views<'_>) -> Figure {
     Figure::grid(vec![xy.into(), yaw.into()], 2)
 }
 
-fn reproduction_figure(v: &Views<'_>) -> Figure {
-    let mut xy = Chart::new("Reproduction in the new door pose (robot base, x–y)")
-        .labels("x (m)", "y (m)")
-        .equal_aspect();
-    let mut xz = Chart::new("Reproduction in the new door pose (robot base, x–z)")
-        .labels("x (m)", "z (m)")
-        .equal_aspect();
+/// The reproduction projected on the base plane of coordinates (0, `j`):
+/// GMR means with 2σ ellipses (marginal 2 × 2 covariances) and the tip of
+/// the arm.
+fn reproduction_chart(v: &Views<'_>, j: usize, axis: &str) -> Chart {
+    let mut chart = Chart::new(&format!(
+        "Reproduction in the new door pose (robot base, x–{axis})"
+    ))
+    .labels("x (m)", &format!("{axis} (m)"))
+    .equal_aspect();
     let stride = (v.outputs.len() / 12).max(1);
     for g in v.outputs.iter().step_by(stride) {
         let (m, c) = (g.mean(), g.cov());
-        xy.ellipse((m[0], m[1]), [c[0], c[1], c[6], c[7]], 2.0, palette(2));
-        xz.ellipse((m[0], m[2]), [c[0], c[2], c[12], c[14]], 2.0, palette(2));
+        // the output tangent is (p, β): 6 columns
+        chart.ellipse(
+            (m[0], m[j]),
+            [c[0], c[j], c[6 * j], c[7 * j]],
+            2.0,
+            palette(2),
+        );
     }
-    let gmr_xy = v
+    let gmr = v
         .outputs
         .iter()
-        .map(|g| (g.mean()[0], g.mean()[1]))
+        .map(|g| (g.mean()[0], g.mean()[j]))
         .collect();
-    let gmr_xz = v
-        .outputs
-        .iter()
-        .map(|g| (g.mean()[0], g.mean()[2]))
-        .collect();
-    let ex_xy = v
+    let tip = v
         .executed
         .iter()
-        .map(|p| (p.position[0], p.position[1]))
+        .map(|p| (p.position[0], p.position[j]))
         .collect();
-    let ex_xz = v
-        .executed
-        .iter()
-        .map(|p| (p.position[0], p.position[2]))
-        .collect();
-    xy.line(gmr_xy, palette(0), Some("GMR mean (2σ ellipses)"))
-        .line(ex_xy, palette(1), Some("LWA4P tip (weighted IK)"));
-    xz.line(gmr_xz, palette(0), Some("GMR mean (2σ ellipses)"))
-        .line(ex_xz, palette(1), Some("LWA4P tip (weighted IK)"));
-    Figure::grid(vec![xy.into(), xz.into()], 2)
+    chart
+        .line(gmr, palette(0), Some("GMR mean (2σ ellipses)"))
+        .line(tip, palette(1), Some("LWA4P tip (weighted IK)"));
+    chart
+}
+
+fn reproduction_figure(v: &Views<'_>) -> Figure {
+    Figure::grid(
+        vec![
+            reproduction_chart(v, 1, "y").into(),
+            reproduction_chart(v, 2, "z").into(),
+        ],
+        2,
+    )
 }
 
 fn velocity_figure(v: &Views<'_>) -> Figure {

@@ -2,38 +2,16 @@
 //! tracking of the GMR trajectory and the joint velocities before and after
 //! re-timing, recomputed from the stored joint trajectory.
 
-use riepbd_experiments::{Options, run_demo};
+mod quick_run;
+
+use quick_run::{floats, metric, run_quick};
 use riepbd_kinematics::robots;
 
 #[test]
 fn car_door_selects_k_by_bic_tracks_the_pose_and_respects_velocity_limits() {
-    let dir = std::env::temp_dir().join(format!("riepbd-car-door-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let opts = Options {
-        quick: true,
-        progress: false,
-        verbose: false,
-        ..Options::quick(&dir)
-    };
-    let report = run_demo("car-door", &opts).unwrap();
-    let m = |name: &str| {
-        report
-            .metrics
-            .iter()
-            .find(|x| x.name == name)
-            .unwrap_or_else(|| panic!("metric {name}"))
-            .value
-    };
-    let text = std::fs::read_to_string(dir.join("car-door/report.json")).unwrap();
-    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let (report, json, folder) = run_quick("car-door");
+    let m = |name: &str| metric(&report, name);
     let d = &json["details"];
-    let floats = |v: &serde_json::Value| -> Vec<f64> {
-        v.as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect()
-    };
 
     // the chosen K is the minimum of the BIC curve, and not at its ends
     let ks = floats(&d["bic_curve"]["k"]);
@@ -99,7 +77,7 @@ fn car_door_selects_k_by_bic_tracks_the_pose_and_respects_velocity_limits() {
         assert!(jump < 0.1, "joint jump {jump}");
     }
     for fig in ["bic", "model", "reproduction", "joint-velocities"] {
-        assert!(dir.join(format!("car-door/{fig}.svg")).is_file(), "{fig}");
+        assert!(folder.join(format!("{fig}.svg")).is_file(), "{fig}");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
+    std::fs::remove_dir_all(folder.parent().unwrap()).unwrap();
 }

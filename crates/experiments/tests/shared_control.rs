@@ -2,32 +2,14 @@
 //! task area, the SSC level of automation far from the cap against its closed
 //! form, and the alignment with and without assistance.
 
-use riepbd_experiments::{Options, run_demo};
+mod quick_run;
 
-fn out_dir() -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("riepbd-shared-control-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
+use quick_run::{metric, run_quick};
 
 #[test]
 fn shared_control_gives_authority_in_the_task_area_and_aligns_the_tool() {
-    let dir = out_dir();
-    let opts = Options {
-        quick: true,
-        progress: false,
-        verbose: false,
-        ..Options::quick(&dir)
-    };
-    let report = run_demo("shared-control", &opts).unwrap();
-    let m = |name: &str| {
-        report
-            .metrics
-            .iter()
-            .find(|x| x.name == name)
-            .unwrap_or_else(|| panic!("metric {name}"))
-            .value
-    };
+    let (report, json, folder) = run_quick("shared-control");
+    let m = |name: &str| metric(&report, name);
     // the assistance governs inside the manipulation zone and gives way outside
     assert!(
         m("ssc_authority_inside") > 0.7,
@@ -60,8 +42,6 @@ fn shared_control_gives_authority_in_the_task_area_and_aligns_the_tool() {
     assert!(m("tilt_ssc") < 0.15 * m("tilt_manual"), "{}", m("tilt_ssc"));
     assert!(m("tilt_hsc") < 0.3 * m("tilt_manual"), "{}", m("tilt_hsc"));
 
-    let text = std::fs::read_to_string(dir.join("shared-control/report.json")).unwrap();
-    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
     let details = &json["details"];
     // this module's loop and the library's teleoperation agree
     assert!(
@@ -87,7 +67,7 @@ fn shared_control_gives_authority_in_the_task_area_and_aligns_the_tool() {
         report.metrics.len()
     );
     for fig in ["authority.svg", "trajectories.svg"] {
-        assert!(dir.join("shared-control").join(fig).is_file(), "{fig}");
+        assert!(folder.join(fig).is_file(), "{fig}");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
+    std::fs::remove_dir_all(folder.parent().unwrap()).unwrap();
 }

@@ -428,9 +428,12 @@ fn bic_figure(sel: &Selection) -> Figure {
     Figure::single(chart)
 }
 
+/// A polyline of a chart.
+type Curve = Vec<(f64, f64)>;
+
 /// Rows of the demonstrations split per demonstration, as (x, y) of the
 /// position and (t, yaw of the gripper axis) in the door frame.
-fn demo_curves(data: &[f64]) -> Vec<(Vec<(f64, f64)>, Vec<(f64, f64)>)> {
+fn demo_curves(data: &[f64]) -> Vec<(Curve, Curve)> {
     let rows: Vec<&[f64]> = data.chunks_exact(8).collect();
     let per = rows.len() / DEMOS;
     rows.chunks(per)

@@ -18,9 +18,12 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
+mod bimanual_pouring;
 mod error;
 pub mod plot;
 mod report;
+mod sphere_basics;
+mod synergy_lqr;
 
 pub use error::{ExperimentError, Result};
 pub use report::{Metric, Report};
@@ -130,7 +133,23 @@ pub struct Demo {
 }
 
 /// Every demo, in the order of the thesis.
-pub const DEMOS: &[Demo] = &[];
+pub const DEMOS: &[Demo] = &[
+    Demo {
+        name: "sphere-basics",
+        summary: "Riemannian vs Euclidean means on S^1/S^2, Gaussian product and conditioning with and without parallel transport, pose midpoints under q → −q (§2.1, §2.5, §2.7; Figs. 2.2, 2.11, 2.17)",
+        run: sphere_basics::run,
+    },
+    Demo {
+        name: "bimanual-pouring",
+        summary: "one Riemannian Gaussian on (R^3 x Quat)^2 for bimanual pouring, conditioning P(qR | xR, qL, xL) and the 495-split cross-validation (§2.6, Figs. 2.15-2.16)",
+        run: bimanual_pouring::run,
+    },
+    Demo {
+        name: "synergy-lqr",
+        summary: "three bimanual synergies on (R^3 x Quat)^2: correlations, Riemannian vs Euclidean eigen-spectra, 500 Hz Riemannian LQR step response and WAM joint torques (§3.3-3.4, Figs. 3.3-3.5)",
+        run: synergy_lqr::run,
+    },
+];
 
 /// The demo called `name`.
 ///

@@ -18,6 +18,7 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
+mod baxter_torques;
 mod bimanual_pouring;
 mod error;
 pub mod plot;
@@ -148,6 +149,11 @@ pub const DEMOS: &[Demo] = &[
         name: "synergy-lqr",
         summary: "three bimanual synergies on (R^3 x Quat)^2: correlations, Riemannian vs Euclidean eigen-spectra, 500 Hz Riemannian LQR step response and WAM joint torques (§3.3-3.4, Figs. 3.3-3.5)",
         run: synergy_lqr::run,
+    },
+    Demo {
+        name: "baxter-torques",
+        summary: "a time-driven bimanual skill (GMM/GMR on R x (R^3 x Quat)^2) tracked by the Riemannian tracking LQR and turned into Baxter joint torques by IK and eq. (3.10) (§3.3-3.5)",
+        run: baxter_torques::run,
     },
 ];
 

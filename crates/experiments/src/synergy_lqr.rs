@@ -313,18 +313,27 @@ fn behaviour_samples(rng: &mut StdRng, grasp: &[f64], b: usize, n: usize) -> Res
     Ok(rows)
 }
 
-/// Fig. 3.5: sorted eigenvalues, Riemannian (12, padded with zeros) and
-/// Euclidean (14).
+/// Fig. 3.5: sorted eigenvalues on a log scale, Riemannian (12) and
+/// Euclidean (14); values are shown from [`SPECTRUM_FLOOR`] up, which also
+/// stands in for the two Riemannian eigenvalues that do not exist.
 fn spectrum_bars(name: &str, riemannian: &[f64], euclidean: &[f64]) -> Bars {
     let n = euclidean.len().max(riemannian.len());
-    let pad = |v: &[f64]| (0..n).map(|i| v.get(i).copied().unwrap_or(0.0)).collect();
+    let pad = |v: &[f64]| {
+        (0..n)
+            .map(|i| v.get(i).copied().unwrap_or(0.0).max(SPECTRUM_FLOOR))
+            .collect()
+    };
     Bars::new(
-        &format!("{name}: eigenvalues"),
+        &format!("{name}: eigenvalues (log)"),
         (1..=n).map(|i| i.to_string()).collect(),
     )
     .series("Riemannian", pad(riemannian), palette(0))
     .series("Euclidean", pad(euclidean), palette(1))
+    .log_scale()
 }
+
+/// The smallest eigenvalue drawn.
+const SPECTRUM_FLOOR: f64 = 1e-7;
 
 /// The start of the step response: both hands offset from `mean` by 5 cm
 /// along x₁ and 0.1 (tangent units) about their body x₃.

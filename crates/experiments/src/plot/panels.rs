@@ -277,7 +277,11 @@ impl BoxPlot {
             .build_cartesian_2d(0.0..n as f64, lo..hi)
             .map_err(|e| err(&e))?;
         let labels: Vec<&str> = self.boxes.iter().map(|(l, _)| l.as_str()).collect();
+        // Ticks every half unit; only the box centres (i + 0.5) get a name.
         let x_label = |x: &f64| {
+            if (x - x.floor() - 0.5).abs() > 1e-6 {
+                return String::new();
+            }
             labels
                 .get(x.floor() as usize)
                 .map(|s| (*s).to_string())
@@ -287,7 +291,7 @@ impl BoxPlot {
         mesh.disable_x_mesh()
             .light_line_style(RGBColor(235, 235, 235));
         if text {
-            mesh.x_labels(n)
+            mesh.x_labels(2 * n + 1)
                 .y_desc(self.y_label.as_str())
                 .x_label_formatter(&x_label);
         } else {

@@ -29,7 +29,7 @@ use rand::rngs::StdRng;
 use riepbd_control::{BIMANUAL_RATE_HZ, LqrConfig, TrackingLqr, Trajectory};
 use riepbd_euclidean::Euclidean;
 use riepbd_kinematics::ik::{self, IkOptions, IkTarget};
-use riepbd_kinematics::{MultiChain, Pose, TangentForce, robots};
+use riepbd_kinematics::{MultiChain, Pose, robots};
 use riepbd_manifold_core::{Manifold, ManifoldExt, Product, SharedManifold, rotation};
 use riepbd_quaternion::Quaternion;
 use riepbd_stats::{EmOptions, Gmr, GmrOptions, Init, Regularization};
@@ -37,6 +37,7 @@ use serde::Serialize;
 
 use crate::bimanual_pouring::data::{self, WIDTH};
 use crate::plot::{Chart, Figure, GREY, palette};
+use crate::task_torques::{effort_ratio, hand_force};
 use crate::{Result, Run};
 
 /// A reference posture of both arms (left 7, right 7) whose hand poses
@@ -250,12 +251,7 @@ fn joint_torques(
                 .sum();
             out.ik_error = out.ik_error.max(d.sqrt());
         }
-        let u = [0, 6].map(|o| {
-            TangentForce::new(
-                [force[o], force[o + 1], force[o + 2]],
-                [force[o + 3], force[o + 4], force[o + 5]],
-            )
-        });
+        let u = [0, 1].map(|h| hand_force(&force, h));
         let tau = arms.task_space_torques(&sol.q, &u)?;
         out.times.push(traj.times[k]);
         out.tau.push(tau.as_slice().to_vec());
@@ -277,12 +273,7 @@ fn joint_torques(
     let ratio = out
         .tau
         .iter()
-        .flat_map(|row| {
-            row.iter()
-                .zip(&limits)
-                .filter(|(_, l)| **l > 0.0)
-                .map(|(t, l)| t.abs() / l)
-        })
+        .map(|row| effort_ratio(row, &limits))
         .fold(0.0, f64::max);
     run.metric(
         "ik_position_error_max",

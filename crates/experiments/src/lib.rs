@@ -25,6 +25,7 @@ pub mod plot;
 mod report;
 mod sphere_basics;
 mod synergy_lqr;
+mod task_torques;
 
 pub use error::{ExperimentError, Result};
 pub use report::{Metric, Report};

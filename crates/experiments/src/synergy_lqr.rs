@@ -38,7 +38,7 @@ use riepbd_control::faer::Mat;
 use riepbd_control::synergy;
 use riepbd_control::{BIMANUAL_RATE_HZ, LqrConfig, RiemannianLqr, discretize, lqr};
 use riepbd_kinematics::ik::{self, IkOptions, IkTarget};
-use riepbd_kinematics::{Chain, Pose, TangentForce, robots};
+use riepbd_kinematics::{Chain, Pose, robots};
 use riepbd_manifold_core::{Manifold, ManifoldExt, SharedManifold, rotation};
 use riepbd_stats::mle::{self, MleOptions};
 use riepbd_stats::{Gaussian, Regularization, correlation};
@@ -46,6 +46,7 @@ use serde::Serialize;
 
 use crate::bimanual_pouring::data::{WIDTH, two_hands};
 use crate::plot::{Bars, Chart, Figure, Heatmap, Panel, palette};
+use crate::task_torques::{effort_ratio, hand_force};
 use crate::{ExperimentError, Result, Run};
 
 /// World positions of the two WAM bases (left, right); the bases are not
@@ -419,6 +420,7 @@ fn torques_along(
         restarts: 0,
         ..IkOptions::default()
     };
+    let efforts: Vec<f64> = wam.limits().iter().map(|l| l.effort).collect();
     let samples = traj.times.len();
     let bar = run.progress(samples.div_ceil(10) as u64, "joint torques");
     for k in (0..samples).step_by(10) {
@@ -435,14 +437,10 @@ fn torques_along(
             trace.worst_ik_error = trace
                 .worst_ik_error
                 .max(norm(&sub(&reached.position, &pose.position)));
-            let f = &force[6 * arm..6 * arm + 6];
-            let u = TangentForce::new([f[0], f[1], f[2]], [f[3], f[4], f[5]]);
-            let tau = wam.task_space_torques(&sol.q, &u)?;
-            for (t, limit) in tau.as_slice().iter().zip(wam.limits()) {
-                if limit.effort > 0.0 {
-                    trace.worst_effort_ratio = trace.worst_effort_ratio.max(t.abs() / limit.effort);
-                }
-            }
+            let tau = wam.task_space_torques(&sol.q, &hand_force(&force, arm))?;
+            trace.worst_effort_ratio = trace
+                .worst_effort_ratio
+                .max(effort_ratio(tau.as_slice(), &efforts));
             row.extend_from_slice(tau.as_slice());
             q[arm] = sol.q;
         }

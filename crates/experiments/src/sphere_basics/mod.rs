@@ -151,13 +151,7 @@ fn circle_means(run: &mut Run, rng: &mut StdRng) -> Result<Chart> {
         .labels("x1", "x2")
         .equal_aspect()
         .ranges((-1.3, 1.3), (-1.3, 1.3));
-    let circle = (0..=180)
-        .map(|i| {
-            let a = std::f64::consts::TAU * f64::from(i) / 180.0;
-            (a.cos(), a.sin())
-        })
-        .collect();
-    chart.thin_line(circle, GREY);
+    chart.thin_line(view::unit_circle(180), GREY);
     chart.points(pairs(&data, 2), BLACK, Some("data"));
     draw_means_2d(&mut chart, &means, |p| (p[0], p[1]));
     Ok(chart)

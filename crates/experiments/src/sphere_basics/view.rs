@@ -42,13 +42,7 @@ impl View {
             .labels("view axis u", "view axis v")
             .equal_aspect()
             .ranges((-1.1, 1.1), (-1.1, 1.1));
-        let outline = (0..=120)
-            .map(|i| {
-                let a = std::f64::consts::TAU * f64::from(i) / 120.0;
-                (a.cos(), a.sin())
-            })
-            .collect();
-        chart.thin_line(outline, GREY);
+        chart.thin_line(unit_circle(120), GREY);
         chart
     }
 
@@ -83,6 +77,16 @@ impl View {
         self.line(chart, &curve, colour, label);
         Ok(())
     }
+}
+
+/// `count` + 1 points of the unit circle, the first repeated at the end.
+pub(crate) fn unit_circle(count: u32) -> Vec<(f64, f64)> {
+    (0..=count)
+        .map(|i| {
+            let a = std::f64::consts::TAU * f64::from(i) / f64::from(count);
+            (a.cos(), a.sin())
+        })
+        .collect()
 }
 
 /// `count` + 1 points of the geodesic from `a` to `b` (inclusive).

@@ -112,7 +112,7 @@ pub(crate) fn run(run: &mut Run) -> Result<()> {
     let duration = if run.quick() { 0.5 } else { 1.5 };
     let steps = (duration * BIMANUAL_RATE_HZ).round() as usize;
     let start = offset_start(&*manifold, coupled.mean())?;
-    let traj = lqr.simulate(&start, &vec![0.0; 12], BIMANUAL_RATE_HZ, steps)?;
+    let traj = lqr.simulate(&start, &[0.0; 12], BIMANUAL_RATE_HZ, steps)?;
     let linear = linear_response(&lqr, &traj.states[..24], steps)?;
     let gap = traj
         .states

@@ -219,7 +219,7 @@ impl Predictor {
         let mut q = out.mean().to_vec();
         if self.renormalise {
             let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if !(n > 1e-12) {
+            if n.is_nan() || n <= 1e-12 {
                 return Err(crate::ExperimentError::Data(
                     "Euclidean conditional quaternion has zero norm".into(),
                 ));

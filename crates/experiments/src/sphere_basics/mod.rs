@@ -59,18 +59,21 @@ use view::{View, dot, geodesic, normalised};
 
 /// Runs the four parts.
 pub(crate) fn run(run: &mut Run) -> Result<()> {
-    let mut rng = StdRng::seed_from_u64(run.seed());
-    let circle = circle_means(run, &mut rng)?;
-    let sphere = sphere_means(run, &mut rng)?;
+    // One stream per part, so that a part's data do not depend on the sizes
+    // of the parts before it (quick and full runs share their geometry).
+    let seed = run.seed();
+    let part = |k: u64| StdRng::seed_from_u64(seed.wrapping_mul(5).wrapping_add(k));
+    let circle = circle_means(run, &mut part(0))?;
+    let sphere = sphere_means(run, &mut part(1))?;
     run.figure(
         "means",
         &Figure::grid(vec![circle.into(), sphere.into()], 2),
     )?;
-    let product = product_with_and_without_transport(run, &mut rng)?;
+    let product = product_with_and_without_transport(run, &mut part(2))?;
     run.figure("product", &Figure::grid(product, 2))?;
-    let conditioning = conditioning_with_and_without_transport(run, &mut rng)?;
+    let conditioning = conditioning_with_and_without_transport(run, &mut part(3))?;
     run.figure("conditioning", &Figure::grid(conditioning, 2))?;
-    let poses = pose_midpoints(run, &mut rng)?;
+    let poses = pose_midpoints(run, &mut part(4))?;
     run.figure("pose-midpoints", &Figure::grid(poses, 2))?;
     Ok(())
 }
@@ -463,9 +466,13 @@ fn conditioning_with_and_without_transport(run: &mut Run, rng: &mut StdRng) -> R
         .map(|i| -2.0 + 4.0 * i as f64 / (count - 1) as f64)
         .collect();
     let condition_all = |transport: bool| -> Result<Vec<Gaussian>> {
+        // Without transport the iteration only converges linearly.
         let opts = ConditionOptions {
             transport,
-            ..Default::default()
+            gauss_newton: GaussNewton {
+                max_iter: 2000,
+                ..GaussNewton::default()
+            },
         };
         inputs
             .iter()

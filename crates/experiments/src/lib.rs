@@ -18,12 +18,17 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
+mod baxter_torques;
+mod bimanual_pouring;
 mod car_door;
 mod error;
 mod motion_profiles;
 pub mod plot;
 mod report;
 mod shared_control;
+mod sphere_basics;
+mod synergy_lqr;
+mod task_torques;
 
 pub use error::{ExperimentError, Result};
 pub use report::{Metric, Report};
@@ -135,9 +140,29 @@ pub struct Demo {
 /// Every demo, in the order of the thesis.
 pub const DEMOS: &[Demo] = &[
     Demo {
+        name: "sphere-basics",
+        summary: "Riemannian vs Euclidean means on S^1/S^2, Gaussian product and conditioning with and without parallel transport, pose midpoints under q → −q (§2.1, §2.5, §2.7; Figs. 2.2, 2.11, 2.17)",
+        run: sphere_basics::run,
+    },
+    Demo {
+        name: "bimanual-pouring",
+        summary: "one Riemannian Gaussian on (R^3 x Quat)^2 for bimanual pouring, conditioning P(qR | xR, qL, xL) and the 495-split cross-validation (§2.6, Figs. 2.15-2.16)",
+        run: bimanual_pouring::run,
+    },
+    Demo {
+        name: "synergy-lqr",
+        summary: "three bimanual synergies on (R^3 x Quat)^2: correlations, Riemannian vs Euclidean eigen-spectra, 500 Hz Riemannian LQR step response and WAM joint torques (§3.3-3.4, Figs. 3.3-3.5)",
+        run: synergy_lqr::run,
+    },
+    Demo {
         name: "shared-control",
         summary: "Collimator cap: SSC and HSC with the variant prior in a simulated teleoperation, authority inside/outside the task area (§5.3-5.4)",
         run: shared_control::run,
+    },
+    Demo {
+        name: "baxter-torques",
+        summary: "a time-driven bimanual skill (GMM/GMR on R x (R^3 x Quat)^2) tracked by the Riemannian tracking LQR and turned into Baxter joint torques by IK and eq. (3.10) (§3.3-3.5)",
+        run: baxter_torques::run,
     },
     Demo {
         name: "car-door",

@@ -18,9 +18,14 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
+mod box_taping;
 mod error;
+mod letters;
+mod peg_in_hole;
+mod pick_and_place;
 pub mod plot;
 mod report;
+mod tp_common;
 
 pub use error::{ExperimentError, Result};
 pub use report::{Metric, Report};
@@ -130,7 +135,28 @@ pub struct Demo {
 }
 
 /// Every demo, in the order of the thesis.
-pub const DEMOS: &[Demo] = &[];
+pub const DEMOS: &[Demo] = &[
+    Demo {
+        name: "letters",
+        summary: "Written letters: single-frame TP-GMM modeling, synthesis under Table 4.4, context inference and classification (§4.4.1)",
+        run: letters::run,
+    },
+    Demo {
+        name: "peg-in-hole",
+        summary: "Peg in hole: two-frame synthesis and inference for contexts 1, 2 and 3σ from the demonstrated ones (§4.4.2)",
+        run: peg_in_hole::run,
+    },
+    Demo {
+        name: "pick-and-place",
+        summary: "Pick and place on R × (R^3 × Quat)^2 × R: synthesis without and with covariance shrinkage λ = 0.2 (§B.1)",
+        run: pick_and_place::run,
+    },
+    Demo {
+        name: "box-taping",
+        summary: "Box taping: an affine box frame and a rigid pick-up frame, reproduction on a seen and an unseen box (§B.2)",
+        run: box_taping::run,
+    },
+];
 
 /// The demo called `name`.
 ///

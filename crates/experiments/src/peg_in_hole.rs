@@ -1,0 +1,447 @@
+//! Peg in hole, a two-frame TP-GMM (thesis §4.4.2, Figs. 4.10–4.13).
+//!
+//! **Data.** A planar reaching motion from a start hole to a goal hole, each
+//! a rigid frame (θ, v) ∈ SE(2): the peg leaves the start hole along its x
+//! axis (3 units), enters the goal hole along the goal's x axis, and blends
+//! the two straight approaches with the smoothstep w(s) = 3s² − 2s³ in
+//! between; every demonstration adds a random mid-motion bulge
+//! (∝ sin² πs) and sample noise. Between demonstrations both holes move and
+//! turn (the goal more, as in the thesis where the goal was changed each
+//! time), seeded from `run.seed()`.
+//!
+//! **Modeling** (Alg. 4.1): the classic TP-GMM (one GMM per frame on
+//! R × R², K = 6) and, for comparison, the joint model on R × R² × R² of the
+//! thesis. **Context distribution** (§4.4.2): a Riemannian Gaussian on
+//! S¹ × R² × S¹ × R² fitted to the demonstrated contexts; contexts on its 1σ,
+//! 2σ and 3σ contours (six each, along its two main directions) are the test
+//! cases.
+//!
+//! **Synthesis** (Alg. 4.2) in each test context, measured by the largest
+//! distance of the motion from the hole axes (the start hole's over the
+//! first 15 % of the motion, the goal's over the last 15 %, the border
+//! crossings of Fig. 4.11c), without and with the discrete context
+//! constraints of §6.2.1.
+//!
+//! **Inference** (§4.3.4, (4.11)–(4.15)) of the test contexts from the
+//! synthesised motion's positions only (no time), started at the mean
+//! context with λ = 0.1 for the first three E-steps, as in the thesis.
+//! Measured: per σ the mean angle and translation errors over both holes
+//! (the worse hole per context), Fig. 4.13.
+
+use std::f64::consts::PI;
+
+use rand::rngs::StdRng;
+use riepbd_manifold_core::{ManifoldExt, SharedManifold};
+use riepbd_sphere::Sphere;
+use riepbd_tpgmm::{
+    Constraints, ContextDistribution, Demonstration, FitOptions, Frame, Group, InferenceOptions,
+    ModelKind, Starts, SynthesisOptions, TaskSpace, TpGmm, Trajectory, Transform, infer,
+};
+use serde::Serialize;
+
+use crate::plot::{BLACK, Chart, Figure, GREY, Panel, palette};
+use crate::tp_common::{
+    draw_gmm, grid, mean_path, normal, planar_error, planar_task, prod, r, rng,
+};
+use crate::{Result, Run};
+
+/// Gaussians of the model.
+const K: usize = 6;
+/// The σ levels of the test contexts.
+const SIGMAS: [f64; 3] = [1.0, 2.0, 3.0];
+/// Fraction of the motion at either end checked against the hole axes.
+const END_WINDOW: f64 = 0.15;
+
+/// The results at one σ level.
+#[derive(Debug, Clone, Serialize)]
+struct Level {
+    sigma: f64,
+    /// Mean over the contexts of the worse hole's angle error (rad).
+    angle_error: f64,
+    /// Mean over the contexts of the worse hole's translation error.
+    translation_error: f64,
+    /// The same with the joint model.
+    joint_translation_error: f64,
+    /// Largest distance of the synthesis from the hole axes, plain.
+    axis_deviation: f64,
+    /// The same with discrete context constraints.
+    constrained_axis_deviation: f64,
+}
+
+/// One test context with what was synthesised and inferred in it.
+struct Case {
+    truth: Vec<Transform>,
+    synthesis: Trajectory,
+    inferred: Vec<Transform>,
+}
+
+pub(crate) fn run(run: &mut Run) -> Result<()> {
+    let task = planar_task()?;
+    let n = run.size(100, 60);
+    let (demos, contexts, paths) = demonstrations(&task, run.size(8, 6), n, run.seed())?;
+    let classic = FitOptions {
+        kind: ModelKind::Classic,
+        ..FitOptions::new(K)
+    };
+    let (model, _) = TpGmm::fit(&task, &demos, &classic)?;
+    let (joint, _) = TpGmm::fit(&task, &demos, &FitOptions::new(K))?;
+    let dist = ContextDistribution::fit(context_manifold()?, &contexts, 1e-4)?;
+    let demo_sigmas = contexts
+        .iter()
+        .map(|c| dist.sigma_distance(c))
+        .collect::<riepbd_tpgmm::Result<Vec<_>>>()?;
+    run.detail("demonstration_sigma_distances", &demo_sigmas);
+    run.figure(
+        "peg-in-hole-model",
+        &model_figure(&model, &contexts, &paths)?,
+    )?;
+
+    let mean = dist.mean()?;
+    let times = grid(run.size(100, 60));
+    let per_ring = run.size(6, 4);
+    let mut levels = Vec::new();
+    let mut rings = Vec::new();
+    let bar = run.progress(SIGMAS.len() as u64, "synthesis and inference per σ");
+    for sigma in SIGMAS {
+        let (level, cases) = evaluate(
+            &dist.contour(sigma, per_ring)?,
+            sigma,
+            (&model, &joint),
+            &mean,
+            &times,
+        )?;
+        levels.push(level);
+        rings.push(cases);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    for l in &levels {
+        let s = l.sigma;
+        run.metric(
+            &format!("inference_translation_error_{s}sigma"),
+            l.translation_error,
+            "units",
+            &format!(
+                "mean translation error of the worse hole, contexts at {s}σ (holes ~8 units apart)"
+            ),
+        );
+        run.metric(
+            &format!("inference_angle_error_{s}sigma"),
+            l.angle_error,
+            "rad",
+            &format!("mean angle error of the worse hole, contexts at {s}σ"),
+        );
+    }
+    let last = &levels[levels.len() - 1];
+    run.metric(
+        "axis_deviation_3sigma",
+        last.axis_deviation,
+        "units",
+        "largest distance of the synthesis from the hole axes at 3σ (Fig. 4.11c)",
+    );
+    run.metric(
+        "axis_deviation_3sigma_constrained",
+        last.constrained_axis_deviation,
+        "units",
+        "the same with the discrete context constraints of §6.2.1",
+    );
+    run.detail("levels", &levels);
+    run.figure(
+        "peg-in-hole-synthesis",
+        &rings_figure(&rings, &contexts, &paths, false),
+    )?;
+    run.figure(
+        "peg-in-hole-inference",
+        &rings_figure(&rings, &contexts, &paths, true),
+    )?;
+    run.figure("peg-in-hole-error", &error_figure(&levels))?;
+    Ok(())
+}
+
+/// S¹ × R² × S¹ × R²: the rotation and translation of both holes.
+fn context_manifold() -> Result<SharedManifold> {
+    let s1 = Sphere::new(1)?.shared();
+    prod(vec![s1.clone(), r(2)?, s1, r(2)?])
+}
+
+/// The motion from hole `a` to hole `b` at phases `s`, with a bulge of
+/// amplitude `bulge` and sample noise `noise`, as rows (s, x, y).
+fn reach(
+    a: &Transform,
+    b: &Transform,
+    s: &[f64],
+    bulge: f64,
+    noise: f64,
+    g: &mut StdRng,
+) -> Vec<[f64; 3]> {
+    s.iter()
+        .map(|&s| {
+            let pa = a.apply(&[3.0 * s, 0.0]);
+            let pb = b.apply(&[-3.0 * (1.0 - s), 0.0]);
+            let w = s * s * (3.0 - 2.0 * s);
+            let lift = bulge * (PI * s).sin().powi(2);
+            [
+                s,
+                (1.0 - w) * pa[0] + w * pb[0] + noise * normal(g),
+                (1.0 - w) * pa[1] + w * pb[1] + lift + noise * normal(g),
+            ]
+        })
+        .collect()
+}
+
+/// `count` demonstrations of `n` samples, their contexts and their paths.
+fn demonstrations(
+    task: &TaskSpace,
+    count: usize,
+    n: usize,
+    seed: u64,
+) -> Result<(Vec<Demonstration>, Vec<Vec<Transform>>, Vec<Vec<[f64; 3]>>)> {
+    let mut g = rng(seed, 200);
+    let s = grid(n);
+    let (mut demos, mut contexts, mut paths) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..count {
+        let u = i as f64 / (count.max(2) - 1) as f64 - 0.5;
+        let a = Transform::se2(0.6 * u + 0.1 * normal(&mut g), [u, 0.3 * normal(&mut g)])?;
+        let b = Transform::se2(
+            -0.8 * u + 0.1 * normal(&mut g),
+            [8.0 + normal(&mut g), 3.0 - 4.0 * u],
+        )?;
+        let bulge = 0.3 * normal(&mut g);
+        let path = reach(&a, &b, &s, bulge, 0.01, &mut g);
+        demos.push(Demonstration::new(
+            path.iter().flatten().copied().collect(),
+            vec![task.frame(&a)?, task.frame(&b)?],
+        ));
+        contexts.push(vec![a, b]);
+        paths.push(path);
+    }
+    Ok((demos, contexts, paths))
+}
+
+/// Synthesis (plain and constrained) and inference in every context of a ring.
+fn evaluate(
+    ring: &[Vec<Transform>],
+    sigma: f64,
+    (model, joint): (&TpGmm, &TpGmm),
+    mean: &[Transform],
+    times: &[f64],
+) -> Result<(Level, Vec<Case>)> {
+    let task = model.task();
+    let constrained = SynthesisOptions {
+        constraints: Some(Constraints::new(1e-2, 0.5)),
+        ..SynthesisOptions::default()
+    };
+    let opts = InferenceOptions {
+        observed: Some(vec![1]),
+        lambda: 0.1,
+        regularized_steps: 3,
+        starts: Starts::Given(vec![mean.to_vec()]),
+        ..InferenceOptions::new(Group::Rigid)
+    };
+    let mut cases = Vec::new();
+    let (mut angle, mut translation, mut joint_translation) = (0.0, 0.0, 0.0);
+    let (mut plain_dev, mut hard_dev) = (0.0f64, 0.0f64);
+    for truth in ring {
+        let frames: Vec<Frame> = truth
+            .iter()
+            .map(|t| task.frame(t))
+            .collect::<riepbd_tpgmm::Result<_>>()?;
+        let synthesis = model.synthesize(&frames, times, &SynthesisOptions::default())?;
+        let hard = model.synthesize(&frames, times, &constrained)?;
+        plain_dev = plain_dev.max(axis_deviation(truth, &synthesis));
+        hard_dev = hard_dev.max(axis_deviation(truth, &hard));
+        let spatial: Vec<f64> = synthesis
+            .steps
+            .iter()
+            .flat_map(|g| [g.mean()[0], g.mean()[1]])
+            .collect();
+        let got = infer(model, &spatial, &opts)?;
+        let (da, dv) = context_error(truth, &got.transforms);
+        angle += da;
+        translation += dv;
+        joint_translation += context_error(truth, &infer(joint, &spatial, &opts)?.transforms).1;
+        cases.push(Case {
+            truth: truth.clone(),
+            synthesis,
+            inferred: got.transforms,
+        });
+    }
+    let m = ring.len().max(1) as f64;
+    Ok((
+        Level {
+            sigma,
+            angle_error: angle / m,
+            translation_error: translation / m,
+            joint_translation_error: joint_translation / m,
+            axis_deviation: plain_dev,
+            constrained_axis_deviation: hard_dev,
+        },
+        cases,
+    ))
+}
+
+/// The worse hole's angle and translation errors.
+fn context_error(truth: &[Transform], got: &[Transform]) -> (f64, f64) {
+    truth
+        .iter()
+        .zip(got)
+        .map(|(t, g)| planar_error(t, g))
+        .fold((0.0, 0.0), |(a, v), (da, dv)| (a.max(da), v.max(dv)))
+}
+
+/// The largest distance of the synthesis from the start hole's x axis over
+/// the first [`END_WINDOW`] of the motion and from the goal's over the last.
+fn axis_deviation(ctx: &[Transform], traj: &Trajectory) -> f64 {
+    let n = traj.steps.len();
+    let window = ((n as f64 * END_WINDOW) as usize).max(1);
+    let lateral = |t: &Transform, x: &[f64]| {
+        let q = t.linear();
+        let v = t.translation_part();
+        // The y coordinate in the frame: the second row of Qᵀ.
+        (q[1] * (x[0] - v[0]) + q[3] * (x[1] - v[1])).abs()
+    };
+    let start = traj.steps[..window]
+        .iter()
+        .map(|g| lateral(&ctx[0], g.mean()))
+        .fold(0.0, f64::max);
+    let end = traj.steps[n - window..]
+        .iter()
+        .map(|g| lateral(&ctx[1], g.mean()))
+        .fold(0.0, f64::max);
+    start.max(end)
+}
+
+/// Draws a hole of the frame `t`: two walls along its x axis and a bottom,
+/// behind the origin for the start hole (`goal` false), ahead for the goal.
+fn draw_hole(c: &mut Chart, t: &Transform, goal: bool, colour: crate::plot::Rgb) {
+    let (near, far) = if goal { (-0.3, 1.2) } else { (0.3, -1.2) };
+    let p = |x: f64, y: f64| {
+        let q = t.apply(&[x, y]);
+        (q[0], q[1])
+    };
+    c.segment(p(near, 0.35), p(far, 0.35), colour);
+    c.segment(p(near, -0.35), p(far, -0.35), colour);
+    c.segment(p(far, 0.35), p(far, -0.35), colour);
+}
+
+/// The demonstrations and holes in grey.
+fn draw_demonstrations(c: &mut Chart, contexts: &[Vec<Transform>], paths: &[Vec<[f64; 3]>]) {
+    for (ctx, p) in contexts.iter().zip(paths) {
+        c.thin_line(p.iter().map(|r| (r[1], r[2])).collect(), GREY);
+        draw_hole(c, &ctx[0], false, GREY);
+        draw_hole(c, &ctx[1], true, GREY);
+    }
+}
+
+/// Fig. 4.10: the demonstrations, and their projections with the model in
+/// each frame.
+fn model_figure(
+    model: &TpGmm,
+    contexts: &[Vec<Transform>],
+    paths: &[Vec<[f64; 3]>],
+) -> Result<Figure> {
+    let mut all = Chart::new("demonstrations in their contexts")
+        .labels("x", "y")
+        .equal_aspect();
+    for (i, (ctx, p)) in contexts.iter().zip(paths).enumerate() {
+        all.thin_line(p.iter().map(|r| (r[1], r[2])).collect(), palette(i));
+        draw_hole(&mut all, &ctx[0], false, palette(i));
+        draw_hole(&mut all, &ctx[1], true, palette(i));
+    }
+    let mut panels: Vec<Panel> = vec![all.into()];
+    let task = model.task();
+    for (f, name) in ["start", "goal"].iter().enumerate() {
+        let mut c = Chart::new(&format!("seen from the {name} frame, with the model"))
+            .labels("x", "y")
+            .equal_aspect();
+        for (i, (ctx, p)) in contexts.iter().zip(paths).enumerate() {
+            let frame = task.frame(&ctx[f])?;
+            let local = p
+                .iter()
+                .map(|row| {
+                    let y = frame.inverse_apply(row)?;
+                    Ok((y[1], y[2]))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            c.thin_line(local, palette(i));
+        }
+        draw_gmm(&mut c, model.frame_model(f), (1, 2), BLACK);
+        draw_hole(
+            &mut c,
+            &Transform::identity(Group::Rigid, 2)?,
+            f == 1,
+            BLACK,
+        );
+        panels.push(c.into());
+    }
+    Ok(Figure::grid(panels, 3))
+}
+
+/// Fig. 4.11 (synthesis) or Fig. 4.12 (inference) at every σ.
+fn rings_figure(
+    rings: &[Vec<Case>],
+    contexts: &[Vec<Transform>],
+    paths: &[Vec<[f64; 3]>],
+    inference: bool,
+) -> Figure {
+    let panels: Vec<Panel> = rings
+        .iter()
+        .zip(SIGMAS)
+        .map(|(cases, sigma)| {
+            let title = if inference {
+                format!("inference, contexts at {sigma}σ (inferred holes coloured)")
+            } else {
+                format!("synthesis, contexts at {sigma}σ")
+            };
+            let mut c = Chart::new(&title).labels("x", "y").equal_aspect();
+            draw_demonstrations(&mut c, contexts, paths);
+            for (i, case) in cases.iter().enumerate() {
+                let colour = palette(i);
+                c.line(mean_path(&case.synthesis, (0, 1)), colour, None);
+                if inference {
+                    draw_hole(&mut c, &case.truth[0], false, BLACK);
+                    draw_hole(&mut c, &case.truth[1], true, BLACK);
+                    draw_hole(&mut c, &case.inferred[0], false, colour);
+                    draw_hole(&mut c, &case.inferred[1], true, colour);
+                } else {
+                    draw_hole(&mut c, &case.truth[0], false, colour);
+                    draw_hole(&mut c, &case.truth[1], true, colour);
+                }
+            }
+            c.into()
+        })
+        .collect();
+    Figure::grid(panels, 3)
+}
+
+/// Fig. 4.13: the inference errors and the synthesis's axis deviation versus σ.
+fn error_figure(levels: &[Level]) -> Figure {
+    let series = |f: &dyn Fn(&Level) -> f64| -> Vec<(f64, f64)> {
+        levels.iter().map(|l| (l.sigma, f(l))).collect()
+    };
+    let mut inf = Chart::new("context inference error versus σ").labels("σ", "error");
+    inf.line(
+        series(&|l| l.translation_error),
+        palette(0),
+        Some("translation (classic)"),
+    )
+    .line(
+        series(&|l| l.joint_translation_error),
+        palette(1),
+        Some("translation (joint model)"),
+    )
+    .line(series(&|l| l.angle_error), palette(2), Some("angle (rad)"));
+    let mut syn =
+        Chart::new("synthesis: distance from the hole axes").labels("σ", "largest distance");
+    syn.line(series(&|l| l.axis_deviation), palette(0), Some("plain"))
+        .line(
+            series(&|l| l.constrained_axis_deviation),
+            palette(1),
+            Some("with constraints (§6.2.1)"),
+        );
+    for chart in [&mut inf, &mut syn] {
+        let pts = levels.iter().map(|l| (l.sigma, 0.0)).collect();
+        chart.points(pts, GREY, None);
+    }
+    Figure::grid(vec![inf.into(), syn.into()], 2)
+}

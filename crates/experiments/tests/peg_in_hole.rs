@@ -1,0 +1,29 @@
+//! The peg-in-hole demo (thesis §4.4.2) in a quick run: inference and
+//! synthesis quality against the σ-distance of the context.
+
+mod tp_support;
+
+use tp_support::run_quick;
+
+#[test]
+fn errors_grow_with_the_sigma_distance_and_constraints_keep_the_axes() {
+    let (_, m, json) = run_quick("peg-in-hole");
+    let t = |s: u32| m[&format!("inference_translation_error_{s}sigma")];
+    let a = |s: u32| m[&format!("inference_angle_error_{s}sigma")];
+    // Satisfying for likely contexts (the holes are about 8 units apart) …
+    assert!(t(1) < 0.5 && a(1) < 0.15, "1σ: {} / {}", t(1), a(1));
+    // … and degrading as the likelihood decreases (Fig. 4.13).
+    assert!(t(1) < t(2) && t(2) < t(3), "{} {} {}", t(1), t(2), t(3));
+    // Synthesis at 3σ crosses the hole borders (Fig. 4.11c); the discrete
+    // constraints of §6.2.1 keep it on the axes.
+    let plain = m["axis_deviation_3sigma"];
+    let hard = m["axis_deviation_3sigma_constrained"];
+    assert!(hard < 0.5 * plain, "{hard} vs {plain}");
+    // The demonstrated contexts lie within a few σ of their mean.
+    for s in json["details"]["demonstration_sigma_distances"]
+        .as_array()
+        .unwrap()
+    {
+        assert!(s.as_f64().unwrap() < 3.5, "{s}");
+    }
+}

@@ -200,12 +200,17 @@ pub(crate) fn run(run: &mut Run) -> Result<()> {
     Ok(())
 }
 
-/// The pick-up location: a tool pose beside the box, pointing down.
+/// The pick-up location: a tool pose beside and above the box, pointing
+/// down (Rz(yaw) Rx(π)).
 fn pickup_pose(b: &BoxPose, g: &mut rand::rngs::StdRng) -> Result<Transform> {
     let p = b.world(&[-1.0, -1.0, 1.0])?;
     let yaw = b.yaw + 0.3 * symmetric(g);
-    Ok(Transform::se3(
+    let down = rotation::quat_mul(
         &rotation::quat_exp(&[0.0, 0.0, 0.5 * yaw]),
+        &rotation::quat_exp(&[0.5 * std::f64::consts::PI, 0.0, 0.0]),
+    );
+    Ok(Transform::se3(
+        &down,
         [
             p[0] - 0.15 + 0.03 * normal(g),
             p[1] - 0.1 + 0.03 * normal(g),

@@ -388,7 +388,7 @@ fn synthetic_demo(l: usize, n: usize, g: &mut StdRng) -> Vec<[f64; 3]> {
     let modes: Vec<[f64; 2]> = (0..3)
         .map(|_| [0.25 * normal(g), 0.25 * normal(g)])
         .collect();
-    let warp = 0.3 * symmetric(g);
+    let warp = 0.15 * symmetric(g);
     let scale = 1.0 + 0.05 * normal(g);
     let (s, c) = (0.05 * normal(g)).sin_cos();
     grid(n)

@@ -4,31 +4,30 @@
 //! a rigid frame (θ, v) ∈ SE(2): the peg leaves the start hole along its x
 //! axis (3 units), enters the goal hole along the goal's x axis, and blends
 //! the two straight approaches with the smoothstep w(s) = 3s² − 2s³ in
-//! between; every demonstration adds a random mid-motion bulge
-//! (∝ sin² πs) and sample noise. Between demonstrations both holes move and
+//! between, with sample noise. Between demonstrations both holes move and
 //! turn (the goal more, as in the thesis where the goal was changed each
 //! time), seeded from `run.seed()`.
 //!
-//! **Modeling** (Alg. 4.1): the classic TP-GMM (one GMM per frame on
-//! R × R², K = 6) and, for comparison, the joint model on R × R² × R² of the
-//! thesis. **Context distribution** (§4.4.2): a Riemannian Gaussian on
+//! **Modeling** (Alg. 4.1): the joint model on R × R² × R² of the thesis
+//! (K = 6), and the classic TP-GMM (one GMM per frame on R × R²) for
+//! inference: the joint model also learns how the demonstrated contexts
+//! correlate the two holes, which biases the inference of contexts away
+//! from them (both are reported). **Context distribution** (§4.4.2): a Riemannian Gaussian on
 //! S¹ × R² × S¹ × R² fitted to the demonstrated contexts; contexts on its 1σ,
 //! 2σ and 3σ contours (six each, along its two main directions) are the test
 //! cases.
 //!
-//! **Synthesis** (Alg. 4.2) in each test context, measured by the largest
+//! **Synthesis** (Alg. 4.2) with the joint model in each test context, measured by the largest
 //! distance of the motion from the hole axes (the start hole's over the
 //! first 15 % of the motion, the goal's over the last 15 %, the border
 //! crossings of Fig. 4.11c), without and with the discrete context
 //! constraints of §6.2.1.
 //!
 //! **Inference** (§4.3.4, (4.11)–(4.15)) of the test contexts from the
-//! synthesised motion's positions only (no time), started at the mean
+//! positions only (no time) of each model's own synthesised motion, started at the mean
 //! context with λ = 0.1 for the first three E-steps, as in the thesis.
 //! Measured: per σ the mean angle and translation errors over both holes
 //! (the worse hole per context), Fig. 4.13.
-
-use std::f64::consts::PI;
 
 use rand::rngs::StdRng;
 use riepbd_manifold_core::{ManifoldExt, SharedManifold};
@@ -164,26 +163,18 @@ fn context_manifold() -> Result<SharedManifold> {
     prod(vec![s1.clone(), r(2)?, s1, r(2)?])
 }
 
-/// The motion from hole `a` to hole `b` at phases `s`, with a bulge of
-/// amplitude `bulge` and sample noise `noise`, as rows (s, x, y).
-fn reach(
-    a: &Transform,
-    b: &Transform,
-    s: &[f64],
-    bulge: f64,
-    noise: f64,
-    g: &mut StdRng,
-) -> Vec<[f64; 3]> {
+/// The motion from hole `a` to hole `b` at phases `s`, with sample noise
+/// `noise`, as rows (s, x, y).
+fn reach(a: &Transform, b: &Transform, s: &[f64], noise: f64, g: &mut StdRng) -> Vec<[f64; 3]> {
     s.iter()
         .map(|&s| {
             let pa = a.apply(&[3.0 * s, 0.0]);
             let pb = b.apply(&[-3.0 * (1.0 - s), 0.0]);
             let w = s * s * (3.0 - 2.0 * s);
-            let lift = bulge * (PI * s).sin().powi(2);
             [
                 s,
                 (1.0 - w) * pa[0] + w * pb[0] + noise * normal(g),
-                (1.0 - w) * pa[1] + w * pb[1] + lift + noise * normal(g),
+                (1.0 - w) * pa[1] + w * pb[1] + noise * normal(g),
             ]
         })
         .collect()
@@ -206,8 +197,7 @@ fn demonstrations(
             -0.8 * u + 0.1 * normal(&mut g),
             [8.0 + normal(&mut g), 3.0 - 4.0 * u],
         )?;
-        let bulge = 0.3 * normal(&mut g);
-        let path = reach(&a, &b, &s, bulge, 0.01, &mut g);
+        let path = reach(&a, &b, &s, 0.01, &mut g);
         demos.push(Demonstration::new(
             path.iter().flatten().copied().collect(),
             vec![task.frame(&a)?, task.frame(&b)?],
@@ -246,20 +236,18 @@ fn evaluate(
             .iter()
             .map(|t| task.frame(t))
             .collect::<riepbd_tpgmm::Result<_>>()?;
-        let synthesis = model.synthesize(&frames, times, &SynthesisOptions::default())?;
-        let hard = model.synthesize(&frames, times, &constrained)?;
+        let synthesis = joint.synthesize(&frames, times, &SynthesisOptions::default())?;
+        let hard = joint.synthesize(&frames, times, &constrained)?;
         plain_dev = plain_dev.max(axis_deviation(truth, &synthesis));
         hard_dev = hard_dev.max(axis_deviation(truth, &hard));
-        let spatial: Vec<f64> = synthesis
-            .steps
-            .iter()
-            .flat_map(|g| [g.mean()[0], g.mean()[1]])
-            .collect();
-        let got = infer(model, &spatial, &opts)?;
+        // Each model infers from its own most likely motion.
+        let own = model.synthesize(&frames, times, &SynthesisOptions::default())?;
+        let got = infer(model, &positions(&own), &opts)?;
         let (da, dv) = context_error(truth, &got.transforms);
         angle += da;
         translation += dv;
-        joint_translation += context_error(truth, &infer(joint, &spatial, &opts)?.transforms).1;
+        let j = infer(joint, &positions(&synthesis), &opts)?;
+        joint_translation += context_error(truth, &j.transforms).1;
         cases.push(Case {
             truth: truth.clone(),
             synthesis,
@@ -278,6 +266,14 @@ fn evaluate(
         },
         cases,
     ))
+}
+
+/// The positions of a trajectory's means (the spatial data of inference).
+fn positions(traj: &Trajectory) -> Vec<f64> {
+    traj.steps
+        .iter()
+        .flat_map(|g| [g.mean()[0], g.mean()[1]])
+        .collect()
 }
 
 /// The worse hole's angle and translation errors.

@@ -11,7 +11,7 @@
 //! (positions linearly, orientations along geodesics). The round object
 //! leaves the tool's yaw over the place box free: each demonstration turns
 //! it by its own ψ ~ N(0, 0.25²), and a demonstrator who turns more also
-//! presses lower (z −= 0.08 ψ, a negative correlation between an
+//! presses lower (z −= 0.12 ψ, a negative correlation between an
 //! orientation coordinate and z in the place frame, as the thesis found in
 //! its data).
 //!
@@ -21,7 +21,7 @@
 //! shrinkage Σ̂ = λ diag(Σ_gmr) + (1 − λ) Σ_gmr of each frame's GMR output
 //! (eq. B.1, λ = 0.2). Measured: the spurious z excursion, the largest
 //! distance by which the product's z leaves the interval spanned by the two
-//! frames' GMR z means during the placing phase (t ∈ [0.55, 0.9]; the dip
+//! frames' GMR z means during the placing phase (t ∈ [0.68, 0.85], while the object is pressed down; the dip
 //! of Fig. B.10a; a product of scalars always lies inside it). At t = 0.75
 //! the per-dimension errors Log_μprod(μ_gmr) of both views and their
 //! correlation matrices are shown (Figs. B.10b–d, B.11b–d).
@@ -45,9 +45,9 @@ const LAMBDA: f64 = 0.2;
 /// The time of Figs. B.10b–d.
 const PROBE: f64 = 0.75;
 /// The placing phase checked for the z excursion.
-const PLACING: [f64; 2] = [0.55, 0.9];
+const PLACING: [f64; 2] = [0.68, 0.85];
 /// How much lower the tool presses per radian of yaw over the place box (m).
-const PRESS_PER_YAW: f64 = 0.08;
+const PRESS_PER_YAW: f64 = 0.12;
 /// Names of the tangent coordinates of a GMR output (R³ × S³ × R).
 const DIMS: [&str; 7] = ["x", "y", "z", "ωx", "ωy", "ωz", "grip"];
 
@@ -143,7 +143,7 @@ pub(crate) fn run(run: &mut Run) -> Result<()> {
     Ok(())
 }
 
-/// The pick-up and place boxes: yaw within ±0.5 rad, positions on a table.
+/// The pick-up and place boxes: yaw within ±0.8 rad, positions on a table.
 fn random_context(g: &mut rand::rngs::StdRng) -> Result<[Transform; 2]> {
     let yaw = |g: &mut rand::rngs::StdRng| 0.5 * symmetric(g);
     let pick = Transform::se3(
@@ -177,12 +177,12 @@ fn keyframes(psi: f64) -> [Key; 8] {
     let press = 0.03 - PRESS_PER_YAW * psi;
     [
         key(0.0, 0, [0.0, 0.0, 0.15], 0.0),
-        key(0.2, 0, [0.0, 0.0, 0.02], 0.0),
-        key(0.35, 0, [0.0, 0.0, 0.02], 0.0),
-        key(0.5, 0, [0.0, 0.0, 0.2], 0.0),
-        key(0.65, 1, [0.0, 0.0, 0.2], psi),
-        key(0.8, 1, [0.0, 0.0, press], psi),
-        key(0.9, 1, [0.0, 0.0, press], psi),
+        key(0.15, 0, [0.0, 0.0, 0.02], 0.0),
+        key(0.3, 0, [0.0, 0.0, 0.02], 0.0),
+        key(0.42, 0, [0.0, 0.0, 0.2], 0.0),
+        key(0.55, 1, [0.0, 0.0, 0.2], psi),
+        key(0.68, 1, [0.0, 0.0, press], psi),
+        key(0.85, 1, [0.0, 0.0, press], psi),
         key(1.0, 1, [0.0, 0.0, 0.15], psi),
     ]
 }
@@ -239,13 +239,13 @@ fn demonstration(ctx: &[Transform; 2], n: usize, g: &mut rand::rngs::StdRng) -> 
     Ok(out)
 }
 
-/// Closed (1) between the grasp at t = 0.3 and the release at t = 0.85.
+/// Closed (1) between the grasp at t = 0.22 and the release at t = 0.78.
 fn gripper(t: f64) -> f64 {
     let step = |c: f64| {
         let s = ((t - c) / 0.04 + 0.5).clamp(0.0, 1.0);
         s * s * (3.0 - 2.0 * s)
     };
-    step(0.3) - step(0.85)
+    step(0.22) - step(0.78)
 }
 
 /// The largest distance of the product's z outside the interval of the

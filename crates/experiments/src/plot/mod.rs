@@ -189,7 +189,7 @@ impl Figure {
                 "PNG output needs a font (set RIEPBD_FONT)".into(),
             ));
         }
-        let tmp = path.with_extension(format!("png.{}.tmp", std::process::id()));
+        let tmp = path.with_extension(format!("{}.tmp.png", std::process::id()));
         let drawn = {
             let root = BitMapBackend::new(&tmp, self.size()).into_drawing_area();
             self.draw(root)

@@ -355,10 +355,10 @@ fn reproduction_error(
 /// Fig. B.13: the demonstrations and the model in the pick-up frame and in
 /// the box frame (x–z views).
 fn model_figure(model: &TpGmm, demos: &[(Vec<f64>, Vec<Frame>)]) -> Result<Figure> {
-    let names = ["(a) pick-up frame", "(b) box frame (normalised box)"];
+    let names = ["(a) pick-up frame", "(b) box frame (box = [−1, 1]³)"];
     let mut panels: Vec<Panel> = Vec::new();
     for (f, name) in names.iter().enumerate() {
-        let mut c = Chart::new(&format!("{name}: demonstrations and model, x–z"))
+        let mut c = Chart::new(&format!("{name}: demos and model, x–z"))
             .labels("x", "z")
             .equal_aspect();
         for (i, (points, frames)) in demos.iter().enumerate() {

@@ -653,7 +653,7 @@ fn inference_cases(
                 cases.push(InferenceCase {
                     letter: l.name.clone(),
                     hypothesis: h + 1,
-                    procedure: *name,
+                    procedure: name,
                     angle_error: da,
                     translation_error_rel: dv / l.size,
                     recovered: da < ANGLE_OK && dv < TRANSLATION_OK * l.size,

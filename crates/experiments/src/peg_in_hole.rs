@@ -21,7 +21,9 @@
 //! distance of the motion from the hole axes (the start hole's over the
 //! first 15 % of the motion, the goal's over the last 15 %, the border
 //! crossings of Fig. 4.11c), without and with the discrete context
-//! constraints of §6.2.1.
+//! constraints of §6.2.1. The deviation grows with σ as in the thesis; the
+//! constraints (hard below a variance of 10⁻², views dropped above 0.5)
+//! change it little on this generator, for most seeds not at all.
 //!
 //! **Inference** (§4.3.4, (4.11)–(4.15)) of the test contexts from the
 //! positions only (no time) of each model's own synthesised motion, started at the mean
@@ -180,13 +182,12 @@ fn reach(a: &Transform, b: &Transform, s: &[f64], noise: f64, g: &mut StdRng) ->
         .collect()
 }
 
+/// Demonstrations, their contexts (start and goal hole) and their paths
+/// as rows (s, x, y).
+type Demonstrations = (Vec<Demonstration>, Vec<Vec<Transform>>, Vec<Vec<[f64; 3]>>);
+
 /// `count` demonstrations of `n` samples, their contexts and their paths.
-fn demonstrations(
-    task: &TaskSpace,
-    count: usize,
-    n: usize,
-    seed: u64,
-) -> Result<(Vec<Demonstration>, Vec<Vec<Transform>>, Vec<Vec<[f64; 3]>>)> {
+fn demonstrations(task: &TaskSpace, count: usize, n: usize, seed: u64) -> Result<Demonstrations> {
     let mut g = rng(seed, 200);
     let s = grid(n);
     let (mut demos, mut contexts, mut paths) = (Vec::new(), Vec::new(), Vec::new());

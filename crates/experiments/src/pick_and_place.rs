@@ -24,7 +24,10 @@
 //! frames' GMR z means during the placing phase (t ∈ [0.68, 0.85], while the object is pressed down; the dip
 //! of Fig. B.10a; a product of scalars always lies inside it). At t = 0.75
 //! the per-dimension errors Log_μprod(μ_gmr) of both views and their
-//! correlation matrices are shown (Figs. B.10b–d, B.11b–d).
+//! correlation matrices are shown (Figs. B.10b–d, B.11b–d). The thesis
+//! names ω_y; here the free coordinate is the yaw about the tool axis, and
+//! the dip appears only in contexts whose relative yaw the pick-up view
+//! gets wrong (the largest over the unseen contexts is reported).
 
 use riepbd_manifold_core::ManifoldExt;
 use riepbd_manifold_core::rotation::{self, Quat};
@@ -254,7 +257,7 @@ fn z_excursion(syn: &Synthesizer, times: &[f64]) -> Result<(f64, bool)> {
     let (mut worst, mut dip) = (0.0, false);
     for &t in times
         .iter()
-        .filter(|&&t| t >= PLACING[0] && t <= PLACING[1])
+        .filter(|&&t| (PLACING[0]..=PLACING[1]).contains(&t))
     {
         let views = syn.views(&[t])?;
         let z = syn.predict(&[t])?.mean()[2];

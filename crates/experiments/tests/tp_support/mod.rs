@@ -1,7 +1,7 @@
 //! Running a TP-GMM demo in a quick run into a fresh folder and reading
 //! back what it wrote (shared by the letters, peg-in-hole, pick-and-place
 //! and box-taping tests).
-#![allow(dead_code)]
+#![allow(dead_code, unreachable_pub)]
 
 use std::collections::HashMap;
 use std::path::PathBuf;

@@ -536,14 +536,28 @@ fn table_4_4(affine: bool) -> Result<Vec<Transform>> {
     ];
     rows.iter()
         .map(|&(theta, v, s)| {
-            let (sn, c) = f64::sin_cos(theta);
-            Ok(if affine {
-                Transform::affine(&[c * s[0], -sn * s[1], sn * s[0], c * s[1]], &v)?
-            } else {
-                Transform::se2(theta, v)?
-            })
+            let rigid = Transform::se2(theta, v)?;
+            if !affine {
+                return Ok(rigid);
+            }
+            // R(θ) diag(s): column j of R scaled by s_j.
+            let r = rigid.linear();
+            let q = [r[0] * s[0], r[1] * s[1], r[2] * s[0], r[3] * s[1]];
+            Ok(Transform::affine(&q, &v)?)
         })
         .collect()
+}
+
+/// Draws the 1σ ellipses of letter `l`'s model contextualised by `t`.
+fn draw_in_context(
+    c: &mut Chart,
+    l: &Letter,
+    t: &Transform,
+    colour: crate::plot::Rgb,
+) -> Result<()> {
+    let frame = l.model.task().frame(t)?;
+    draw_gmm(c, &frame.gmm(l.model.frame_model(0))?, (1, 2), colour);
+    Ok(())
 }
 
 /// The GMR mean of `l` in context `t` over `times`.
@@ -601,13 +615,7 @@ fn synthesis_figure(letters: &[Letter], times: &[f64]) -> Result<Figure> {
                 .equal_aspect();
             draw_gmm(&mut c, l.model.frame_model(0), (1, 2), GREY);
             for (h, t) in table_4_4(affine)?.iter().enumerate() {
-                let frame = l.model.task().frame(t)?;
-                draw_gmm(
-                    &mut c,
-                    &frame.gmm(l.model.frame_model(0))?,
-                    (1, 2),
-                    palette(h),
-                );
+                draw_in_context(&mut c, l, t, palette(h))?;
                 let label = format!("H{}", h + 1);
                 c.line(
                     synthesise(l, t, times)?,
@@ -688,13 +696,7 @@ fn inference_figure(
         draw_gmm(&mut c, l.model.frame_model(0), (1, 2), GREY);
         for (h, (truth, t)) in truths.iter().zip(got).enumerate() {
             c.thin_line(synthesise(l, truth, times)?, palette(h));
-            let frame = l.model.task().frame(t)?;
-            draw_gmm(
-                &mut c,
-                &frame.gmm(l.model.frame_model(0))?,
-                (1, 2),
-                palette(h),
-            );
+            draw_in_context(&mut c, l, t, palette(h))?;
             draw_planar_frame(&mut c, truth, 0.3 * l.size, GREY);
             draw_planar_frame(&mut c, t, 0.3 * l.size, palette(h));
             let (a, b) = (truth.translation_part(), t.translation_part());

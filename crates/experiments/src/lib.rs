@@ -20,15 +20,20 @@ use serde::Serialize;
 
 mod baxter_torques;
 mod bimanual_pouring;
+mod box_taping;
 mod car_door;
 mod error;
+mod letters;
 mod motion_profiles;
+mod peg_in_hole;
+mod pick_and_place;
 pub mod plot;
 mod report;
 mod shared_control;
 mod sphere_basics;
 mod synergy_lqr;
 mod task_torques;
+mod tp_common;
 
 pub use error::{ExperimentError, Result};
 pub use report::{Metric, Report};
@@ -153,6 +158,26 @@ pub const DEMOS: &[Demo] = &[
         name: "synergy-lqr",
         summary: "three bimanual synergies on (R^3 x Quat)^2: correlations, Riemannian vs Euclidean eigen-spectra, 500 Hz Riemannian LQR step response and WAM joint torques (§3.3-3.4, Figs. 3.3-3.5)",
         run: synergy_lqr::run,
+    },
+    Demo {
+        name: "letters",
+        summary: "Written letters: single-frame TP-GMM modeling, synthesis under Table 4.4, context inference and classification (§4.4.1)",
+        run: letters::run,
+    },
+    Demo {
+        name: "peg-in-hole",
+        summary: "Peg in hole: two-frame synthesis and inference for contexts 1, 2 and 3σ from the demonstrated ones (§4.4.2)",
+        run: peg_in_hole::run,
+    },
+    Demo {
+        name: "pick-and-place",
+        summary: "Pick and place on R × (R^3 × Quat)^2 × R: synthesis without and with covariance shrinkage λ = 0.2 (§B.1)",
+        run: pick_and_place::run,
+    },
+    Demo {
+        name: "box-taping",
+        summary: "Box taping: an affine box frame and a rigid pick-up frame, reproduction on a seen and an unseen box (§B.2)",
+        run: box_taping::run,
     },
     Demo {
         name: "shared-control",

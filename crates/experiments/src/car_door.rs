@@ -56,7 +56,7 @@ use riepbd_tpgmm::{Role, TaskSpace, Transform};
 use serde::Serialize;
 
 use crate::motion_profiles::{min_jerk, normal, normal3, uniform, yaw_then};
-use crate::plot::{BLACK, Chart, Figure, GREY, palette};
+use crate::plot::{BLACK, Chart, Figure, GREY, orientation_axes, palette};
 use crate::{ExperimentError, Result, Run};
 
 /// Demonstrations (thesis Table 4.6).
@@ -498,8 +498,8 @@ fn model_figure(v: &Views<'_>) -> Figure {
 }
 
 /// The reproduction projected on the base plane of coordinates (0, `j`):
-/// GMR means with 2σ ellipses (marginal 2 × 2 covariances) and the tip of
-/// the arm.
+/// GMR means with 2σ ellipses (marginal 2 × 2 covariances), the gripper's
+/// axes with the ±2σ spread of its orientation, and the tip of the arm.
 fn reproduction_chart(v: &Views<'_>, j: usize, axis: &str) -> Chart {
     let mut chart = Chart::new(&format!(
         "Reproduction in the new door pose (robot base, x–{axis})"
@@ -516,6 +516,9 @@ fn reproduction_chart(v: &Views<'_>, j: usize, axis: &str) -> Chart {
             2.0,
             palette(2),
         );
+        let beta: [f64; 9] = std::array::from_fn(|k| c[(3 + k / 3) * 6 + 3 + k % 3]);
+        let q: Quat = [m[3], m[4], m[5], m[6]];
+        orientation_axes(&mut chart, [m[0], m[1], m[2]], &q, &beta, (0, j), 0.03);
     }
     let gmr = v
         .outputs

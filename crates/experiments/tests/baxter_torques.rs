@@ -1,13 +1,15 @@
 //! The baxter-torques demo: the skill is tracked, IK follows it and the
 //! torques of eq. (3.10) respect Baxter's effort limits.
 
-mod demo_run;
+mod support;
 
-use demo_run::{metric, run_quick};
+use support::{QuickRun, metric, run_quick};
 
 #[test]
 fn baxter_follows_the_skill_within_its_effort_limits() {
-    let (report, dir, json) = run_quick("baxter-torques");
+    let QuickRun {
+        report, dir, json, ..
+    } = run_quick("baxter-torques");
     assert!(dir.join("baxter-torques.svg").is_file());
     // The tracking LQR pulls the hands from 3 cm off onto the GMR means.
     let settled = metric(&report, "tracking_position_rms_settled");

@@ -1,12 +1,14 @@
 //! The bimanual-pouring demo against the thesis's claims for §2.6 (Fig. 2.16).
 
-mod demo_run;
+mod support;
 
-use demo_run::{metric, run_quick};
+use support::{QuickRun, metric, run_quick};
 
 #[test]
 fn pouring_cross_validation_matches_the_thesis_statistics() {
-    let (report, dir, json) = run_quick("bimanual-pouring");
+    let QuickRun {
+        report, dir, json, ..
+    } = run_quick("bimanual-pouring");
     assert!(dir.join("pouring.svg").is_file());
     // Quick runs every 11th of the C(12, 8) = 495 splits.
     assert_eq!(metric(&report, "cv_splits"), 45.0);

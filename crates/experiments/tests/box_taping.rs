@@ -1,13 +1,15 @@
 //! The box-taping demo (thesis §B.2) in a quick run: reproduction on a
 //! demonstrated and an unseen box with the affine box frame of eq. B.2.
 
-mod tp_support;
+mod support;
 
-use tp_support::run_quick;
+use support::{QuickRun, run_quick};
 
 #[test]
 fn the_tape_follows_the_seam_on_seen_and_unseen_boxes() {
-    let (_, m, json) = run_quick("box-taping");
+    let QuickRun {
+        metrics: m, json, ..
+    } = run_quick("box-taping");
     // The boxes are 0.16–0.40 m; the tape stays within a centimetre of the
     // seam and the edges on both (Fig. B.14).
     assert!(

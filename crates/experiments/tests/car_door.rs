@@ -2,14 +2,19 @@
 //! tracking of the GMR trajectory and the joint velocities before and after
 //! re-timing, recomputed from the stored joint trajectory.
 
-mod quick_run;
+mod support;
 
-use quick_run::{floats, metric, run_quick};
 use riepbd_kinematics::robots;
+use support::{QuickRun, floats, metric, run_quick};
 
 #[test]
 fn car_door_selects_k_by_bic_tracks_the_pose_and_respects_velocity_limits() {
-    let (report, json, folder) = run_quick("car-door");
+    let QuickRun {
+        report,
+        json,
+        dir: folder,
+        ..
+    } = run_quick("car-door");
     let m = |name: &str| metric(&report, name);
     let d = &json["details"];
 

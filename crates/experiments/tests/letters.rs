@@ -1,14 +1,16 @@
 //! The letters demo (thesis §4.4.1) in a quick run: synthesis under Table
 //! 4.4, context inference and classification, and the errors on bad data.
 
-mod tp_support;
+mod support;
 
 use riepbd_experiments::{ExperimentError, run_demo};
-use tp_support::{fresh_dir, quick, run_quick};
+use support::{QuickRun, fresh_dir, quick, run_quick};
 
 #[test]
 fn synthesis_inference_and_classification_reproduce() {
-    let (_, m, json) = run_quick("letters");
+    let QuickRun {
+        metrics: m, json, ..
+    } = run_quick("letters");
     for kind in ["rigid", "affine"] {
         for h in 1..=4 {
             let e = m[&format!("synthesis_error_{kind}_h{h}")];

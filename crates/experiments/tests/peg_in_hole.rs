@@ -1,13 +1,15 @@
 //! The peg-in-hole demo (thesis §4.4.2) in a quick run: inference and
 //! synthesis quality against the σ-distance of the context.
 
-mod tp_support;
+mod support;
 
-use tp_support::run_quick;
+use support::{QuickRun, run_quick};
 
 #[test]
 fn errors_grow_with_the_sigma_distance_of_the_context() {
-    let (_, m, json) = run_quick("peg-in-hole");
+    let QuickRun {
+        metrics: m, json, ..
+    } = run_quick("peg-in-hole");
     let t = |s: u32| m[&format!("inference_translation_error_{s}sigma")];
     let a = |s: u32| m[&format!("inference_angle_error_{s}sigma")];
     // Satisfying for likely contexts (the holes are about 8 units apart) …

@@ -1,13 +1,15 @@
 //! The pick-and-place demo (thesis §B.1.3) in a quick run: the spurious z
 //! dip of the Gaussian product and its removal by shrinkage (eq. B.1).
 
-mod tp_support;
+mod support;
 
-use tp_support::run_quick;
+use support::{QuickRun, run_quick};
 
 #[test]
 fn shrinkage_removes_the_spurious_z_dip() {
-    let (report, m, _) = run_quick("pick-and-place");
+    let QuickRun {
+        report, metrics: m, ..
+    } = run_quick("pick-and-place");
     let (plain, shrunk) = (m["z_dip_plain"], m["z_dip_shrunk"]);
     // Without shrinkage the product leaves the interval of the frame views
     // in z by a visible amount (Fig. B.10a) …

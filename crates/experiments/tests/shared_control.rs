@@ -2,13 +2,18 @@
 //! task area, the SSC level of automation far from the cap against its closed
 //! form, and the alignment with and without assistance.
 
-mod quick_run;
+mod support;
 
-use quick_run::{metric, run_quick};
+use support::{QuickRun, metric, run_quick};
 
 #[test]
 fn shared_control_gives_authority_in_the_task_area_and_aligns_the_tool() {
-    let (report, json, folder) = run_quick("shared-control");
+    let QuickRun {
+        report,
+        json,
+        dir: folder,
+        ..
+    } = run_quick("shared-control");
     let m = |name: &str| metric(&report, name);
     // the assistance governs inside the manipulation zone and gives way outside
     assert!(

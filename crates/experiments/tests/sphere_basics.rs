@@ -1,13 +1,15 @@
 //! The sphere-basics demo against closed forms and the thesis's claims
 //! (Figs. 2.2, 2.11, 2.17 and the q ≡ −q invariance).
 
-mod demo_run;
+mod support;
 
-use demo_run::{metric, run_quick};
+use support::{QuickRun, metric, run_quick};
 
 #[test]
 fn sphere_basics_reproduces_the_closed_forms_and_the_transport_claims() {
-    let (report, dir, json) = run_quick("sphere-basics");
+    let QuickRun {
+        report, dir, json, ..
+    } = run_quick("sphere-basics");
     for stem in ["means", "product", "conditioning", "pose-midpoints"] {
         assert!(dir.join(format!("{stem}.svg")).is_file(), "{stem}.svg");
     }

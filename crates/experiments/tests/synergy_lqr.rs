@@ -1,13 +1,15 @@
 //! The synergy-lqr demo against the thesis's claims for §3.4 (Figs. 3.4–3.5)
 //! and the sampled linear system.
 
-mod demo_run;
+mod support;
 
-use demo_run::{metric, run_quick};
+use support::{QuickRun, metric, run_quick};
 
 #[test]
 fn synergies_spectra_step_response_and_torques() {
-    let (report, dir, json) = run_quick("synergy-lqr");
+    let QuickRun {
+        report, dir, json, ..
+    } = run_quick("synergy-lqr");
     for stem in ["correlations", "spectra", "step-response"] {
         assert!(dir.join(format!("{stem}.svg")).is_file(), "{stem}.svg");
     }

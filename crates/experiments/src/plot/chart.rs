@@ -192,6 +192,12 @@ impl Chart {
         self
     }
 
+    /// The items added so far.
+    #[must_use]
+    pub fn items(&self) -> &[Item] {
+        &self.items
+    }
+
     /// Every vertex the chart draws (for fitting the ranges).
     fn extent(&self) -> Vec<(f64, f64)> {
         let mut all = Vec::new();

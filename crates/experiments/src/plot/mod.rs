@@ -4,7 +4,9 @@
 //! ellipses ([`Chart`]), correlation heat maps ([`Heatmap`]), grouped bar
 //! charts for eigen-spectra ([`Bars`]) and box plots ([`BoxPlot`]). 3-D data
 //! are shown as projections onto coordinate planes (a Gaussian's projection
-//! is its marginal, [`Chart::ellipse`] of the 2 × 2 sub-covariance).
+//! is its marginal, [`Chart::ellipse`] of the 2 × 2 sub-covariance), and
+//! orientations as projected body axes with their ±2σ spread
+//! ([`orientation_axes`]).
 //!
 //! SVG is always written. Text needs a TrueType font: one is looked for at
 //! `RIEPBD_FONT`, then among common system fonts (DejaVu, Liberation,
@@ -12,6 +14,7 @@
 //! and PNG output is skipped.
 
 mod chart;
+mod orientation;
 mod panels;
 
 use std::path::Path;
@@ -21,6 +24,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 pub use chart::{Chart, Item, ellipse_points};
+pub use orientation::orientation_axes;
 pub use panels::{Bars, BoxPlot, Heatmap, quantile};
 
 use crate::error::{ExperimentError, Result};

@@ -1,12 +1,37 @@
 //! Heat maps, grouped bars and box plots.
 
 use plotters::coord::Shift;
+use plotters::coord::cartesian::Cartesian2d;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::{BLACK, Rgb, colour, padded_range};
 
 fn err(e: &dyn std::fmt::Display) -> String {
     e.to_string()
+}
+
+/// Axes for `n` categories at [i, i + 1) on x and values in `y`, titled when
+/// text can be drawn (`y_label_area` pixels for the value labels).
+fn category_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    text: bool,
+    n: usize,
+    y: (f64, f64),
+    y_label_area: u32,
+) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, String> {
+    let mut builder = ChartBuilder::on(area);
+    builder.margin(10);
+    if text {
+        builder
+            .caption(title, ("sans-serif", 18))
+            .x_label_area_size(30)
+            .y_label_area_size(y_label_area);
+    }
+    builder
+        .build_cartesian_2d(0.0..n as f64, y.0..y.1)
+        .map_err(|e| err(&e))
 }
 
 /// A square matrix drawn as coloured cells: blue for −1, white for 0, red
@@ -151,17 +176,7 @@ impl Bars {
             all.chain(std::iter::once(if self.log_scale { f64::NAN } else { 0.0 })),
             0.05,
         );
-        let mut builder = ChartBuilder::on(area);
-        builder.margin(10);
-        if text {
-            builder
-                .caption(&self.title, ("sans-serif", 18))
-                .x_label_area_size(30)
-                .y_label_area_size(50);
-        }
-        let mut chart = builder
-            .build_cartesian_2d(0.0..n as f64, lo..hi)
-            .map_err(|e| err(&e))?;
+        let mut chart = category_chart(area, &self.title, text, n, (lo, hi), 50)?;
         let categories = &self.categories;
         let log = self.log_scale;
         let x_label = |x: &f64| {
@@ -265,17 +280,7 @@ impl BoxPlot {
     ) -> Result<(), String> {
         let n = self.boxes.len().max(1);
         let (lo, hi) = padded_range(self.boxes.iter().flat_map(|(_, v)| v.iter().copied()), 0.05);
-        let mut builder = ChartBuilder::on(area);
-        builder.margin(10);
-        if text {
-            builder
-                .caption(&self.title, ("sans-serif", 18))
-                .x_label_area_size(30)
-                .y_label_area_size(55);
-        }
-        let mut chart = builder
-            .build_cartesian_2d(0.0..n as f64, lo..hi)
-            .map_err(|e| err(&e))?;
+        let mut chart = category_chart(area, &self.title, text, n, (lo, hi), 55)?;
         let labels: Vec<&str> = self.boxes.iter().map(|(l, _)| l.as_str()).collect();
         // Ticks every half unit; only the box centres (i + 0.5) get a name.
         let x_label = |x: &f64| {

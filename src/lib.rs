@@ -71,6 +71,11 @@ pub use riepbd_sphere as sphere;
 #[doc = include_str!("../docs/guide.md")]
 pub mod guide {}
 
+/// The README's Rust example, run as a doc test.
+#[cfg(all(doctest, feature = "euclidean", feature = "quaternion"))]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
+
 /// The wire names of the manifolds this build registers, each with an example
 /// of its serialised form (the product example is built from the enabled plugins).
 #[must_use]

@@ -12,7 +12,7 @@
 //! - [`frames`]: JSON task parameters, as raw (A, b) or as poses, rigid and
 //!   affine transforms turned into (A, b) by the typed constructors of
 //!   [`riepbd_tpgmm`].
-//! - [`write`]: output files written whole or not at all.
+//! - [`write`](mod@write): output files written whole or not at all.
 
 mod error;
 pub mod frames;

@@ -443,29 +443,31 @@ fn malformed_inputs_are_named_and_write_nothing() {
     // Ragged rows.
     let ragged = file("ragged.csv", "t,x\n0,1\n1,2,3\n");
     run(fit(&ragged, "R1*R1"), &["ragged.csv"]);
-    // A malformed frames file, and a context with a bad quaternion.
+    // Frames files: a quaternion of three numbers, and JSON that does not parse.
+    let tp_fit = |frames: &Path| -> Vec<String> {
+        [
+            "tp",
+            "fit",
+            "--data",
+            s(&good),
+            "--manifold",
+            "R1*R3*Quat",
+            "--frames",
+            s(frames),
+            "--components",
+            "1",
+            "--out",
+            s(&out),
+        ]
+        .map(String::from)
+        .to_vec()
+    };
     let frames = file(
         "frames.json",
         r#"{"demos": [{"frames": [{"se3": {"quaternion": [1, 0, 0], "translation": [0, 0, 0]}}]}]}"#,
     );
-    let args: Vec<String> = [
-        "tp",
-        "fit",
-        "--data",
-        s(&good),
-        "--manifold",
-        "R1*R3*Quat",
-        "--frames",
-        s(&frames),
-        "--components",
-        "1",
-        "--out",
-        s(&out),
-    ]
-    .map(String::from)
-    .to_vec();
     run(
-        args,
+        tp_fit(&frames),
         &[
             "frames.json",
             "demos[0].frames[0].se3.quaternion",
@@ -473,23 +475,7 @@ fn malformed_inputs_are_named_and_write_nothing() {
         ],
     );
     let broken = file("broken.json", r#"{"demos": [ {"frames": [}"#);
-    let args: Vec<String> = [
-        "tp",
-        "fit",
-        "--data",
-        s(&good),
-        "--manifold",
-        "R1*R3*Quat",
-        "--frames",
-        s(&broken),
-        "--components",
-        "1",
-        "--out",
-        s(&out),
-    ]
-    .map(String::from)
-    .to_vec();
-    run(args, &["broken.json", "line 1 column"]);
+    run(tp_fit(&broken), &["broken.json", "line 1 column"]);
     // A model file that is not one.
     let not_model = file("not-model.json", r#"{"priors": [1]}"#);
     let query = file("q.csv", "t\n0\n");

@@ -28,6 +28,7 @@ pub mod numeric;
 pub mod product;
 pub mod rotation;
 pub mod tol;
+pub mod transport;
 pub mod validate;
 
 #[cfg(feature = "laws")]

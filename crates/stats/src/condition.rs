@@ -23,6 +23,7 @@
 //! show what the transport buys: its conditional means for inputs on a line do
 //! not lie on one geodesic (thesis Fig. 2.17).
 
+use riepbd_manifold_core::transport::BlockTransport;
 use riepbd_manifold_core::{Manifold, ManifoldExt, Selection};
 use serde::{Deserialize, Serialize};
 
@@ -222,12 +223,7 @@ impl Conditioner {
     /// The Schur complement transported from μ_O to `x_out`.
     pub(crate) fn cov_at(&self, x_out: &[f64]) -> Result<Vec<f64>> {
         let om = &**self.output.manifold();
-        let d = om.dim();
-        let t = crate::gaussian::transport_matrix(om, &self.mean_out, x_out)?;
-        let mut scratch = vec![0.0; d * d];
-        let mut cov = vec![0.0; d * d];
-        la::congruence(&t, &self.schur, d, &mut scratch, &mut cov);
-        Ok(cov)
+        crate::gaussian::transport_covariance(om, &self.mean_out, x_out, &self.schur)
     }
 }
 
@@ -268,8 +264,7 @@ impl Gaussian {
             .scatter_point(x_in, &mut joint)
             .map_err(|e| StatsError::at("conditioning input", e))?;
         let mut eps = vec![0.0; d];
-        let mut gamma = vec![0.0; d * d];
-        let mut scratch = vec![0.0; d * d];
+        let mut gamma = BlockTransport::new(m);
         let mut lam_t = lambda.clone();
         let mut last: Option<Cholesky> = None;
         let what = || "conditional mean".to_string();
@@ -282,9 +277,10 @@ impl Gaussian {
                     StatsError::at("Log of the mean at the conditional estimate", e)
                 })?;
                 if opts.transport {
-                    m.transport_matrix_into(self.mean(), &joint, &mut gamma)
+                    gamma
+                        .set(m, self.mean(), &joint)
                         .map_err(|e| StatsError::at("transport of the precision", e))?;
-                    la::congruence(&gamma, &lambda, d, &mut scratch, &mut lam_t);
+                    gamma.congruence(&lambda, &mut lam_t);
                 }
                 let l_oo = la::sub_matrix(&lam_t, d, oo, oo);
                 let l_oi = la::sub_matrix(&lam_t, d, oo, ii);

@@ -12,6 +12,7 @@ use std::fmt;
 
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
+use riepbd_manifold_core::transport::BlockTransport;
 use riepbd_manifold_core::{Batch, BatchMut, Manifold, ManifoldExt, SharedManifold};
 use serde::{Deserialize, Serialize};
 
@@ -290,28 +291,32 @@ impl Gaussian {
         let mean = m
             .exp(b, &au)
             .map_err(|err| StatsError::at("Exp_b of the transformed mean", err))?;
+        let cov_e = transport_covariance(m, &self.mean, &e, &self.cov)?;
         let mut scratch = vec![0.0; d * d];
-        let mut cov_e = vec![0.0; d * d];
-        let to_e = transport_matrix(m, &self.mean, &e)?;
-        la::congruence(&to_e, &self.cov, d, &mut scratch, &mut cov_e);
         let mut cov_a = vec![0.0; d * d];
         la::congruence(a, &cov_e, d, &mut scratch, &mut cov_a);
-        let to_mean = transport_matrix(m, b, &mean)?;
-        let mut cov = vec![0.0; d * d];
-        la::congruence(&to_mean, &cov_a, d, &mut scratch, &mut cov);
+        let cov = transport_covariance(m, b, &mean, &cov_a)?;
         Gaussian::from_parts(self.manifold.clone(), mean, cov, &|| {
             "transformed covariance A Σ Aᵀ (is A singular?)".into()
         })
     }
 }
 
-/// The d×d transport matrix from `x` to `y`, with an error naming the transport.
-pub(crate) fn transport_matrix(m: &dyn Manifold, x: &[f64], y: &[f64]) -> Result<Vec<f64>> {
+/// Γ S Γᵀ for the transport Γ from `x` to `y` (a covariance moved between
+/// tangent spaces), with an error naming the transport.
+pub(crate) fn transport_covariance(
+    m: &dyn Manifold,
+    x: &[f64],
+    y: &[f64],
+    s: &[f64],
+) -> Result<Vec<f64>> {
     let d = m.dim();
-    let mut t = vec![0.0; d * d];
-    m.transport_matrix_into(x, y, &mut t)
+    let mut t = BlockTransport::new(m);
+    t.set(m, x, y)
         .map_err(|e| StatsError::at("parallel transport of a covariance", e))?;
-    Ok(t)
+    let mut out = vec![0.0; d * d];
+    t.congruence(s, &mut out);
+    Ok(out)
 }
 
 /// Views `data` as N points of `m` (N × ambient_dim, row-major).

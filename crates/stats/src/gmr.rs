@@ -15,6 +15,7 @@
 //!
 //! On R^n, moment matching is textbook GMR.
 
+use riepbd_manifold_core::transport::BlockTransport;
 use riepbd_manifold_core::{Batch, BatchMut, Manifold, ManifoldError, SharedManifold};
 use serde::{Deserialize, Serialize};
 
@@ -216,10 +217,9 @@ impl Gmr {
 
         // Output covariance (2.60–2.61), moment-matched by default.
         let mut cov = vec![0.0; d * d];
-        let mut t1 = vec![0.0; d * d];
-        let mut t2 = vec![0.0; d * d];
-        let mut scratch = vec![0.0; d * d];
-        let mut t12 = vec![0.0; d * d];
+        let mut t1 = BlockTransport::new(om);
+        let mut t2 = BlockTransport::new(om);
+        let mut t12 = BlockTransport::new(om);
         let mut c_mu = vec![0.0; d * d];
         let mut spread = vec![0.0; d * d];
         let moment = self.opts.covariance == GmrCovariance::MomentMatching;
@@ -227,16 +227,13 @@ impl Gmr {
             let c = &self.conditioners[i];
             let m_i = &means[a * amb..(a + 1) * amb];
             let w = h[i] / weight;
-            om.transport_matrix_into(c.mean_out(), m_i, &mut t1)
-                .map_err(|e| {
-                    StatsError::at(format!("transport of conditional covariance {i}"), e)
-                })?;
-            om.transport_matrix_into(m_i, &mu, &mut t2).map_err(|e| {
-                StatsError::at(format!("transport of conditional covariance {i}"), e)
-            })?;
+            let transport_error =
+                |e| StatsError::at(format!("transport of conditional covariance {i}"), e);
+            t1.set(om, c.mean_out(), m_i).map_err(transport_error)?;
+            t2.set(om, m_i, &mu).map_err(transport_error)?;
             // Γ_{m_i→μ̂} Γ_{μ_O→m_i} carries the Schur complement to μ̂ (2.61).
-            la::square_mul(&t2, &t1, d, &mut t12);
-            la::congruence(&t12, c.schur(), d, &mut scratch, &mut c_mu);
+            t12.compose(&t2, &t1);
+            t12.congruence(c.schur(), &mut c_mu);
             cov.iter_mut().zip(&c_mu).for_each(|(s, x)| *s += w * x);
             if moment {
                 accumulate_outer(&mut spread, &deltas[a * d..(a + 1) * d], w);

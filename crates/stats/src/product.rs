@@ -13,11 +13,12 @@
 //! step.
 
 use riepbd_manifold_core::Manifold;
+use riepbd_manifold_core::transport::BlockTransport;
 
 use crate::error::{Result, StatsError};
 use crate::gauss_newton::{self, GaussNewton, GnReport};
 use crate::gaussian::Gaussian;
-use crate::la::{self, Cholesky};
+use crate::la::Cholesky;
 
 /// Checks that all Gaussians live on the same manifold (same label and sizes).
 pub(crate) fn same_manifold(what: &str, gaussians: &[&Gaussian]) -> Result<()> {
@@ -69,9 +70,8 @@ pub fn product(gaussians: &[&Gaussian], gn: &GaussNewton) -> Result<(Gaussian, G
         .expect("non-empty");
     let mut mean = gaussians[tightest].mean().to_vec();
 
-    let mut transport = vec![0.0; d * d];
+    let mut transport = BlockTransport::new(m);
     let mut lam_p = vec![0.0; d * d];
-    let mut scratch = vec![0.0; d * d];
     let mut info = vec![0.0; d * d];
     let mut eta = vec![0.0; d];
     let mut u = vec![0.0; d];
@@ -88,12 +88,11 @@ pub fn product(gaussians: &[&Gaussian], gn: &GaussNewton) -> Result<(Gaussian, G
             for (p, (g, lam)) in gaussians.iter().zip(&precisions).enumerate() {
                 m.log_into(mu, g.mean(), &mut u)
                     .map_err(|e| StatsError::at(format!("mean of factor {p} of the product"), e))?;
-                m.transport_matrix_into(g.mean(), mu, &mut transport)
-                    .map_err(|e| {
-                        StatsError::at(format!("transport of factor {p} of the product"), e)
-                    })?;
+                transport.set(m, g.mean(), mu).map_err(|e| {
+                    StatsError::at(format!("transport of factor {p} of the product"), e)
+                })?;
                 // Σ_∥⁻¹ = Γ Σ⁻¹ Γᵀ because Γ is orthogonal.
-                la::congruence(&transport, lam, d, &mut scratch, &mut lam_p);
+                transport.congruence(lam, &mut lam_p);
                 for i in 0..d {
                     let row = &lam_p[i * d..(i + 1) * d];
                     eta[i] += row.iter().zip(&u).map(|(a, b)| a * b).sum::<f64>();

@@ -1,0 +1,161 @@
+//! `BlockTransport` against the dense transport matrix: Γ v, Γ S Γᵀ and
+//! compositions agree with dense products on products of curved and flat
+//! parts and on manifolds that are one block.
+
+use rand::{SeedableRng, rngs::StdRng};
+use riepbd_euclidean::Euclidean;
+use riepbd_manifold_core::transport::BlockTransport;
+use riepbd_manifold_core::{ManifoldError, ManifoldExt, Product, SharedManifold};
+use riepbd_quaternion::Quaternion;
+use riepbd_spd::Spd;
+use riepbd_sphere::Sphere;
+
+fn r(n: usize) -> SharedManifold {
+    Euclidean::new(n).unwrap().shared()
+}
+
+fn manifolds() -> Vec<SharedManifold> {
+    vec![
+        Product::new(vec![
+            r(1),
+            r(3),
+            Quaternion.shared(),
+            r(3),
+            Quaternion.shared(),
+        ])
+        .unwrap()
+        .shared(),
+        Product::new(vec![
+            Sphere::new(2).unwrap().shared(),
+            r(2),
+            Spd::new(3).unwrap().shared(),
+        ])
+        .unwrap()
+        .shared(),
+        Spd::new(6).unwrap().shared(),
+        Quaternion.shared(),
+        r(4),
+    ]
+}
+
+fn dense_mul(a: &[f64], b: &[f64], n: usize) -> Vec<f64> {
+    let mut out = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..n {
+            out[i * n + j] = (0..n).map(|k| a[i * n + k] * b[k * n + j]).sum();
+        }
+    }
+    out
+}
+
+fn transpose(a: &[f64], n: usize) -> Vec<f64> {
+    (0..n * n).map(|k| a[(k % n) * n + k / n]).collect()
+}
+
+/// A random symmetric positive-definite d×d matrix A Aᵀ + I.
+fn random_spd(rng: &mut StdRng, d: usize) -> Vec<f64> {
+    use rand::RngExt;
+    let a: Vec<f64> = (0..d * d).map(|_| rng.random_range(-1.0..1.0)).collect();
+    let mut s = dense_mul(&a, &transpose(&a, d), d);
+    (0..d).for_each(|i| s[i * d + i] += 1.0);
+    s
+}
+
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn block_operations_match_dense_products() {
+    let mut rng = StdRng::seed_from_u64(11);
+    for m in manifolds() {
+        let d = m.dim();
+        for _ in 0..5 {
+            let (x, y, z) = (
+                m.sample_point(&mut rng).unwrap(),
+                m.sample_point(&mut rng).unwrap(),
+                m.sample_point(&mut rng).unwrap(),
+            );
+            let (mut xy, mut yz, mut xz) = (
+                BlockTransport::new(&*m),
+                BlockTransport::new(&*m),
+                BlockTransport::new(&*m),
+            );
+            xy.set(&*m, &x, &y).unwrap();
+            yz.set(&*m, &y, &z).unwrap();
+            let g = m.transport_matrix(&x, &y).unwrap();
+            assert_eq!(xy.to_dense(), g, "{}", m.label());
+
+            let v = m.sample_tangent(&x, &mut rng).unwrap();
+            let mut gv = vec![0.0; d];
+            xy.apply(&v, &mut gv);
+            let dense_gv: Vec<f64> = (0..d)
+                .map(|i| (0..d).map(|k| g[i * d + k] * v[k]).sum())
+                .collect();
+            assert!(max_diff(&gv, &dense_gv) < 1e-14, "{}", m.label());
+
+            let s = random_spd(&mut rng, d);
+            let mut moved = vec![0.0; d * d];
+            xy.congruence(&s, &mut moved);
+            let dense = dense_mul(&dense_mul(&g, &s, d), &transpose(&g, d), d);
+            let scale = s.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+            assert!(max_diff(&moved, &dense) < 1e-13 * scale, "{}", m.label());
+            assert_eq!(moved, transpose(&moved, d), "exactly symmetric");
+
+            xz.compose(&yz, &xy);
+            let dense_xz = dense_mul(&m.transport_matrix(&y, &z).unwrap(), &g, d);
+            assert!(max_diff(&xz.to_dense(), &dense_xz) < 1e-14, "{}", m.label());
+        }
+    }
+}
+
+#[test]
+fn flat_parts_are_identity_blocks_and_cost_copies_only() {
+    let m = Product::new(vec![r(2), r(3)]).unwrap();
+    let mut t = BlockTransport::new(&m);
+    t.set(&m, &[1.0, 2.0, 3.0, 4.0, 5.0], &[-1.0, 0.0, 7.0, 8.0, 9.0])
+        .unwrap();
+    let s: Vec<f64> = (0..25).map(|k| f64::from(k % 5 + k / 5)).collect();
+    let mut out = vec![0.0; 25];
+    t.congruence(&s, &mut out);
+    assert_eq!(out, s);
+}
+
+#[test]
+fn set_relays_the_blocks_out_for_another_manifold() {
+    let a = Product::new(vec![r(3), Quaternion.shared()]).unwrap();
+    let b = Product::new(vec![Quaternion.shared(), r(3)]).unwrap();
+    let mut rng = StdRng::seed_from_u64(3);
+    let mut t = BlockTransport::new(&a);
+    let (x, y) = (
+        b.sample_point(&mut rng).unwrap(),
+        b.sample_point(&mut rng).unwrap(),
+    );
+    t.set(&b, &x, &y).unwrap();
+    assert_eq!(t.to_dense(), b.transport_matrix(&x, &y).unwrap());
+}
+
+#[test]
+fn errors_name_the_part_and_the_argument() {
+    let m = Product::new(vec![r(3), Sphere::new(2).unwrap().shared()]).unwrap();
+    let mut t = BlockTransport::new(&m);
+    let x = [0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    let antipode = [0.0, 0.0, 0.0, 0.0, 0.0, -1.0];
+    let err = t.set(&m, &x, &antipode).unwrap_err();
+    assert!(
+        matches!(&err, ManifoldError::InPart { part: 1, source, .. }
+            if matches!(**source, ManifoldError::CutLocus { .. })),
+        "{err:?}"
+    );
+    assert!(matches!(
+        t.set(&m, &x[..5], &x),
+        Err(ManifoldError::WrongLength {
+            expected: 6,
+            got: 5,
+            ..
+        })
+    ));
+}

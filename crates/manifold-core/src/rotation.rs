@@ -249,6 +249,12 @@ const NEAR_PI_COS: f64 = -0.9;
 /// sign is arbitrary: ω and −ω are then both rotation vectors of R.
 #[must_use]
 pub fn rotation_matrix_log(r: &Mat3) -> [f64; 3] {
+    rotation_matrix_log_angle(r).0
+}
+
+/// [`rotation_matrix_log`] with the angle θ = ‖ω‖ it computed on the way.
+#[must_use]
+pub fn rotation_matrix_log_angle(r: &Mat3) -> ([f64; 3], f64) {
     let c = (0.5 * (r[0] + r[4] + r[8] - 1.0)).clamp(-1.0, 1.0);
     let a = [
         0.5 * (r[7] - r[5]),
@@ -260,7 +266,7 @@ pub fn rotation_matrix_log(r: &Mat3) -> [f64; 3] {
     if c > NEAR_PI_COS {
         // ω = θ a / ‖a‖ with ‖a‖ = sin θ; atan2 keeps θ / ‖a‖ exact as ‖a‖ → 0.
         let f = if s > 0.0 { theta / s } else { 0.0 };
-        return a.map(|ai| f * ai);
+        return (a.map(|ai| f * ai), theta);
     }
     // B = (R + Rᵀ)/2 − c I = (1 − c) n nᵀ: its largest column is the best-
     // conditioned multiple of n.
@@ -276,7 +282,7 @@ pub fn rotation_matrix_log(r: &Mat3) -> [f64; 3] {
         1.0
     };
     let f = sign * theta / norm;
-    col.map(|ci| f * ci)
+    (col.map(|ci| f * ci), theta)
 }
 
 /// The matrix product a b of two row-major 3×3 matrices.

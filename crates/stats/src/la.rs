@@ -275,6 +275,16 @@ fn factor_dyn(a: &[f64], n: usize, l: &mut [f64]) -> Result<(), (usize, f64)> {
     let (a, l) = (&a[..n * n], &mut l[..n * n]);
     let scale = (0..n).map(|i| a[i * n + i].abs()).fold(0.0, f64::max);
     let floor = PIVOT_RATIO * scale;
+    // The reciprocals of the pivots: a multiplication per entry instead of a
+    // division (the pivots are bounded below by `floor`, so they are finite).
+    let mut stack = [0.0; 32];
+    let mut heap = Vec::new();
+    let recip: &mut [f64] = if n <= stack.len() {
+        &mut stack[..n]
+    } else {
+        heap.resize(n, 0.0);
+        &mut heap
+    };
     for i in 0..n {
         for j in 0..=i {
             let mut s = a[i * n + j];
@@ -285,9 +295,11 @@ fn factor_dyn(a: &[f64], n: usize, l: &mut [f64]) -> Result<(), (usize, f64)> {
                 if s.is_nan() || s <= floor {
                     return Err((i, s));
                 }
-                l[i * n + i] = s.sqrt();
+                let p = s.sqrt();
+                l[i * n + i] = p;
+                recip[i] = 1.0 / p;
             } else {
-                l[i * n + j] = s / l[j * n + j];
+                l[i * n + j] = s * recip[j];
             }
         }
         for j in i + 1..n {

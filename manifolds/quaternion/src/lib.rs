@@ -179,6 +179,10 @@ fn transport_kernel(x: &[f64], y: &[f64], v: &[f64]) -> Result<[f64; 3], Fault> 
 /// Rows per block of the vectorised batch kernels.
 const LANES: usize = 16;
 
+/// Blocks of fewer rows than this go row by row: the block kernels evaluate
+/// all [`LANES`] lanes whatever the number of rows.
+const MIN_BLOCK: usize = 5;
+
 /// Log over a block of at most [`LANES`] rows, computed stage by stage on
 /// structure-of-arrays buffers. Each stage is a short loop of independent
 /// iterations, so the processor overlaps the square roots, divisions and
@@ -482,9 +486,9 @@ impl Manifold for Quaternion {
             let len = LANES.min(x.len() - start);
             let (xb, vb) = (x.rows_range(start, len)?, v.rows_range(start, len)?);
             let mut ob = out.rows_range_mut(start, len)?;
-            if !exp_block(&xb, &vb, &mut ob) {
-                // Some row is invalid or has a huge angle: redo the block row by
-                // row, naming the first invalid one.
+            if len < MIN_BLOCK || !exp_block(&xb, &vb, &mut ob) {
+                // A short block, or some row is invalid or has a huge angle:
+                // (re)do the block row by row, naming the first invalid one.
                 for_each_row(&xb, &vb, &mut ob, |xi, vi, oi| {
                     let q = exp_kernel(xi, vi).map_err(|f| self.explain(f, xi, xi, vi))?;
                     oi.copy_from_slice(&q);
@@ -511,9 +515,9 @@ impl Manifold for Quaternion {
             let len = LANES.min(x.len() - start);
             let (xb, yb) = (x.rows_range(start, len)?, y.rows_range(start, len)?);
             let mut ob = out.rows_range_mut(start, len)?;
-            if !log_block(&xb, &yb, &mut ob) {
-                // Some row is invalid or on the cut locus: redo the block row by
-                // row to name the first one.
+            if len < MIN_BLOCK || !log_block(&xb, &yb, &mut ob) {
+                // A short block, or some row is invalid or on the cut locus:
+                // (re)do the block row by row to name the first one.
                 for_each_row(&xb, &yb, &mut ob, |xi, yi, oi| {
                     let u = log_kernel(xi, yi).map_err(|f| self.explain(f, xi, yi, &[]))?;
                     oi.copy_from_slice(&u);

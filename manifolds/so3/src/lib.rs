@@ -44,6 +44,7 @@ use riepbd_manifold_core::numeric::atan2_upper;
 use riepbd_manifold_core::rotation::{
     MAT3_IDENTITY, Mat3, closest_rotation, mat3_mul, mat3_transpose_mul,
     quat_from_matrix_unnormalised, quat_rotate, quat_to_matrix, random_unit_quaternion,
+    rotation_matrix_log_angle,
 };
 use riepbd_manifold_core::{Arg, Constraint, Manifold, ManifoldError, tol, validate};
 use serde::{Deserialize, Serialize};
@@ -203,8 +204,7 @@ impl Manifold for So3 {
         let r = self.point(Arg::Base, x)?;
         let s = self.point(Arg::Target, y)?;
         validate::length(self, Arg::Output, 3, out.len())?;
-        let w = rotation_matrix_log(&mat3_transpose_mul(&r, &s));
-        let theta = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+        let (w, theta) = rotation_matrix_log_angle(&mat3_transpose_mul(&r, &s));
         if std::f64::consts::PI - theta < tol::CUT_LOCUS {
             return Err(self.cut_locus(theta));
         }

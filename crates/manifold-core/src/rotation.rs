@@ -240,6 +240,10 @@ pub fn rotation_matrix_exp(w: &[f64; 3]) -> Mat3 {
 /// symmetric part of R (the near-π branch) instead of from R − Rᵀ.
 const NEAR_PI_COS: f64 = -0.9;
 
+/// Below this ‖vee(R − Rᵀ)/2‖ = sin θ (and away from π), θ / sin θ is 1 in
+/// double precision.
+const SMALL_SIN: f64 = 1e-8;
+
 /// The inverse of Rodrigues' formula (eqs. 2.17–2.18): the rotation vector ω with
 /// ‖ω‖ = θ ∈ [0, π] and Exp(ω) = R.
 ///
@@ -262,10 +266,13 @@ pub fn rotation_matrix_log_angle(r: &Mat3) -> ([f64; 3], f64) {
         0.5 * (r[3] - r[1]),
     ];
     let s = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    // 1/‖a‖ is computed beside the arctangent rather than after it.
+    let inv_s = 1.0 / s.max(SMALL_SIN);
     let theta = atan2_upper(s, c);
     if c > NEAR_PI_COS {
-        // ω = θ a / ‖a‖ with ‖a‖ = sin θ; atan2 keeps θ / ‖a‖ exact as ‖a‖ → 0.
-        let f = if s > 0.0 { theta / s } else { 0.0 };
+        // ω = θ a / ‖a‖ with ‖a‖ = sin θ. Below ‖a‖ = 1e-8 (θ < 1e-8, since
+        // c > −0.9 here) θ / sin θ = 1 + θ²/6 rounds to 1.
+        let f = if s > SMALL_SIN { theta * inv_s } else { 1.0 };
         return (a.map(|ai| f * ai), theta);
     }
     // B = (R + Rᵀ)/2 − c I = (1 − c) n nᵀ: its largest column is the best-

@@ -38,7 +38,7 @@ struct Block {
 /// assert_eq!(gamma.to_dense(), pose.transport_matrix(&x, &y)?);
 /// let sigma: Vec<f64> = (0..36).map(|k| if k % 7 == 0 { 2.0 } else { 0.1 }).collect();
 /// let mut moved = vec![0.0; 36];
-/// gamma.congruence(&sigma, &mut moved);
+/// gamma.congruence(&sigma, &mut moved)?;
 /// assert_eq!(&moved[..3], &sigma[..3]); // positions are not rotated
 /// # Ok::<(), riepbd_manifold_core::ManifoldError>(())
 /// ```
@@ -167,21 +167,29 @@ impl BlockTransport {
     }
 
     /// Sets `self` to `after · before` (transport by `before`, then by
-    /// `after`), both laid out like `self`'s manifold.
+    /// `after`); both must be laid out for the same manifold.
     ///
-    /// # Panics
-    /// If the two transports have different block layouts (a programming
-    /// error: both must come from [`set`](Self::set) on the same manifold).
-    pub fn compose(&mut self, after: &BlockTransport, before: &BlockTransport) {
-        assert!(
-            after.blocks.len() == before.blocks.len()
-                && after
-                    .blocks
-                    .iter()
-                    .zip(&before.blocks)
-                    .all(|(a, b)| a.start == b.start && a.len == b.len),
-            "composed transports must share their block layout"
-        );
+    /// # Errors
+    /// [`ManifoldError::InvalidParameter`] if their block layouts differ.
+    pub fn compose(
+        &mut self,
+        after: &BlockTransport,
+        before: &BlockTransport,
+    ) -> Result<(), ManifoldError> {
+        let same = after.blocks.len() == before.blocks.len()
+            && after
+                .blocks
+                .iter()
+                .zip(&before.blocks)
+                .all(|(a, b)| a.start == b.start && a.len == b.len);
+        if !same {
+            return Err(ManifoldError::InvalidParameter {
+                manifold: "parallel transport",
+                name: "composed transports",
+                value: format!("{} and {} blocks", after.blocks.len(), before.blocks.len()),
+                reason: "both must come from the same manifold",
+            });
+        }
         self.dim = after.dim;
         self.blocks.clone_from(&after.blocks);
         self.values.resize(after.values.len(), 0.0);
@@ -213,17 +221,16 @@ impl BlockTransport {
             };
             self.blocks[k].identity = identity;
         }
+        Ok(())
     }
 
     /// out = Γ v.
     ///
-    /// # Panics
-    /// If `v` or `out` does not have d entries.
-    pub fn apply(&self, v: &[f64], out: &mut [f64]) {
-        assert!(
-            v.len() == self.dim && out.len() == self.dim,
-            "Γ v needs d entries"
-        );
+    /// # Errors
+    /// [`ManifoldError::WrongLength`] unless `v` and `out` have d entries.
+    pub fn apply(&self, v: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
+        self.length(Arg::Tangent, self.dim, v.len())?;
+        self.length(Arg::Output, self.dim, out.len())?;
         for b in &self.blocks {
             let (vb, ob) = (
                 &v[b.start..b.start + b.len],
@@ -238,19 +245,18 @@ impl BlockTransport {
                 *o = row.iter().zip(vb).map(|(a, c)| a * c).sum();
             }
         }
+        Ok(())
     }
 
     /// out = Γ S Γᵀ for a symmetric d×d `s` (row-major); the result is
     /// exactly symmetric. Identity blocks cost nothing but copies.
     ///
-    /// # Panics
-    /// If `s` or `out` does not have d² entries.
-    pub fn congruence(&self, s: &[f64], out: &mut [f64]) {
+    /// # Errors
+    /// [`ManifoldError::WrongLength`] unless `s` and `out` have d² entries.
+    pub fn congruence(&self, s: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
         let n = self.dim;
-        assert!(
-            s.len() == n * n && out.len() == n * n,
-            "Γ S Γᵀ needs d×d matrices"
-        );
+        self.length(Arg::Matrix, n * n, s.len())?;
+        self.length(Arg::Output, n * n, out.len())?;
         // W = Γ S, one block of rows at a time; then W Γᵀ, one block of
         // columns at a time, in place row by row. Block sizes 1–4 (every
         // plugin's common sizes) get kernels with constant loop bounds.
@@ -277,6 +283,29 @@ impl BlockTransport {
                     out[j * n + i] = v;
                 }
             }
+        }
+        Ok(())
+    }
+
+    fn length(&self, arg: Arg, expected: usize, got: usize) -> Result<(), ManifoldError> {
+        if expected == got {
+            Ok(())
+        } else {
+            Err(self.length_error(arg, expected, got))
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn length_error(&self, arg: Arg, expected: usize, got: usize) -> ManifoldError {
+        ManifoldError::WrongLength {
+            manifold: format!(
+                "parallel transport on a {}-dimensional tangent space",
+                self.dim
+            ),
+            arg,
+            expected,
+            got,
         }
     }
 }

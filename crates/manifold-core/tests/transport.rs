@@ -91,7 +91,7 @@ fn block_operations_match_dense_products() {
 
             let v = m.sample_tangent(&x, &mut rng).unwrap();
             let mut gv = vec![0.0; d];
-            xy.apply(&v, &mut gv);
+            xy.apply(&v, &mut gv).unwrap();
             let dense_gv: Vec<f64> = (0..d)
                 .map(|i| (0..d).map(|k| g[i * d + k] * v[k]).sum())
                 .collect();
@@ -99,13 +99,13 @@ fn block_operations_match_dense_products() {
 
             let s = random_spd(&mut rng, d);
             let mut moved = vec![0.0; d * d];
-            xy.congruence(&s, &mut moved);
+            xy.congruence(&s, &mut moved).unwrap();
             let dense = dense_mul(&dense_mul(&g, &s, d), &transpose(&g, d), d);
             let scale = s.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
             assert!(max_diff(&moved, &dense) < 1e-13 * scale, "{}", m.label());
             assert_eq!(moved, transpose(&moved, d), "exactly symmetric");
 
-            xz.compose(&yz, &xy);
+            xz.compose(&yz, &xy).unwrap();
             let dense_xz = dense_mul(&m.transport_matrix(&y, &z).unwrap(), &g, d);
             assert!(max_diff(&xz.to_dense(), &dense_xz) < 1e-14, "{}", m.label());
         }
@@ -120,7 +120,7 @@ fn flat_parts_are_identity_blocks_and_cost_copies_only() {
         .unwrap();
     let s: Vec<f64> = (0..25).map(|k| f64::from(k % 5 + k / 5)).collect();
     let mut out = vec![0.0; 25];
-    t.congruence(&s, &mut out);
+    t.congruence(&s, &mut out).unwrap();
     assert_eq!(out, s);
 }
 
@@ -157,5 +157,34 @@ fn errors_name_the_part_and_the_argument() {
             got: 5,
             ..
         })
+    ));
+}
+
+#[test]
+fn wrong_sizes_and_mixed_layouts_are_errors() {
+    let a = Product::new(vec![r(3), Quaternion.shared()]).unwrap();
+    let b = Product::new(vec![r(1), r(2), Quaternion.shared()]).unwrap();
+    let (ta, tb) = (BlockTransport::new(&a), BlockTransport::new(&b));
+    let mut out = vec![0.0; 36];
+    assert!(matches!(
+        ta.congruence(&[1.0; 35], &mut out),
+        Err(ManifoldError::WrongLength {
+            expected: 36,
+            got: 35,
+            ..
+        })
+    ));
+    assert!(matches!(
+        ta.apply(&[1.0; 6], &mut out),
+        Err(ManifoldError::WrongLength {
+            expected: 6,
+            got: 36,
+            ..
+        })
+    ));
+    let mut c = BlockTransport::new(&a);
+    assert!(matches!(
+        c.compose(&ta, &tb),
+        Err(ManifoldError::InvalidParameter { .. })
     ));
 }

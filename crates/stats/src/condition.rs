@@ -280,7 +280,9 @@ impl Gaussian {
                     gamma
                         .set(m, self.mean(), &joint)
                         .map_err(|e| StatsError::at("transport of the precision", e))?;
-                    gamma.congruence(&lambda, &mut lam_t);
+                    gamma
+                        .congruence(&lambda, &mut lam_t)
+                        .map_err(|e| StatsError::at("transport of the precision", e))?;
                 }
                 let l_oo = la::sub_matrix(&lam_t, d, oo, oo);
                 let l_oi = la::sub_matrix(&lam_t, d, oo, ii);

@@ -312,10 +312,10 @@ pub(crate) fn transport_covariance(
 ) -> Result<Vec<f64>> {
     let d = m.dim();
     let mut t = BlockTransport::new(m);
-    t.set(m, x, y)
-        .map_err(|e| StatsError::at("parallel transport of a covariance", e))?;
     let mut out = vec![0.0; d * d];
-    t.congruence(s, &mut out);
+    t.set(m, x, y)
+        .and_then(|()| t.congruence(s, &mut out))
+        .map_err(|e| StatsError::at("parallel transport of a covariance", e))?;
     Ok(out)
 }
 

@@ -229,11 +229,12 @@ impl Gmr {
             let w = h[i] / weight;
             let transport_error =
                 |e| StatsError::at(format!("transport of conditional covariance {i}"), e);
-            t1.set(om, c.mean_out(), m_i).map_err(transport_error)?;
-            t2.set(om, m_i, &mu).map_err(transport_error)?;
             // Γ_{m_i→μ̂} Γ_{μ_O→m_i} carries the Schur complement to μ̂ (2.61).
-            t12.compose(&t2, &t1);
-            t12.congruence(c.schur(), &mut c_mu);
+            t1.set(om, c.mean_out(), m_i)
+                .and_then(|()| t2.set(om, m_i, &mu))
+                .and_then(|()| t12.compose(&t2, &t1))
+                .and_then(|()| t12.congruence(c.schur(), &mut c_mu))
+                .map_err(transport_error)?;
             cov.iter_mut().zip(&c_mu).for_each(|(s, x)| *s += w * x);
             if moment {
                 accumulate_outer(&mut spread, &deltas[a * d..(a + 1) * d], w);

@@ -92,7 +92,9 @@ pub fn product(gaussians: &[&Gaussian], gn: &GaussNewton) -> Result<(Gaussian, G
                     StatsError::at(format!("transport of factor {p} of the product"), e)
                 })?;
                 // Σ_∥⁻¹ = Γ Σ⁻¹ Γᵀ because Γ is orthogonal.
-                transport.congruence(lam, &mut lam_p);
+                transport.congruence(lam, &mut lam_p).map_err(|e| {
+                    StatsError::at(format!("transport of factor {p} of the product"), e)
+                })?;
                 for i in 0..d {
                     let row = &lam_p[i * d..(i + 1) * d];
                     eta[i] += row.iter().zip(&u).map(|(a, b)| a * b).sum::<f64>();

@@ -14,6 +14,7 @@
 
 use riepbd_manifold_core::Manifold;
 use riepbd_manifold_core::transport::BlockTransport;
+use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, StatsError};
 use crate::gauss_newton::{self, GaussNewton, GnReport};
@@ -39,6 +40,27 @@ pub(crate) fn same_manifold(what: &str, gaussians: &[&Gaussian]) -> Result<()> {
     Ok(())
 }
 
+/// Options of [`product_with`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ProductOptions {
+    /// Stopping rule of the mean.
+    pub gauss_newton: GaussNewton,
+    /// Parallel-transport each factor's precision to the estimate (eqs.
+    /// 2.48–2.49). Turning it off reads every Σ_p in the coordinates of the
+    /// estimate's tangent space as it is — the uncorrected product of thesis
+    /// Fig. 2.11, for demonstration only.
+    pub transport: bool,
+}
+
+impl Default for ProductOptions {
+    fn default() -> Self {
+        ProductOptions {
+            gauss_newton: GaussNewton::default(),
+            transport: true,
+        }
+    }
+}
+
 /// The Gaussian approximating the product of `gaussians` (eqs. 2.46–2.49),
 /// with the Gauss–Newton report. The estimate starts at the mean of the most
 /// concentrated factor (largest precision determinant).
@@ -47,6 +69,24 @@ pub(crate) fn same_manifold(what: &str, gaussians: &[&Gaussian]) -> Result<()> {
 /// An empty list, factors on different manifolds, a factor's mean on the cut
 /// locus of the estimate, or no convergence within `gn`.
 pub fn product(gaussians: &[&Gaussian], gn: &GaussNewton) -> Result<(Gaussian, GnReport)> {
+    product_with(
+        gaussians,
+        &ProductOptions {
+            gauss_newton: *gn,
+            transport: true,
+        },
+    )
+}
+
+/// [`product`] with its options, e.g. without transport.
+///
+/// # Errors
+/// As [`product`].
+pub fn product_with(
+    gaussians: &[&Gaussian],
+    opts: &ProductOptions,
+) -> Result<(Gaussian, GnReport)> {
+    let gn = &opts.gauss_newton;
     if gaussians.is_empty() {
         return Err(StatsError::TooFewPoints {
             what: "a product of Gaussians".into(),
@@ -88,13 +128,17 @@ pub fn product(gaussians: &[&Gaussian], gn: &GaussNewton) -> Result<(Gaussian, G
             for (p, (g, lam)) in gaussians.iter().zip(&precisions).enumerate() {
                 m.log_into(mu, g.mean(), &mut u)
                     .map_err(|e| StatsError::at(format!("mean of factor {p} of the product"), e))?;
-                transport.set(m, g.mean(), mu).map_err(|e| {
-                    StatsError::at(format!("transport of factor {p} of the product"), e)
-                })?;
-                // Σ_∥⁻¹ = Γ Σ⁻¹ Γᵀ because Γ is orthogonal.
-                transport.congruence(lam, &mut lam_p).map_err(|e| {
-                    StatsError::at(format!("transport of factor {p} of the product"), e)
-                })?;
+                if opts.transport {
+                    // Σ_∥⁻¹ = Γ Σ⁻¹ Γᵀ because Γ is orthogonal.
+                    transport
+                        .set(m, g.mean(), mu)
+                        .and_then(|()| transport.congruence(lam, &mut lam_p))
+                        .map_err(|e| {
+                            StatsError::at(format!("transport of factor {p} of the product"), e)
+                        })?;
+                } else {
+                    lam_p.copy_from_slice(lam);
+                }
                 for i in 0..d {
                     let row = &lam_p[i * d..(i + 1) * d];
                     eta[i] += row.iter().zip(&u).map(|(a, b)| a * b).sum::<f64>();

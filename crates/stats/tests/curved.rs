@@ -9,7 +9,8 @@ use common::*;
 use rand::RngExt;
 use riepbd_manifold_core::{ManifoldExt, rotation};
 use riepbd_stats::{
-    ConditionOptions, GaussNewton, Gaussian, Regularization, StatsError, mle, product,
+    ConditionOptions, GaussNewton, Gaussian, ProductOptions, Regularization, StatsError, mle,
+    product,
 };
 
 fn normalize(v: &[f64]) -> Vec<f64> {
@@ -258,6 +259,47 @@ fn product_on_s2_moves_toward_the_tighter_factor() {
         grad[1] += lu[1];
     }
     assert!(grad[0].abs() < 1e-8 && grad[1].abs() < 1e-8, "{grad:?}");
+
+    // Without transport the product is stationary for the untransported
+    // precisions, Σ Σ_p⁻¹ Log_μ(μ_p) = 0 (Fig. 2.11b).
+    let opts = ProductOptions {
+        transport: false,
+        ..ProductOptions::default()
+    };
+    let (q, _) = product::product_with(&[&ga, &gb], &opts).unwrap();
+    let mut grad = [0.0; 2];
+    for f in [&ga, &gb] {
+        let u = m.log(q.mean(), f.mean()).unwrap();
+        let lu = matmul(&inverse(f.cov(), 2), &u, 2, 2, 1);
+        grad[0] += lu[0];
+        grad[1] += lu[1];
+    }
+    assert!(grad[0].abs() < 1e-8 && grad[1].abs() < 1e-8, "{grad:?}");
+}
+
+#[test]
+fn the_untransported_product_is_the_product_on_flat_spaces() {
+    let m = prod(vec![r(2), r(1)]);
+    let ga = Gaussian::new(
+        m.clone(),
+        vec![0.0, 1.0, 2.0],
+        vec![1.0, 0.3, 0.0, 0.3, 2.0, 0.1, 0.0, 0.1, 0.5],
+    )
+    .unwrap();
+    let gb = Gaussian::new(
+        m.clone(),
+        vec![1.0, -1.0, 0.5],
+        vec![0.4, 0.0, 0.0, 0.0, 0.4, 0.0, 0.0, 0.0, 0.4],
+    )
+    .unwrap();
+    let (p, _) = product::product(&[&ga, &gb], &GaussNewton::default()).unwrap();
+    let opts = ProductOptions {
+        transport: false,
+        ..ProductOptions::default()
+    };
+    let (q, _) = product::product_with(&[&ga, &gb], &opts).unwrap();
+    assert_close(p.mean(), q.mean(), 1e-12, "mean");
+    assert_close(p.cov(), q.cov(), 1e-12, "covariance");
 }
 
 #[test]

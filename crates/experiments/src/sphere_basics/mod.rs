@@ -49,8 +49,7 @@ use riepbd_euclidean::Euclidean;
 use riepbd_manifold_core::{Manifold, ManifoldExt, Product, SharedManifold, rotation};
 use riepbd_quaternion::Quaternion;
 use riepbd_sphere::Sphere;
-use riepbd_stats::la::Cholesky;
-use riepbd_stats::{ConditionOptions, GaussNewton, Gaussian, mle, product};
+use riepbd_stats::{ConditionOptions, GaussNewton, Gaussian, ProductOptions, mle, product};
 use serde::Serialize;
 
 use crate::plot::{BLACK, Chart, Figure, GREY, Panel, palette};
@@ -261,15 +260,20 @@ fn product_with_and_without_transport(run: &mut Run, rng: &mut StdRng) -> Result
     let factors = [&n1, &n2];
 
     let truth = maximise_product_likelihood(&*s2, &factors)?;
-    let (with, report) = product::product(&factors, &GaussNewton::default())?;
-    let with = ProductResult {
-        error: s2.dist(with.mean(), &truth)?,
-        mean: with.mean().to_vec(),
-        cov: with.cov().to_vec(),
-        iterations: report.iterations,
+    let solve = |transport: bool| -> Result<ProductResult> {
+        let opts = ProductOptions {
+            transport,
+            ..ProductOptions::default()
+        };
+        let (g, report) = product::product_with(&factors, &opts)?;
+        Ok(ProductResult {
+            error: s2.dist(g.mean(), &truth)?,
+            mean: g.mean().to_vec(),
+            cov: g.cov().to_vec(),
+            iterations: report.iterations,
+        })
     };
-    let mut without = product_without_transport(&*s2, &factors)?;
-    without.error = s2.dist(&without.mean, &truth)?;
+    let (with, without) = (solve(true)?, solve(false)?);
     run.metric(
         "product_error_transport",
         with.error,
@@ -349,45 +353,6 @@ fn product_with_and_without_transport(run: &mut Run, rng: &mut StdRng) -> Result
         panel("(a) product with parallel transport", &with)?,
         panel("(b) product without parallel transport", &without)?,
     ])
-}
-
-/// The Gauss–Newton product of Table 2.3 with each covariance taken in the
-/// tangent coordinates of the estimate as it is (no transport): Δ =
-/// (Σ_p Σ_p⁻¹)⁻¹ Σ_p Σ_p⁻¹ Log_μ̃(μ_p). It is what (2.46) becomes when the
-/// base and argument of Log are swapped without (2.48).
-fn product_without_transport(m: &dyn Manifold, factors: &[&Gaussian]) -> Result<ProductResult> {
-    let d = m.dim();
-    let precisions: Vec<Vec<f64>> = factors.iter().map(|g| g.precision()).collect();
-    let mut info = vec![0.0; d * d];
-    for p in &precisions {
-        info.iter_mut().zip(p).for_each(|(s, x)| *s += x);
-    }
-    let info_chol = Cholesky::new(&info, d, || "summed precision".into())?;
-    let cov = info_chol.inverse();
-    let mut mean = factors[0].mean().to_vec();
-    let gn = GaussNewton::default();
-    let mut iterations = 0;
-    while iterations < gn.max_iter {
-        iterations += 1;
-        let mut eta = vec![0.0; d];
-        for (g, lam) in factors.iter().zip(&precisions) {
-            let u = m.log(&mean, g.mean())?;
-            for i in 0..d {
-                eta[i] += (0..d).map(|j| lam[i * d + j] * u[j]).sum::<f64>();
-            }
-        }
-        info_chol.solve_in_place(&mut eta);
-        if dot(&eta, &eta).sqrt() < gn.tol {
-            break;
-        }
-        mean = m.exp(&mean, &eta)?;
-    }
-    Ok(ProductResult {
-        mean,
-        cov,
-        iterations,
-        error: f64::NAN,
-    })
 }
 
 /// The log-likelihood (2.46) without its constant: −½ Σ_p Log_{μ_p}(x)ᵀ

@@ -367,7 +367,8 @@ pub fn congruence(t: &[f64], s: &[f64], n: usize, scratch: &mut [f64], out: &mut
         square_mul(t, s, n, scratch);
         times_transpose_n::<N>(scratch, t, out);
     }, _ => {
-        // Larger T are mostly the block-diagonal transports of products:
+        // Larger T are mostly block diagonal (the task-parameter matrices A
+        // of product manifolds; transports go through `BlockTransport`):
         // both products visit only the non-zeros of T, listed once by row.
         // Skipping exact zeros leaves every sum unchanged.
         let mut nz: Vec<(usize, f64)> = Vec::with_capacity(n * n);

@@ -343,6 +343,22 @@ pub fn norm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
 }
 
+/// A scratch slice of `len` numbers: the front of `stack` when it is long
+/// enough (no allocation in the common small cases), else `heap` resized.
+#[inline(always)]
+pub fn scratch<'a, const N: usize>(
+    stack: &'a mut [f64; N],
+    heap: &'a mut Vec<f64>,
+    len: usize,
+) -> &'a mut [f64] {
+    if len <= N {
+        &mut stack[..len]
+    } else {
+        heap.resize(len, 0.0);
+        heap
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

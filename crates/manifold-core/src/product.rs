@@ -475,12 +475,7 @@ impl Manifold for Product {
         for (p, part) in self.parts.iter().enumerate() {
             let (r, t) = (self.point_range(p), self.tangent_range(p));
             let dp = t.len();
-            let block: &mut [f64] = if dp * dp <= stack.len() {
-                &mut stack[..dp * dp]
-            } else {
-                heap.resize(dp * dp, 0.0);
-                &mut heap
-            };
+            let block = crate::numeric::scratch(&mut stack, &mut heap, dp * dp);
             part.transport_matrix_into(&x[r.clone()], &y[r], block)
                 .map_err(self.wrap_err(p))?;
             for i in 0..dp {

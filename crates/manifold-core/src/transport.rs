@@ -329,14 +329,8 @@ fn left_block(g: &[f64], l: usize, s: &[f64], out: &mut [f64], n: usize) {
 #[inline(always)]
 fn right_block(g: &[f64], l: usize, start: usize, w: &mut [f64], n: usize) {
     let g = &g[..l * l];
-    let mut stack = [0.0; 16];
-    let mut heap = Vec::new();
-    let tmp: &mut [f64] = if l <= stack.len() {
-        &mut stack[..l]
-    } else {
-        heap.resize(l, 0.0);
-        &mut heap
-    };
+    let (mut stack, mut heap) = ([0.0; 16], Vec::new());
+    let tmp = crate::numeric::scratch(&mut stack, &mut heap, l);
     for row in w.chunks_exact_mut(n) {
         let cols = &mut row[start..start + l];
         tmp.copy_from_slice(cols);

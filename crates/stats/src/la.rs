@@ -277,14 +277,8 @@ fn factor_dyn(a: &[f64], n: usize, l: &mut [f64]) -> Result<(), (usize, f64)> {
     let floor = PIVOT_RATIO * scale;
     // The reciprocals of the pivots: a multiplication per entry instead of a
     // division (the pivots are bounded below by `floor`, so they are finite).
-    let mut stack = [0.0; 32];
-    let mut heap = Vec::new();
-    let recip: &mut [f64] = if n <= stack.len() {
-        &mut stack[..n]
-    } else {
-        heap.resize(n, 0.0);
-        &mut heap
-    };
+    let (mut stack, mut heap) = ([0.0; 32], Vec::new());
+    let recip = riepbd_manifold_core::numeric::scratch(&mut stack, &mut heap, n);
     for i in 0..n {
         for j in 0..=i {
             let mut s = a[i * n + j];

@@ -4,6 +4,7 @@
 
 use rand::{SeedableRng, rngs::StdRng};
 use riepbd_euclidean::Euclidean;
+use riepbd_manifold_core::numeric::max_abs_diff;
 use riepbd_manifold_core::transport::BlockTransport;
 use riepbd_manifold_core::{ManifoldError, ManifoldExt, Product, SharedManifold};
 use riepbd_quaternion::Quaternion;
@@ -61,13 +62,6 @@ fn random_spd(rng: &mut StdRng, d: usize) -> Vec<f64> {
     s
 }
 
-fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
-}
-
 #[test]
 fn block_operations_match_dense_products() {
     let mut rng = StdRng::seed_from_u64(11);
@@ -95,19 +89,27 @@ fn block_operations_match_dense_products() {
             let dense_gv: Vec<f64> = (0..d)
                 .map(|i| (0..d).map(|k| g[i * d + k] * v[k]).sum())
                 .collect();
-            assert!(max_diff(&gv, &dense_gv) < 1e-14, "{}", m.label());
+            assert!(max_abs_diff(&gv, &dense_gv) < 1e-14, "{}", m.label());
 
             let s = random_spd(&mut rng, d);
             let mut moved = vec![0.0; d * d];
             xy.congruence(&s, &mut moved).unwrap();
             let dense = dense_mul(&dense_mul(&g, &s, d), &transpose(&g, d), d);
             let scale = s.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
-            assert!(max_diff(&moved, &dense) < 1e-13 * scale, "{}", m.label());
+            assert!(
+                max_abs_diff(&moved, &dense) < 1e-13 * scale,
+                "{}",
+                m.label()
+            );
             assert_eq!(moved, transpose(&moved, d), "exactly symmetric");
 
             xz.compose(&yz, &xy).unwrap();
             let dense_xz = dense_mul(&m.transport_matrix(&y, &z).unwrap(), &g, d);
-            assert!(max_diff(&xz.to_dense(), &dense_xz) < 1e-14, "{}", m.label());
+            assert!(
+                max_abs_diff(&xz.to_dense(), &dense_xz) < 1e-14,
+                "{}",
+                m.label()
+            );
         }
     }
 }

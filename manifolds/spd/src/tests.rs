@@ -10,6 +10,7 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
 use riepbd_manifold_core::nalgebra::{DMatrix, SymmetricEigen};
+use riepbd_manifold_core::numeric::max_abs_diff;
 use riepbd_manifold_core::tol::POINT;
 use riepbd_manifold_core::{
     Arg, Batch, BatchMut, Constraint, Manifold, ManifoldError, ManifoldExt,
@@ -55,13 +56,6 @@ fn na_dist(s: &[f64], t: &[f64], n: usize) -> f64 {
         .sqrt()
 }
 
-fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
-}
-
 #[test]
 fn construction_and_serde() {
     assert!(matches!(
@@ -88,7 +82,7 @@ fn log_and_exp_at_the_identity_are_closed_forms() {
     let (a, b) = (0.7_f64, -1.3_f64);
     let s = [a.exp(), 0.0, 0.0, b.exp()];
     let v = m.log(&identity(2), &s).unwrap();
-    assert!(max_diff(&v, &[a, b, 0.0]) < 1e-15, "{v:?}");
+    assert!(max_abs_diff(&v, &[a, b, 0.0]) < 1e-15, "{v:?}");
 
     // exp_I(c) for W = [[a, c/√2], [c/√2, b]]: with μ = (a+b)/2 and
     // r = √(((a−b)/2)² + c²/2), expm W = e^μ (cosh r·I + sinh r / r·(W − μI)).
@@ -105,7 +99,7 @@ fn log_and_exp_at_the_identity_are_closed_forms() {
             e * sh * off,
             e * (r.cosh() + sh * (b - mu)),
         ];
-        assert!(max_diff(&got, &want) < 1e-14, "{got:?} vs {want:?}");
+        assert!(max_abs_diff(&got, &want) < 1e-14, "{got:?} vs {want:?}");
         assert_eq!(got[1], got[2], "exactly symmetric");
     }
 
@@ -125,9 +119,9 @@ fn log_and_exp_at_the_identity_are_closed_forms() {
     ];
     let want = from_na(&na_spectral(&to_na(&w, 3), f64::exp));
     let got = m3.exp(&identity(3), &c).unwrap();
-    assert!(max_diff(&got, &want) < 1e-14);
+    assert!(max_abs_diff(&got, &want) < 1e-14);
     let back = m3.log(&identity(3), &got).unwrap();
-    assert!(max_diff(&back, &c) < 1e-14);
+    assert!(max_abs_diff(&back, &c) < 1e-14);
     // ‖c‖² = tr(W²).
     let tr_w2: f64 = w.iter().map(|x| x * x).sum();
     let c2: f64 = c.iter().map(|x| x * x).sum();
@@ -148,7 +142,10 @@ fn exp_and_log_at_a_general_point_match_the_ambient_formulas() {
         let want = &sh * na_spectral(&to_na(&w, n), f64::exp) * &sh;
         let got = m.exp(&s, &c).unwrap();
         let scale = want.norm();
-        assert!(max_diff(&got, &from_na(&want)) < 1e-13 * scale, "n = {n}");
+        assert!(
+            max_abs_diff(&got, &from_na(&want)) < 1e-13 * scale,
+            "n = {n}"
+        );
         // Log_S T = Mandel(logm(S^-½ T S^-½)).
         let t = m.sample_point(&mut rng).unwrap();
         let sih = na_spectral(&to_na(&s, n), |l| 1.0 / l.sqrt());
@@ -165,7 +162,7 @@ fn exp_and_log_at_a_general_point_match_the_ambient_formulas() {
             };
         }
         assert!(
-            max_diff(&got, &want) < 1e-12,
+            max_abs_diff(&got, &want) < 1e-12,
             "n = {n}: {got:?} vs {want:?}"
         );
     }
@@ -282,7 +279,7 @@ fn transport_frame_is_orthogonal_and_matches_the_ambient_transport() {
                 .collect();
             let got = m.transport(&s, &t, &c).unwrap();
             assert!(
-                max_diff(&got, &want) < 1e-11,
+                max_abs_diff(&got, &want) < 1e-11,
                 "n = {n}: {got:?} vs {want:?}"
             );
 
@@ -291,7 +288,7 @@ fn transport_frame_is_orthogonal_and_matches_the_ambient_transport() {
             let err = (&g * g.transpose() - DMatrix::<f64>::identity(d, d)).norm();
             assert!(err < 1e-14, "n = {n}: |Γ Γᵀ − I| = {err:e}");
             let gc = &g * riepbd_manifold_core::nalgebra::DVector::from_column_slice(&c);
-            assert!(max_diff(gc.as_slice(), &got) < 1e-12);
+            assert!(max_abs_diff(gc.as_slice(), &got) < 1e-12);
         }
     }
 }
@@ -505,8 +502,8 @@ fn broadcast_batches_equal_the_per_row_calls() {
             // whitens by S^-½: equal up to rounding.
             let single = m.log(&mu, y).unwrap();
             assert!(
-                max_diff(&logs[i * d..(i + 1) * d], &single)
-                    < 1e-13 * (1.0 + max_diff(&single, &vec![0.0; d]))
+                max_abs_diff(&logs[i * d..(i + 1) * d], &single)
+                    < 1e-13 * (1.0 + max_abs_diff(&single, &vec![0.0; d]))
             );
             // Exp and transport do the same arithmetic, so bit for bit.
             assert_eq!(&exps[i * a..(i + 1) * a], m.exp(&mu, v).unwrap());
@@ -570,7 +567,7 @@ fn ill_conditioned_bases_take_the_eigen_route_with_the_same_results() {
             let back = m.log(&s, &t).unwrap();
             let tol = 10.0 * cond * f64::EPSILON;
             assert!(
-                max_diff(&back, &u) < tol,
+                max_abs_diff(&back, &u) < tol,
                 "n = {n}, cond {cond:e}: {back:?} vs {u:?}"
             );
             let d = m.dist(&s, &t).unwrap();

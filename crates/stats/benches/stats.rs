@@ -140,6 +140,13 @@ fn gmr(c: &mut Criterion) {
     group.bench_function("batch_1000", |b| {
         b.iter(|| black_box(gmr.predict_batch(&ts).unwrap()))
     });
+    let (mut means, mut covs) = (vec![0.0; 1000 * 7], vec![0.0; 1000 * 36]);
+    group.bench_function("batch_into_1000", |b| {
+        b.iter(|| {
+            gmr.predict_batch_into(&ts, &mut means, &mut covs).unwrap();
+            black_box((&means, &covs));
+        })
+    });
     group.finish();
 }
 

@@ -392,7 +392,14 @@ where
     F: Fn(usize, &mut [f64], &mut [f64]) -> T + Sync + Send,
 {
     match cache {
-        Some(c) => par::map_chunks2_mut(gamma, CHUNK_ROWS * k, &mut c.logs, CHUNK_ROWS * k * d, f),
+        Some(c) => par::map_chunks2_mut(
+            gamma,
+            CHUNK_ROWS * k,
+            &mut c.logs,
+            CHUNK_ROWS * k * d,
+            || (),
+            |(), ci, g, logs| f(ci, g, logs),
+        ),
         None => par::map_chunks_mut(
             gamma,
             CHUNK_ROWS * k,

@@ -171,9 +171,13 @@ pub(crate) struct Anderson {
     last_step: Vec<f64>,
     last_move: Vec<f64>,
     primed: bool,
-    /// Columns of ΔG and ΔX, newest last, at most `DEPTH`.
-    dg: Vec<Vec<f64>>,
-    dx: Vec<Vec<f64>>,
+    /// Columns of ΔG and ΔX, `dim` numbers each, oldest first: `len` ≤
+    /// `DEPTH` of them are in use.
+    dg: Vec<f64>,
+    dx: Vec<f64>,
+    len: usize,
+    /// The extrapolated move.
+    next: Vec<f64>,
 }
 
 impl Anderson {
@@ -188,17 +192,23 @@ impl Anderson {
             last_step: vec![0.0; dim],
             last_move: vec![0.0; dim],
             primed: false,
-            dg: Vec::new(),
-            dx: Vec::new(),
+            dg: vec![0.0; Self::DEPTH * dim],
+            dx: vec![0.0; Self::DEPTH * dim],
+            len: 0,
+            next: vec![0.0; dim],
         }
     }
 
     fn restart(&mut self, delta: &[f64]) {
-        self.dg.clear();
-        self.dx.clear();
+        self.len = 0;
         self.last_step.copy_from_slice(delta);
         self.last_move.copy_from_slice(delta);
         self.primed = true;
+    }
+
+    /// Column `c` of a history.
+    fn col(h: &[f64], dim: usize, c: usize) -> &[f64] {
+        &h[c * dim..(c + 1) * dim]
     }
 
     /// Turns the plain step `delta` into the move to take, in place.
@@ -207,53 +217,56 @@ impl Anderson {
             self.restart(delta);
             return;
         }
-        if self.dg.len() == Self::DEPTH {
-            self.dg.remove(0);
-            self.dx.remove(0);
+        let n = self.dim;
+        if self.len == Self::DEPTH {
+            // Drop the oldest column.
+            self.dg.copy_within(n.., 0);
+            self.dx.copy_within(n.., 0);
+            self.len -= 1;
         }
-        self.dg.push(
-            delta
-                .iter()
-                .zip(&self.last_step)
-                .map(|(g, g0)| g - g0)
-                .collect(),
-        );
-        self.dx.push(self.last_move.clone());
+        let c = self.len;
+        for i in 0..n {
+            self.dg[c * n + i] = delta[i] - self.last_step[i];
+            self.dx[c * n + i] = self.last_move[i];
+        }
+        self.len += 1;
         // Normal equations (ΔGᵀ ΔG) γ = ΔGᵀ g, solved by Cholesky with a
         // relative ridge so that nearly dependent columns do not blow up.
-        let m = self.dg.len();
+        let m = self.len;
         let mut gram = [[0.0; Self::DEPTH]; Self::DEPTH];
         let mut rhs = [0.0; Self::DEPTH];
         for a in 0..m {
+            let ga = Self::col(&self.dg, n, a);
             for b in 0..=a {
-                let v: f64 = self.dg[a].iter().zip(&self.dg[b]).map(|(x, y)| x * y).sum();
+                let v: f64 = ga
+                    .iter()
+                    .zip(Self::col(&self.dg, n, b))
+                    .map(|(x, y)| x * y)
+                    .sum();
                 gram[a][b] = v;
                 gram[b][a] = v;
             }
-            rhs[a] = self.dg[a]
-                .iter()
-                .zip(delta.iter())
-                .map(|(x, y)| x * y)
-                .sum();
+            rhs[a] = ga.iter().zip(delta.iter()).map(|(x, y)| x * y).sum();
         }
         let gamma = solve_ridge(&mut gram, &mut rhs, m);
         let plain_norm = riepbd_manifold_core::numeric::norm(delta);
-        let mut next = delta.to_vec();
+        self.next.copy_from_slice(delta);
         if let Some(gamma) = gamma {
             for (c, &gc) in gamma.iter().enumerate().take(m) {
-                for i in 0..self.dim {
-                    next[i] -= gc * (self.dx[c][i] + self.dg[c][i]);
+                let (dx, dg) = (Self::col(&self.dx, n, c), Self::col(&self.dg, n, c));
+                for i in 0..n {
+                    self.next[i] -= gc * (dx[i] + dg[i]);
                 }
             }
         }
-        let norm = riepbd_manifold_core::numeric::norm(&next);
+        let norm = riepbd_manifold_core::numeric::norm(&self.next);
         if gamma.is_none() || !norm.is_finite() || norm > Self::MAX_GAIN * plain_norm {
             self.restart(delta);
             return;
         }
         self.last_step.copy_from_slice(delta);
-        self.last_move.copy_from_slice(&next);
-        delta.copy_from_slice(&next);
+        self.last_move.copy_from_slice(&self.next);
+        delta.copy_from_slice(&self.next);
     }
 }
 

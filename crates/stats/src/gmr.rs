@@ -140,14 +140,117 @@ impl Gmr {
     /// # Errors
     /// As [`predict`](Self::predict).
     pub fn predict_with_report(&self, x_in: &[f64]) -> Result<(Gaussian, GnReport)> {
+        let (amb, d) = (self.output.ambient_dim(), self.output.dim());
+        let (mut mu, mut cov) = (vec![0.0; amb], vec![0.0; d * d]);
+        let report = self.predict_in(&mut Workspace::new(self), x_in, &mut mu, &mut cov)?;
+        let g = Gaussian::from_parts(self.output.clone(), mu, cov, &|| {
+            "GMR output covariance".into()
+        })?;
+        Ok((g, report))
+    }
+
+    /// The outputs for many inputs (rows of `inputs`, N × input ambient_dim),
+    /// in parallel with the `parallel` feature.
+    ///
+    /// # Errors
+    /// The first failing input, named by its row.
+    pub fn predict_batch(&self, inputs: &[f64]) -> Result<Vec<Gaussian>> {
+        let n = data_batch(&*self.input, inputs, "GMR inputs")?.len();
+        let (amb, d) = (self.output.ambient_dim(), self.output.dim());
+        let (mut means, mut covs) = (vec![0.0; n * amb], vec![0.0; n * d * d]);
+        self.predict_batch_into(inputs, &mut means, &mut covs)?;
+        means
+            .chunks_exact(amb.max(1))
+            .zip(covs.chunks_exact(d * d))
+            .enumerate()
+            .map(|(r, (mu, cov))| {
+                Gaussian::from_parts(self.output.clone(), mu.to_vec(), cov.to_vec(), &|| {
+                    format!("GMR output covariance of input row {r}")
+                })
+            })
+            .collect()
+    }
+
+    /// The output means and covariances for many inputs, written row by row
+    /// into `means` (N × output ambient_dim) and `covs` (N × d², row-major):
+    /// [`predict_batch`](Self::predict_batch) without building a [`Gaussian`]
+    /// per row, for trajectories of many steps. Each worker reuses one set of
+    /// buffers across its queries, so a query allocates nothing.
+    ///
+    /// # Errors
+    /// Buffers of the wrong length, or the first failing input, named by its
+    /// row; the buffers' contents are then unspecified.
+    pub fn predict_batch_into(
+        &self,
+        inputs: &[f64],
+        means: &mut [f64],
+        covs: &mut [f64],
+    ) -> Result<()> {
+        let rows = data_batch(&*self.input, inputs, "GMR inputs")?;
+        let (n, amb, d) = (rows.len(), self.output.ambient_dim(), self.output.dim());
+        for (what, expected, got) in [
+            ("GMR output means", n * amb, means.len()),
+            ("GMR output covariances", n * d * d, covs.len()),
+        ] {
+            if expected != got {
+                return Err(StatsError::Shape {
+                    what: format!("{what} for {n} inputs"),
+                    expected,
+                    got,
+                });
+            }
+        }
+        let results = par::map_chunks2_mut(
+            means,
+            QUERIES_PER_CHUNK * amb,
+            covs,
+            QUERIES_PER_CHUNK * d * d,
+            || Workspace::new(self),
+            |ws, chunk, mus, cs| {
+                let first = chunk * QUERIES_PER_CHUNK;
+                for (r, (mu, cov)) in mus
+                    .chunks_exact_mut(amb.max(1))
+                    .zip(cs.chunks_exact_mut(d * d))
+                    .enumerate()
+                {
+                    let row = first + r;
+                    self.predict_in(ws, rows.row(row), mu, cov)
+                        .map_err(|e| in_row(e, row))?;
+                }
+                Ok(())
+            },
+        );
+        results.into_iter().collect()
+    }
+
+    /// One query into `mu` and `cov`, with the buffers of `ws`.
+    fn predict_in(
+        &self,
+        ws: &mut Workspace,
+        x_in: &[f64],
+        mu: &mut [f64],
+        cov: &mut [f64],
+    ) -> Result<GnReport> {
         let (im, om): (&dyn Manifold, &dyn Manifold) = (&*self.input, &*self.output);
         im.check(x_in).map_err(|e| StatsError::at("GMR input", e))?;
-        let (k, di, d) = (self.conditioners.len(), im.dim(), om.dim());
+        let (di, d) = (im.dim(), om.dim());
         let amb = om.ambient_dim();
+        let Workspace {
+            u,
+            h,
+            active,
+            bases,
+            shifts,
+            means,
+            deltas,
+            c_mu,
+            spread,
+            t1,
+            t2,
+            t12,
+        } = ws;
 
         // Responsibilities (2.57) and the components' conditional means.
-        let mut u = vec![0.0; k * di];
-        let mut h = vec![0.0; k];
         for (i, c) in self.conditioners.iter().enumerate() {
             let marg = c.input_marginal();
             let ui = &mut u[i * di..(i + 1) * di];
@@ -155,7 +258,7 @@ impl Gmr {
                 .map_err(|e| StatsError::at(format!("GMR input against component {i}"), e))?;
             h[i] = self.ln_priors[i] + marg.log_pdf_tangent(ui);
         }
-        let lse = normalize_log_row(&mut h);
+        let lse = normalize_log_row(h);
         if !lse.is_finite() {
             return Err(StatsError::NonFinite {
                 what: "GMR responsibilities (the input is improbable under every component)".into(),
@@ -163,43 +266,41 @@ impl Gmr {
                 value: lse,
             });
         }
-        let active: Vec<usize> = (0..k)
-            .filter(|&i| h[i] >= NEGLIGIBLE_RESPONSIBILITY)
-            .collect();
+        active.clear();
+        active.extend((0..h.len()).filter(|&i| h[i] >= NEGLIGIBLE_RESPONSIBILITY));
+        let active = &active[..];
         // m_i = Exp_{μ_O,i}(K_i u_i), one batched Exp over the active components.
         let na = active.len();
-        let mut bases = vec![0.0; na * amb];
-        let mut shifts = vec![0.0; na * d];
+        let (bases, shifts, means, deltas) = (
+            &mut bases[..na * amb],
+            &mut shifts[..na * d],
+            &mut means[..na * amb],
+            &mut deltas[..na * d],
+        );
         for (a, &i) in active.iter().enumerate() {
             let c = &self.conditioners[i];
             bases[a * amb..(a + 1) * amb].copy_from_slice(c.mean_out());
             c.shift_from_input_log(&u[i * di..(i + 1) * di], &mut shifts[a * d..(a + 1) * d]);
         }
-        let mut means = vec![0.0; na * amb];
-        om.exp_batch(
-            rows(&bases, amb)?,
-            rows(&shifts, d)?,
-            rows_mut(&mut means, amb)?,
-        )
-        .map_err(|e| in_component(e, &active, "conditional mean"))?;
+        om.exp_batch(rows(bases, amb)?, rows(shifts, d)?, rows_mut(means, amb)?)
+            .map_err(|e| in_component(e, active, "conditional mean"))?;
         let weight: f64 = active.iter().map(|&i| h[i]).sum();
 
         // Output mean (2.58–2.59), from the most responsible conditional mean.
-        let start = (0..active.len())
+        let start = (0..na)
             .max_by(|&a, &b| h[active[a]].total_cmp(&h[active[b]]))
             .expect("responsibilities sum to 1");
-        let mut mu = means[start * amb..(start + 1) * amb].to_vec();
-        let mut deltas = vec![0.0; active.len() * d];
+        mu.copy_from_slice(&means[start * amb..(start + 1) * amb]);
         let report = gauss_newton::iterate(
             om,
             &self.opts.mean,
             &|| "GMR output mean".into(),
-            &mut mu,
+            mu,
             |m, delta| {
                 let base =
                     Batch::broadcast(m, na).map_err(|e| StatsError::at("GMR output mean", e))?;
-                om.log_batch(base, rows(&means, amb)?, rows_mut(&mut deltas, d)?)
-                    .map_err(|e| in_component(e, &active, "conditional mean"))?;
+                om.log_batch(base, rows(means, amb)?, rows_mut(deltas, d)?)
+                    .map_err(|e| in_component(e, active, "conditional mean"))?;
                 delta.iter_mut().for_each(|v| *v = 0.0);
                 let mut spread = 0.0;
                 for (&i, di_) in active.iter().zip(deltas.chunks_exact(d)) {
@@ -216,12 +317,8 @@ impl Gmr {
         )?;
 
         // Output covariance (2.60–2.61), moment-matched by default.
-        let mut cov = vec![0.0; d * d];
-        let mut t1 = BlockTransport::new(om);
-        let mut t2 = BlockTransport::new(om);
-        let mut t12 = BlockTransport::new(om);
-        let mut c_mu = vec![0.0; d * d];
-        let mut spread = vec![0.0; d * d];
+        cov.fill(0.0);
+        spread.fill(0.0);
         let moment = self.opts.covariance == GmrCovariance::MomentMatching;
         for (a, &i) in active.iter().enumerate() {
             let c = &self.conditioners[i];
@@ -231,42 +328,83 @@ impl Gmr {
                 |e| StatsError::at(format!("transport of conditional covariance {i}"), e);
             // Γ_{m_i→μ̂} Γ_{μ_O→m_i} carries the Schur complement to μ̂ (2.61).
             t1.set(om, c.mean_out(), m_i)
-                .and_then(|()| t2.set(om, m_i, &mu))
-                .and_then(|()| t12.compose(&t2, &t1))
-                .and_then(|()| t12.congruence(c.schur(), &mut c_mu))
+                .and_then(|()| t2.set(om, m_i, mu))
+                .and_then(|()| t12.compose(t2, t1))
+                .and_then(|()| t12.congruence(c.schur(), c_mu))
                 .map_err(transport_error)?;
-            cov.iter_mut().zip(&c_mu).for_each(|(s, x)| *s += w * x);
+            cov.iter_mut()
+                .zip(c_mu.iter())
+                .for_each(|(s, x)| *s += w * x);
             if moment {
-                accumulate_outer(&mut spread, &deltas[a * d..(a + 1) * d], w);
+                accumulate_outer(spread, &deltas[a * d..(a + 1) * d], w);
             }
         }
         if moment {
-            finish_lower(&mut spread, d, 1.0);
-            cov.iter_mut().zip(&spread).for_each(|(s, x)| *s += x);
+            finish_lower(spread, d, 1.0);
+            cov.iter_mut().zip(spread.iter()).for_each(|(s, x)| *s += x);
         }
-        la::symmetrize(&mut cov, d);
-        let g = Gaussian::from_parts(self.output.clone(), mu, cov, &|| {
-            "GMR output covariance".into()
-        })?;
-        Ok((g, report))
+        la::symmetrize(cov, d);
+        Ok(report)
     }
+}
 
-    /// The outputs for many inputs (rows of `inputs`, N × input ambient_dim),
-    /// in parallel with the `parallel` feature.
-    ///
-    /// # Errors
-    /// The first failing input, named by its row.
-    pub fn predict_batch(&self, inputs: &[f64]) -> Result<Vec<Gaussian>> {
-        let rows = data_batch(&*self.input, inputs, "GMR inputs")?;
-        let out = par::map_indices(rows.len(), |r| {
-            self.predict(rows.row(r)).map_err(|e| match e {
-                StatsError::Manifold { context, source } => StatsError::Manifold {
-                    context: format!("GMR input row {r}: {context}"),
-                    source,
-                },
-                e => e,
-            })
-        });
-        out.into_iter().collect()
+/// Queries per parallel task of [`Gmr::predict_batch_into`].
+const QUERIES_PER_CHUNK: usize = 16;
+
+/// Prefixes a failing query's error with its input row.
+fn in_row(e: StatsError, row: usize) -> StatsError {
+    match e {
+        StatsError::Manifold { context, source } => StatsError::Manifold {
+            context: format!("GMR input row {row}: {context}"),
+            source,
+        },
+        e => e,
+    }
+}
+
+/// The buffers of one query, sized for the mixture, reused across the
+/// queries of a batch.
+#[derive(Debug)]
+struct Workspace {
+    /// Log_{μ_I,i}(x_I), K × d_I.
+    u: Vec<f64>,
+    /// Responsibilities, K.
+    h: Vec<f64>,
+    /// Components above [`NEGLIGIBLE_RESPONSIBILITY`].
+    active: Vec<usize>,
+    /// μ_O,i, the shifts K_i u_i, the conditional means m_i and their logs
+    /// at μ̂: K rows each, of which the active ones are used.
+    bases: Vec<f64>,
+    shifts: Vec<f64>,
+    means: Vec<f64>,
+    deltas: Vec<f64>,
+    /// One transported covariance and the spread of the means, d × d.
+    c_mu: Vec<f64>,
+    spread: Vec<f64>,
+    /// Γ_{μ_O→m_i}, Γ_{m_i→μ̂} and their composition.
+    t1: BlockTransport,
+    t2: BlockTransport,
+    t12: BlockTransport,
+}
+
+impl Workspace {
+    fn new(gmr: &Gmr) -> Self {
+        let k = gmr.conditioners.len();
+        let (om, di) = (&*gmr.output, gmr.input.dim());
+        let (amb, d) = (om.ambient_dim(), om.dim());
+        Workspace {
+            u: vec![0.0; k * di],
+            h: vec![0.0; k],
+            active: Vec::with_capacity(k),
+            bases: vec![0.0; k * amb],
+            shifts: vec![0.0; k * d],
+            means: vec![0.0; k * amb],
+            deltas: vec![0.0; k * d],
+            c_mu: vec![0.0; d * d],
+            spread: vec![0.0; d * d],
+            t1: BlockTransport::new(om),
+            t2: BlockTransport::new(om),
+            t12: BlockTransport::new(om),
+        }
     }
 }

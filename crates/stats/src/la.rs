@@ -48,17 +48,38 @@ impl Cholesky {
     /// read).
     ///
     /// # Errors
-    /// [`StatsError::NotPositiveDefinite`] naming `what` and the failing pivot.
+    /// [`StatsError::NotPositiveDefinite`] naming `what` and the failing pivot,
+    /// or [`StatsError::Shape`] unless `a` has n² entries.
     pub fn new(a: &[f64], n: usize, what: impl FnOnce() -> String) -> Result<Self> {
-        let mut l = vec![0.0; n * n];
-        match factor_into(a, n, &mut l) {
-            Ok(()) => Ok(Cholesky { n, l }),
-            Err((pivot, value)) => Err(StatsError::NotPositiveDefinite {
+        let mut c = Cholesky {
+            n,
+            l: vec![0.0; n * n],
+        };
+        c.refactor(a, what)?;
+        Ok(c)
+    }
+
+    /// Factors another n×n SPD matrix into this factor's storage, so that an
+    /// iteration refactoring every step allocates nothing. On an error the
+    /// factor is unspecified.
+    ///
+    /// # Errors
+    /// As [`new`](Self::new).
+    pub fn refactor(&mut self, a: &[f64], what: impl FnOnce() -> String) -> Result<()> {
+        if a.len() != self.n * self.n {
+            return Err(StatsError::Shape {
+                what: format!("{} (a {n}×{n} matrix)", what(), n = self.n),
+                expected: self.n * self.n,
+                got: a.len(),
+            });
+        }
+        factor_into(a, self.n, &mut self.l).map_err(|(pivot, value)| {
+            StatsError::NotPositiveDefinite {
                 what: what(),
                 pivot,
                 value,
-            }),
-        }
+            }
+        })
     }
 
     /// The size n.
@@ -543,6 +564,26 @@ mod tests {
             .map(|i| v[i] * (0..3).map(|j| inv[i * 3 + j] * v[j]).sum::<f64>())
             .sum();
         assert!((m - direct).abs() < 1e-14);
+    }
+
+    #[test]
+    fn refactoring_equals_a_fresh_factor_and_reports_bad_input() {
+        let mut c = Cholesky::new(&spd3(), 3, || "a".into()).unwrap();
+        let b = vec![2.0, -0.5, 0.1, -0.5, 1.0, 0.3, 0.1, 0.3, 6.0];
+        c.refactor(&b, || "b".into()).unwrap();
+        assert_eq!(c, Cholesky::new(&b, 3, || "b".into()).unwrap());
+        let err = c.refactor(&b[..8], || "short b".into()).unwrap_err();
+        assert!(err.to_string().contains("short b (a 3×3 matrix)"), "{err}");
+        let mut indefinite = b.clone();
+        indefinite[8] = -1.0;
+        let err = c
+            .refactor(&indefinite, || "indefinite b".into())
+            .unwrap_err();
+        assert!(
+            matches!(err, StatsError::NotPositiveDefinite { pivot: 2, .. }),
+            "{err}"
+        );
+        assert!(Cholesky::new(&b[..4], 3, || "short".into()).is_err());
     }
 
     #[test]

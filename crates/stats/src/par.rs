@@ -55,17 +55,20 @@ where
 }
 
 /// Like [`map_chunks_mut`] over two buffers cut into the same number of
-/// chunks (`a` by `a_len`, `b` by `b_len` numbers), results in chunk order.
-pub(crate) fn map_chunks2_mut<T, F>(
+/// chunks (`a` by `a_len`, `b` by `b_len` numbers): `f(scratch, chunk_index,
+/// a_chunk, b_chunk)`, results in chunk order.
+pub(crate) fn map_chunks2_mut<S, T, I, F>(
     a: &mut [f64],
     a_len: usize,
     b: &mut [f64],
     b_len: usize,
+    init: I,
     f: F,
 ) -> Vec<T>
 where
     T: Send,
-    F: Fn(usize, &mut [f64], &mut [f64]) -> T + Sync + Send,
+    I: Fn() -> S + Sync + Send,
+    F: Fn(&mut S, usize, &mut [f64], &mut [f64]) -> T + Sync + Send,
 {
     #[cfg(feature = "parallel")]
     {
@@ -73,15 +76,16 @@ where
         a.par_chunks_mut(a_len.max(1))
             .zip(b.par_chunks_mut(b_len.max(1)))
             .enumerate()
-            .map(|(i, (x, y))| f(i, x, y))
+            .map_init(&init, |s, (i, (x, y))| f(s, i, x, y))
             .collect()
     }
     #[cfg(not(feature = "parallel"))]
     {
+        let mut s = init();
         a.chunks_mut(a_len.max(1))
             .zip(b.chunks_mut(b_len.max(1)))
             .enumerate()
-            .map(|(i, (x, y))| f(i, x, y))
+            .map(|(i, (x, y))| f(&mut s, i, x, y))
             .collect()
     }
 }

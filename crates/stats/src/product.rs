@@ -21,11 +21,15 @@ use crate::gauss_newton::{self, GaussNewton, GnReport};
 use crate::gaussian::Gaussian;
 use crate::la::Cholesky;
 
-/// Checks that all Gaussians live on the same manifold (same label and sizes).
+/// Checks that all Gaussians live on the same manifold (the same shared
+/// instance, or the same label and sizes).
 pub(crate) fn same_manifold(what: &str, gaussians: &[&Gaussian]) -> Result<()> {
     let first = gaussians[0].manifold();
     for g in &gaussians[1..] {
         let m = g.manifold();
+        if std::sync::Arc::ptr_eq(m, first) {
+            continue;
+        }
         if m.dim() != first.dim()
             || m.ambient_dim() != first.ambient_dim()
             || m.label() != first.label()
@@ -146,10 +150,16 @@ pub fn product_with(
                 info.iter_mut().zip(&lam_p).for_each(|(a, b)| *a += b);
                 spread = spread.max(riepbd_manifold_core::numeric::norm(&u));
             }
-            let chol = Cholesky::new(&info, d, || "information of the product".into())?;
+            let what = || "information of the product".to_string();
+            let chol = match &mut last_info {
+                Some(chol) => {
+                    chol.refactor(&info, what)?;
+                    chol
+                }
+                None => last_info.insert(Cholesky::new(&info, d, what)?),
+            };
             delta.copy_from_slice(&eta);
             chol.solve_in_place(delta);
-            last_info = Some(chol);
             Ok(spread)
         },
     )?;

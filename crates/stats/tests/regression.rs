@@ -151,10 +151,20 @@ fn gmr_on_poses_is_stationary_sign_invariant_and_batch_consistent() {
     .unwrap();
     let ts: Vec<f64> = (0..25).map(|i| -0.2 + 0.08 * i as f64).collect();
     let batch = gmr.predict_batch(&ts).unwrap();
+    // The flat batch (two parallel chunks of queries here) gives the same bits.
+    let (mut means, mut covs) = (vec![0.0; 25 * 7], vec![0.0; 25 * 36]);
+    gmr.predict_batch_into(&ts, &mut means, &mut covs).unwrap();
+    let err = gmr
+        .predict_batch_into(&ts, &mut means[..7], &mut covs)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("GMR output means for 25 inputs"), "{err}");
     let om = gmr.output_manifold().clone();
-    for (t, b) in ts.iter().zip(&batch) {
+    for (r, (t, b)) in ts.iter().zip(&batch).enumerate() {
         let (out, report) = gmr.predict_with_report(&[*t]).unwrap();
         assert_eq!(out.mean(), b.mean());
+        assert_eq!(out.mean(), &means[r * 7..(r + 1) * 7]);
+        assert_eq!(out.cov(), &covs[r * 36..(r + 1) * 36]);
         assert!(report.iterations >= 2 && report.iterations < 10);
         let other = gmr_f.predict(&[*t]).unwrap();
         assert!(om.dist(out.mean(), other.mean()).unwrap() < 1e-12);

@@ -19,8 +19,15 @@
 //! 3 are demonstrated (three times each) and the model is validated on box
 //! 2 in a new pose (a seen box) and on box 1 (an unseen box).
 //!
-//! **Model.** The joint TP-GMM with K = 9, initialised by K-means
-//! (Alg. 4.1, Alg. A.1).
+//! **Model.** The joint TP-GMM with K = 9 (Alg. 4.1), initialised by K-bins
+//! over time (Alg. A.2). The thesis initialises this model by K-means
+//! (Alg. A.1); on these demonstrations K-means (5 restarts, the best total
+//! squared distance kept) lands EM in poor optima for many seeds. Over seeds
+//! 1–8 of the full run the mean tape-path error on the seen / unseen box was
+//! 1.8–37 / 2.2–42 mm from K-means and 1.6–5.7 / 1.7–6.4 mm from K-bins.
+//! K-means weighs the normalised box coordinates ([−1, 1]) and the pick-up
+//! frame's metres alike, so its clusters need not follow the phases of the
+//! motion; the time bins do.
 //!
 //! **Reproduction** (Alg. 4.2) with time as input. Measured on each box:
 //! the mean distance of the synthesised taping positions (t between the
@@ -30,10 +37,8 @@
 //! start and stop.
 
 use riepbd_manifold_core::rotation::{self, Quat};
-use riepbd_stats::KMeansOptions;
 use riepbd_tpgmm::{
-    Demonstration, FitOptions, Frame, InitMethod, SynthesisOptions, TaskSpace, TpGmm, Trajectory,
-    Transform,
+    Demonstration, FitOptions, Frame, SynthesisOptions, TaskSpace, TpGmm, Trajectory, Transform,
 };
 use serde::Serialize;
 
@@ -152,14 +157,8 @@ pub(crate) fn run(run: &mut Run) -> Result<()> {
             demos.push(Demonstration::new(points, frames));
         }
     }
-    let fit = FitOptions {
-        init: InitMethod::KMeans(KMeansOptions {
-            seed: run.seed(),
-            ..KMeansOptions::default()
-        }),
-        ..FitOptions::new(K)
-    };
-    let (model, _) = TpGmm::fit(&task, &demos, &fit)?;
+    // K-bins over time (see the module docs for why not K-means).
+    let (model, _) = TpGmm::fit(&task, &demos, &FitOptions::new(K))?;
     run.figure("box-taping-model", &model_figure(&model, &shown)?)?;
 
     let times = grid(run.size(200, 100));

@@ -9,6 +9,7 @@
 //! here owns that move and the stopping rule; the caller supplies Δ.
 
 use riepbd_manifold_core::Manifold;
+use riepbd_manifold_core::numeric::scratch;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, StatsError};
@@ -113,12 +114,15 @@ fn iterate_with(
     mut step: impl FnMut(&[f64], &mut [f64]) -> Result<f64>,
 ) -> Result<GnReport> {
     opts.validate()?;
-    let mut delta = vec![0.0; manifold.dim()];
-    let mut next = vec![0.0; manifold.ambient_dim()];
+    // Stack buffers for the usual sizes: a query of a batch allocates nothing.
+    let (mut delta_stack, mut delta_heap) = ([0.0; 32], Vec::new());
+    let (mut next_stack, mut next_heap) = ([0.0; 32], Vec::new());
+    let delta = scratch(&mut delta_stack, &mut delta_heap, manifold.dim());
+    let next = scratch(&mut next_stack, &mut next_heap, manifold.ambient_dim());
     let mut last_step = f64::INFINITY;
     for iteration in 1..=opts.max_iter {
-        let spread = step(mean, &mut delta)?;
-        last_step = riepbd_manifold_core::numeric::norm(&delta);
+        let spread = step(mean, delta)?;
+        last_step = riepbd_manifold_core::numeric::norm(delta);
         if !last_step.is_finite() {
             return Err(StatsError::NonFinite {
                 what: format!("Gauss-Newton update of the {}", what()),
@@ -133,12 +137,12 @@ fn iterate_with(
             });
         }
         if let Some(a) = anderson.as_deref_mut() {
-            a.extrapolate(&mut delta);
+            a.extrapolate(delta);
         }
         manifold
-            .exp_into(mean, &delta, &mut next)
+            .exp_into(mean, delta, next)
             .map_err(|e| StatsError::at(format!("Gauss-Newton update of the {}", what()), e))?;
-        mean.copy_from_slice(&next);
+        mean.copy_from_slice(next);
     }
     Err(StatsError::NotConverged {
         what: format!("Gauss-Newton estimate of the {}", what()),

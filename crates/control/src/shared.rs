@@ -155,6 +155,12 @@ pub struct TeleopReport {
     pub hsc_authority: Vec<Option<f64>>,
     /// The HSC stiffness tr(L_ε)/d of the assistance gain on the error.
     pub hsc_stiffness: Vec<f64>,
+    /// The SSC command at each sample, the mean of the fused Gaussian: rows
+    /// of the output's ambient size (samples × ambient, row-major).
+    pub ssc_states: Vec<f64>,
+    /// The HSC interface state x_s after each sample's period, laid out
+    /// like `ssc_states`.
+    pub hsc_states: Vec<f64>,
 }
 
 impl TeleopReport {
@@ -231,6 +237,8 @@ pub fn teleoperation(
         ssc_authority: Vec::with_capacity(n),
         hsc_authority: Vec::with_capacity(n),
         hsc_stiffness: Vec::with_capacity(n),
+        ssc_states: Vec::with_capacity(n * ao),
+        hsc_states: Vec::with_capacity(n * ao),
     };
     let mut xs = script.intentions[..ao].to_vec();
     let mut vs = vec![0.0; d];
@@ -253,6 +261,7 @@ pub fn teleoperation(
         report
             .ssc_authority
             .push(authority(m, &mu_h, assist.mean(), shared.fused.mean())?);
+        report.ssc_states.extend_from_slice(shared.fused.mean());
         // HSC: the assistance gain for N_A and one period of the interface
         let lqr = hsc(&assist, hsc_config)?;
         let l = lqr.gain();
@@ -272,6 +281,7 @@ pub fn teleoperation(
         report
             .hsc_authority
             .push(authority(m, &mu_h, assist.mean(), &xs)?);
+        report.hsc_states.extend_from_slice(&xs);
     }
     Ok(report)
 }

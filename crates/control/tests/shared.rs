@@ -201,6 +201,28 @@ fn teleoperation_gives_authority_inside_the_demonstrated_region_only() {
     // the SSC level of automation and the HSC stiffness follow the same pattern
     assert!(rep.ssc_level[100] > 0.9 && rep.ssc_level[inside + 100] < 0.02);
     assert!(rep.hsc_stiffness[100] > 10.0 * rep.hsc_stiffness[inside + 100]);
+    // The executed commands: at the end of each area the interface and the
+    // fused command sit by the assistance inside it and by the operator's
+    // orientation outside it.
+    let om = gmr.output_manifold();
+    assert_eq!(rep.ssc_states.len(), 4 * (inside + outside));
+    assert_eq!(rep.hsc_states.len(), rep.ssc_states.len());
+    for (k, assisted) in [(inside - 1, true), (inside + outside - 1, false)] {
+        let skill = gmr.predict(&script.inputs[2 * k..2 * k + 2]).unwrap();
+        for states in [&rep.ssc_states, &rep.hsc_states] {
+            let x = &states[4 * k..4 * k + 4];
+            om.check(x).unwrap();
+            let (to_skill, to_operator) = (
+                om.dist(x, skill.mean()).unwrap(),
+                om.dist(x, &q_op).unwrap(),
+            );
+            assert_eq!(
+                to_skill < to_operator,
+                assisted,
+                "sample {k}: {to_skill} from the skill, {to_operator} from the operator"
+            );
+        }
+    }
     let bad = OperatorScript {
         intentions: vec![1.0, 0.0, 0.0],
         ..script

@@ -68,10 +68,38 @@ impl So3 {
     /// Validates a rotation matrix: ‖RᵀR − I‖_F and |det R − 1| within
     /// [`tol::POINT`]. NaN and infinities fail the comparisons and are then
     /// reported as [`ManifoldError::NonFinite`].
+    ///
+    /// The common case is decided by a cheaper sufficient test on the
+    /// columns c₀, c₁, c₂: unit c₀ and c₁, c₀ ⊥ c₁ and c₂ = c₀ × c₁, the sum
+    /// e of the four residuals ≤ [`tol::POINT`]/8. Then every entry of RᵀR − I is within about 5e
+    /// and det R = c₂ · (c₀ × c₁) within 3e of 1, so the full test passes; a
+    /// matrix failing the cheap test gets the full test.
     #[inline(always)]
     fn point(&self, arg: Arg, x: &[f64]) -> Result<Mat3, ManifoldError> {
         validate::length(self, arg, 9, x.len())?;
         let r = mat(x);
+        let col = |i: usize, j: usize| r[i] * r[j] + r[3 + i] * r[3 + j] + r[6 + i] * r[6 + j];
+        let cross = [
+            r[3] * r[7] - r[6] * r[4],
+            r[6] * r[1] - r[0] * r[7],
+            r[0] * r[4] - r[3] * r[1],
+        ];
+        let (e2, e5, e8) = (r[2] - cross[0], r[5] - cross[1], r[8] - cross[2]);
+        // A sum, not a max: f64::max would drop a NaN.
+        let e = (col(0, 0) - 1.0).abs()
+            + (col(1, 1) - 1.0).abs()
+            + col(0, 1).abs()
+            + (e2 * e2 + e5 * e5 + e8 * e8).sqrt();
+        if e <= 0.125 * tol::POINT {
+            Ok(r)
+        } else {
+            self.point_exact(arg, x, r)
+        }
+    }
+
+    /// The full test of [`point`](Self::point).
+    #[inline(never)]
+    fn point_exact(&self, arg: Arg, x: &[f64], r: Mat3) -> Result<Mat3, ManifoldError> {
         // RᵀR is symmetric: its upper triangle (columns' dot products) suffices.
         let col = |i: usize, j: usize| r[i] * r[j] + r[3 + i] * r[3 + j] + r[6 + i] * r[6 + j];
         let (d0, d1, d2) = (col(0, 0) - 1.0, col(1, 1) - 1.0, col(2, 2) - 1.0);
@@ -271,6 +299,28 @@ mod tests {
     use std::f64::consts::PI;
 
     use riepbd_manifold_core::numeric::max_abs_diff;
+
+    /// The cheap test of `point` never accepts what the full test refuses,
+    /// across perturbations from far inside to far outside the tolerance.
+    #[test]
+    fn the_quick_point_test_agrees_with_the_full_one() {
+        let mut agree_ok = 0;
+        for k in 0..400_u32 {
+            let r = rotation_matrix_exp(&[0.3 + 0.01 * f64::from(k), -0.2, 1.0]);
+            let scale = 10f64.powf(-10.0 + 6.0 * f64::from(k % 40) / 40.0);
+            let mut x = r.to_vec();
+            for (i, v) in x.iter_mut().enumerate() {
+                // A fixed pseudo-random pattern of signs and sizes.
+                *v += scale * (f64::from(k) * 1.7 + i as f64 * 2.3).sin();
+            }
+            let quick = So3.point(Arg::Point, &x).is_ok();
+            let full = So3.point_exact(Arg::Point, &x, mat(&x)).is_ok();
+            assert_eq!(quick, full, "scale {scale:e}");
+            agree_ok += usize::from(full);
+        }
+        // Both outcomes occur.
+        assert!(agree_ok > 50 && agree_ok < 350, "{agree_ok} accepted");
+    }
 
     #[test]
     fn log_is_the_body_rotation_vector() {

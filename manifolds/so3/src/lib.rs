@@ -71,9 +71,9 @@ impl So3 {
     ///
     /// The common case is decided by a cheaper sufficient test on the
     /// columns c₀, c₁, c₂: unit c₀ and c₁, c₀ ⊥ c₁ and c₂ = c₀ × c₁, the sum
-    /// e of the four residuals ≤ [`tol::POINT`]/8. Then every entry of RᵀR − I is within about 5e
-    /// and det R = c₂ · (c₀ × c₁) within 3e of 1, so the full test passes; a
-    /// matrix failing the cheap test gets the full test.
+    /// e of the four residuals ≤ [`tol::POINT`]/8. Then ‖RᵀR − I‖_F is within
+    /// about 5e and det R = c₂ · (c₀ × c₁) within 3e of 1, so the full test
+    /// passes; a matrix failing the cheap test gets the full test.
     #[inline(always)]
     fn point(&self, arg: Arg, x: &[f64]) -> Result<Mat3, ManifoldError> {
         validate::length(self, arg, 9, x.len())?;

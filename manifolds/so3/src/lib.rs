@@ -59,6 +59,13 @@ fn mat(x: &[f64]) -> Mat3 {
     std::array::from_fn(|i| x[i])
 }
 
+/// The dot product of columns i and j of a row-major 3×3 matrix: entry
+/// (i, j) of RᵀR.
+#[inline(always)]
+fn column_dot(r: &Mat3, i: usize, j: usize) -> f64 {
+    r[i] * r[j] + r[3 + i] * r[3 + j] + r[6 + i] * r[6 + j]
+}
+
 fn det3(r: &Mat3) -> f64 {
     r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6])
         + r[2] * (r[3] * r[7] - r[4] * r[6])
@@ -78,7 +85,7 @@ impl So3 {
     fn point(&self, arg: Arg, x: &[f64]) -> Result<Mat3, ManifoldError> {
         validate::length(self, arg, 9, x.len())?;
         let r = mat(x);
-        let col = |i: usize, j: usize| r[i] * r[j] + r[3 + i] * r[3 + j] + r[6 + i] * r[6 + j];
+        let col = |i: usize, j: usize| column_dot(&r, i, j);
         let cross = [
             r[3] * r[7] - r[6] * r[4],
             r[6] * r[1] - r[0] * r[7],
@@ -101,7 +108,7 @@ impl So3 {
     #[inline(never)]
     fn point_exact(&self, arg: Arg, x: &[f64], r: Mat3) -> Result<Mat3, ManifoldError> {
         // RᵀR is symmetric: its upper triangle (columns' dot products) suffices.
-        let col = |i: usize, j: usize| r[i] * r[j] + r[3 + i] * r[3 + j] + r[6 + i] * r[6 + j];
+        let col = |i: usize, j: usize| column_dot(&r, i, j);
         let (d0, d1, d2) = (col(0, 0) - 1.0, col(1, 1) - 1.0, col(2, 2) - 1.0);
         let (o01, o02, o12) = (col(0, 1), col(0, 2), col(1, 2));
         let off_sq = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * (o01 * o01 + o02 * o02 + o12 * o12);

@@ -257,6 +257,7 @@ pub fn rotation_matrix_log(r: &Mat3) -> [f64; 3] {
 }
 
 /// [`rotation_matrix_log`] with the angle θ = ‖ω‖ it computed on the way.
+#[inline]
 #[must_use]
 pub fn rotation_matrix_log_angle(r: &Mat3) -> ([f64; 3], f64) {
     let c = (0.5 * (r[0] + r[4] + r[8] - 1.0)).clamp(-1.0, 1.0);

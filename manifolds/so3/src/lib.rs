@@ -14,8 +14,9 @@
 //! | origin | I | |
 //! | injectivity radius | π | |
 //!
-//! Exp switches to the Taylor series of sin θ/θ and (1 − cos θ)/θ² below
-//! θ = 1e-4. Log has two branches of the inverse Rodrigues formula: away from
+//! Exp takes sin θ/θ and (1 − cos θ)/θ² from sinc and cos of the half angle,
+//! which have no cancellation at any angle, so no series switch is needed.
+//! Log has two branches of the inverse Rodrigues formula: away from
 //! π the axis comes from the antisymmetric part a = vee(R − Rᵀ)/2 = sin θ n and
 //! ω = θ a/‖a‖, with θ from atan2(‖a‖, cos θ) so θ/‖a‖ keeps full precision down
 //! to the smallest angles (no series needed); near π, where a vanishes, the axis
@@ -78,9 +79,10 @@ impl So3 {
     ///
     /// The common case is decided by a cheaper sufficient test on the
     /// columns c₀, c₁, c₂: unit c₀ and c₁, c₀ ⊥ c₁ and c₂ = c₀ × c₁, the sum
-    /// e of the four residuals ≤ [`tol::POINT`]/8. Then ‖RᵀR − I‖_F is within
-    /// about 5e and det R = c₂ · (c₀ × c₁) within 3e of 1, so the full test
-    /// passes; a matrix failing the cheap test gets the full test.
+    /// e of the residuals |c₀·c₀ − 1|, |c₁·c₁ − 1|, |c₀·c₁| and ‖c₂ − c₀ × c₁‖₁
+    /// ≤ [`tol::POINT`]/8. Then ‖RᵀR − I‖_F is within about 5e and
+    /// det R = c₂ · (c₀ × c₁) within 3e of 1, so the full test passes; a matrix
+    /// failing the cheap test gets the full test.
     #[inline(always)]
     fn point(&self, arg: Arg, x: &[f64]) -> Result<Mat3, ManifoldError> {
         validate::length(self, arg, 9, x.len())?;
@@ -91,12 +93,12 @@ impl So3 {
             r[6] * r[1] - r[0] * r[7],
             r[0] * r[4] - r[3] * r[1],
         ];
-        let (e2, e5, e8) = (r[2] - cross[0], r[5] - cross[1], r[8] - cross[2]);
-        // A sum, not a max: f64::max would drop a NaN.
+        // A sum, not a max: f64::max would drop a NaN. The 1-norm of
+        // c₂ − c₀ × c₁ bounds its 2-norm and needs no square root.
         let e = (col(0, 0) - 1.0).abs()
             + (col(1, 1) - 1.0).abs()
             + col(0, 1).abs()
-            + (e2 * e2 + e5 * e5 + e8 * e8).sqrt();
+            + ((r[2] - cross[0]).abs() + (r[5] - cross[1]).abs() + (r[8] - cross[2]).abs());
         if e <= 0.125 * tol::POINT {
             Ok(r)
         } else {

@@ -43,7 +43,7 @@
 use rand::Rng;
 use riepbd_manifold_core::numeric::atan2_upper;
 use riepbd_manifold_core::rotation::{
-    MAT3_IDENTITY, Mat3, closest_rotation, mat3_mul, mat3_transpose_mul,
+    MAT3_IDENTITY, Mat3, closest_rotation, cross, mat3_mul, mat3_transpose_mul,
     quat_from_matrix_unnormalised, quat_rotate, quat_to_matrix, random_unit_quaternion,
     rotation_matrix_log_angle,
 };
@@ -88,17 +88,13 @@ impl So3 {
         validate::length(self, arg, 9, x.len())?;
         let r = mat(x);
         let col = |i: usize, j: usize| column_dot(&r, i, j);
-        let cross = [
-            r[3] * r[7] - r[6] * r[4],
-            r[6] * r[1] - r[0] * r[7],
-            r[0] * r[4] - r[3] * r[1],
-        ];
+        let c0xc1 = cross(&[r[0], r[3], r[6]], &[r[1], r[4], r[7]]);
         // A sum, not a max: f64::max would drop a NaN. The 1-norm of
         // c₂ − c₀ × c₁ bounds its 2-norm and needs no square root.
         let e = (col(0, 0) - 1.0).abs()
             + (col(1, 1) - 1.0).abs()
             + col(0, 1).abs()
-            + ((r[2] - cross[0]).abs() + (r[5] - cross[1]).abs() + (r[8] - cross[2]).abs());
+            + ((r[2] - c0xc1[0]).abs() + (r[5] - c0xc1[1]).abs() + (r[8] - c0xc1[2]).abs());
         if e <= 0.125 * tol::POINT {
             Ok(r)
         } else {

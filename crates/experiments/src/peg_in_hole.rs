@@ -1,12 +1,12 @@
 //! Peg in hole, a two-frame TP-GMM (thesis §4.4.2, Figs. 4.10–4.13).
 //!
-//! **Data.** A planar reaching motion from a start hole to a goal hole, each
-//! a rigid frame (θ, v) ∈ SE(2): the peg leaves the start hole along its x
-//! axis (3 units), enters the goal hole along the goal's x axis, and blends
-//! the two straight approaches with the smoothstep w(s) = 3s² − 2s³ in
-//! between, with sample noise. Between demonstrations both holes move and
-//! turn (the goal more, as in the thesis where the goal was changed each
-//! time), seeded from `run.seed()`.
+//! **Data.** A planar motion from a start hole to a goal hole, each a rigid
+//! frame (θ, v) ∈ SE(2), with sample noise: the peg is drawn straight out of
+//! the start hole along its x axis, travels, and is pushed straight into the
+//! goal hole along the goal's x axis, since the thesis constrains the
+//! direction of both the departure and the arrival; see [`reach`].
+//! Between demonstrations both holes move and turn (the goal more, as in the
+//! thesis where the goal was changed each time), seeded from `run.seed()`.
 //!
 //! **Modeling** (Alg. 4.1): the joint model on R × R² × R² of the thesis
 //! (K = 6), and the classic TP-GMM (one GMM per frame on R × R²) for
@@ -19,11 +19,19 @@
 //!
 //! **Synthesis** (Alg. 4.2) with the joint model in each test context, measured by the largest
 //! distance of the motion from the hole axes (the start hole's over the
-//! first 15 % of the motion, the goal's over the last 15 %, the border
-//! crossings of Fig. 4.11c), without and with the discrete context
-//! constraints of §6.2.1. The deviation grows with σ as in the thesis; the
-//! constraints (hard below a variance of 10⁻², views dropped above 0.5)
-//! change it little on this generator, for most seeds not at all.
+//! first 15 % of the motion, the goal's over the last 15 %, where every
+//! demonstration is on the axis up to the noise: the border crossings of
+//! Fig. 4.11c), without and with the discrete context constraints of
+//! §6.2.1 (hard below a variance of 10⁻², views dropped above 0.5). The
+//! deviation grows with σ as in the thesis, but in full runs it stays well
+//! inside the holes (half-width 0.35; at most 0.14 at 3σ over seeds 1–7):
+//! with noise 0.01 the hole frames' views are tight at the ends of the
+//! motion. Quick runs, with fewer demonstrations, cross the walls for some
+//! seeds. The constraints cut the 3σ deviation by 8–55 % for six of those
+//! seven seeds and made it 7 % larger for the seventh. They pin the mean
+//! only along a view's smallest eigenvectors, and the start view's are
+//! tilted against the axis where its first Gaussian also covers the start
+//! of the transit.
 //!
 //! **Inference** (§4.3.4, (4.11)–(4.15)) of the test contexts from the
 //! positions only (no time) of each model's own synthesised motion, started at the mean
@@ -165,19 +173,42 @@ fn context_manifold() -> Result<SharedManifold> {
     prod(vec![s1.clone(), r(2)?, s1, r(2)?])
 }
 
+/// Depth of a hole along its x axis: the peg rests at the frame's origin, at
+/// the bottom, and the mouth is at x = `HOLE_DEPTH` (start hole) or
+/// x = −`HOLE_DEPTH` (goal hole).
+const HOLE_DEPTH: f64 = 1.0;
+/// Length of the straight extraction and insertion along a hole's axis: the
+/// depth and a clearance beyond the mouth.
+const STRAIGHT: f64 = HOLE_DEPTH + 0.2;
+/// Fraction of the phase spent on each straight segment.
+const STRAIGHT_PHASE: f64 = 0.2;
+
 /// The motion from hole `a` to hole `b` at phases `s`, with sample noise
 /// `noise`, as rows (s, x, y).
+///
+/// The peg leaves the start hole straight along its x axis over the first
+/// [`STRAIGHT_PHASE`] of the phase, from the bottom (the origin) to
+/// x = [`STRAIGHT`], past the mouth, and enters the goal hole the same way
+/// over the last [`STRAIGHT_PHASE`]. In between, at the transit's own phase
+/// u ∈ [0, 1], it blends the two axes' continuations with the smoothstep
+/// w(u) = 3u² − 2u³, so the path is tangent to each axis where it leaves it. The end windows of [`axis_deviation`] lie inside the
+/// straight parts: there the demonstrations are on the axes up to the noise.
 fn reach(a: &Transform, b: &Transform, s: &[f64], noise: f64, g: &mut StdRng) -> Vec<[f64; 3]> {
+    let transit = 1.0 - 2.0 * STRAIGHT_PHASE;
     s.iter()
         .map(|&s| {
-            let pa = a.apply(&[3.0 * s, 0.0]);
-            let pb = b.apply(&[-3.0 * (1.0 - s), 0.0]);
-            let w = s * s * (3.0 - 2.0 * s);
-            [
-                s,
-                (1.0 - w) * pa[0] + w * pb[0] + noise * normal(g),
-                (1.0 - w) * pa[1] + w * pb[1] + noise * normal(g),
-            ]
+            let p = if s <= STRAIGHT_PHASE {
+                a.apply(&[STRAIGHT * s / STRAIGHT_PHASE, 0.0])
+            } else if s >= 1.0 - STRAIGHT_PHASE {
+                b.apply(&[-STRAIGHT * (1.0 - s) / STRAIGHT_PHASE, 0.0])
+            } else {
+                let u = (s - STRAIGHT_PHASE) / transit;
+                let pa = a.apply(&[STRAIGHT + 3.0 * u, 0.0]);
+                let pb = b.apply(&[-STRAIGHT - 3.0 * (1.0 - u), 0.0]);
+                let w = u * u * (3.0 - 2.0 * u);
+                vec![(1.0 - w) * pa[0] + w * pb[0], (1.0 - w) * pa[1] + w * pb[1]]
+            };
+            [s, p[0] + noise * normal(g), p[1] + noise * normal(g)]
         })
         .collect()
 }
@@ -308,10 +339,12 @@ fn axis_deviation(ctx: &[Transform], traj: &Trajectory) -> f64 {
     start.max(end)
 }
 
-/// Draws a hole of the frame `t`: two walls along its x axis and a bottom,
-/// behind the origin for the start hole (`goal` false), ahead for the goal.
+/// Draws a hole of the frame `t`: two walls along its x axis from the mouth
+/// to the bottom just behind the origin, the mouth ahead (+x) for the start
+/// hole (`goal` false) and behind (−x) for the goal.
 fn draw_hole(c: &mut Chart, t: &Transform, goal: bool, colour: crate::plot::Rgb) {
-    let (near, far) = if goal { (-0.3, 1.2) } else { (0.3, -1.2) };
+    let sign = if goal { -1.0 } else { 1.0 };
+    let (near, far) = (sign * HOLE_DEPTH, -sign * 0.1);
     let p = |x: f64, y: f64| {
         let q = t.apply(&[x, y]);
         (q[0], q[1])
@@ -441,4 +474,47 @@ fn error_figure(levels: &[Level]) -> Figure {
         chart.points(pts, GREY, None);
     }
     Figure::grid(vec![inf.into(), syn.into()], 2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `x` in the frame of `t`: Qᵀ (x − v).
+    fn local(t: &Transform, x: &[f64]) -> [f64; 2] {
+        let (q, v) = (t.linear(), t.translation_part());
+        let (dx, dy) = (x[0] - v[0], x[1] - v[1]);
+        [q[0] * dx + q[2] * dy, q[1] * dx + q[3] * dy]
+    }
+
+    #[test]
+    fn demonstrations_leave_and_enter_the_holes_along_their_axes() {
+        let task = planar_task().unwrap();
+        let (_, contexts, paths) = demonstrations(&task, 6, 101, 7).unwrap();
+        for (ctx, path) in contexts.iter().zip(&paths) {
+            for row in path {
+                let (s, x) = (row[0], &row[1..]);
+                // On the start axis, moving out, over the first straight part;
+                // on the goal axis, moving in, over the last (noise 0.01).
+                if s <= STRAIGHT_PHASE {
+                    let [along, across] = local(&ctx[0], x);
+                    assert!(across.abs() < 0.05, "s = {s}: {x:?}");
+                    assert!((along - STRAIGHT * s / STRAIGHT_PHASE).abs() < 0.05);
+                }
+                if s >= 1.0 - STRAIGHT_PHASE {
+                    let [along, across] = local(&ctx[1], x);
+                    assert!(across.abs() < 0.05, "s = {s}: {x:?}");
+                    assert!((along + STRAIGHT * (1.0 - s) / STRAIGHT_PHASE).abs() < 0.05);
+                }
+            }
+            // Continuous where the straight parts meet the transit: no step
+            // between samples is far longer than the typical one.
+            let steps: Vec<f64> = path
+                .windows(2)
+                .map(|w| ((w[1][1] - w[0][1]).powi(2) + (w[1][2] - w[0][2]).powi(2)).sqrt())
+                .collect();
+            let mean = steps.iter().sum::<f64>() / steps.len() as f64;
+            assert!(steps.iter().all(|&d| d < 3.0 * mean), "{steps:?}");
+        }
+    }
 }

@@ -21,10 +21,12 @@ fn errors_grow_with_the_sigma_distance_of_the_context() {
     let levels = json["details"]["levels"].as_array().unwrap();
     let dev = |i: usize| levels[i]["axis_deviation"].as_f64().unwrap();
     assert!(dev(0) < dev(2), "{} vs {}", dev(0), dev(2));
-    // … and the discrete constraints of §6.2.1 never pull it further off
-    // (on this generator they barely help; see the module documentation).
+    // … while staying inside the hole walls (half-width 0.35) for this seed,
+    // and the discrete constraints of §6.2.1 do not pull it further off (for
+    // other seeds they can; see the module documentation).
     let plain = m["axis_deviation_3sigma"];
     let hard = m["axis_deviation_3sigma_constrained"];
+    assert!(plain < 0.35, "{plain}");
     assert!(hard <= plain + 1e-6, "{hard} vs {plain}");
     // The demonstrated contexts lie within a few σ of their mean.
     for s in json["details"]["demonstration_sigma_distances"]

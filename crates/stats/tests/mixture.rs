@@ -181,31 +181,41 @@ fn euclidean_em_iteration_is_textbook_em() {
 }
 
 #[test]
-fn same_seed_gives_a_bit_identical_model_with_one_or_two_threads() {
+fn same_seed_gives_a_bit_identical_model_with_one_or_two_threads_or_none() {
     let truth = pose_truth();
     let data = truth.sample(&mut rng(24), 5000).unwrap();
     let m = truth.manifold().clone();
-    let run = |threads: usize| -> String {
-        let pool = rayon::ThreadPoolBuilder::new()
+    let fit_json = || {
+        let (model, _) = fit(
+            m.clone(),
+            &data,
+            3,
+            Init::KMeans(KMeansOptions {
+                seed: 7,
+                ..Default::default()
+            }),
+            &EmOptions::default(),
+        )
+        .unwrap();
+        serde_json::to_string(&model).unwrap()
+    };
+    let on_pool = |threads: usize| -> String {
+        rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
-            .unwrap();
-        pool.install(|| {
-            let (model, _) = fit(
-                m.clone(),
-                &data,
-                3,
-                Init::KMeans(KMeansOptions {
-                    seed: 7,
-                    ..Default::default()
-                }),
-                &EmOptions::default(),
-            )
-            .unwrap();
-            serde_json::to_string(&model).unwrap()
-        })
+            .unwrap()
+            .install(fit_json)
     };
-    assert_eq!(run(1), run(2));
+    let two = on_pool(2);
+    assert_eq!(on_pool(1), two);
+    // The chunk-by-chunk loop a build without `parallel` runs, from a
+    // two-thread pool so that rayon would otherwise be used.
+    let alone = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap()
+        .install(|| riepbd_stats::sequential(fit_json));
+    assert_eq!(alone, two);
 }
 
 #[test]

@@ -1,8 +1,6 @@
 //! The bimanual-pouring demo against the thesis's claims for §2.6 (Fig. 2.16).
 
-mod support;
-
-use support::{QuickRun, metric, run_quick};
+use crate::support::{QuickRun, metric, run_quick};
 
 #[test]
 fn pouring_cross_validation_matches_the_thesis_statistics() {

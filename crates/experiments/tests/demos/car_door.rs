@@ -2,10 +2,8 @@
 //! tracking of the GMR trajectory and the joint velocities before and after
 //! re-timing, recomputed from the stored joint trajectory.
 
-mod support;
-
+use crate::support::{QuickRun, floats, metric, run_quick};
 use riepbd_kinematics::robots;
-use support::{QuickRun, floats, metric, run_quick};
 
 #[test]
 fn car_door_selects_k_by_bic_tracks_the_pose_and_respects_velocity_limits() {

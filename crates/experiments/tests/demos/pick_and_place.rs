@@ -1,9 +1,7 @@
 //! The pick-and-place demo (thesis §B.1.3) in a quick run: the spurious z
 //! dip of the Gaussian product and its removal by shrinkage (eq. B.1).
 
-mod support;
-
-use support::{QuickRun, run_quick};
+use crate::support::{QuickRun, run_quick};
 
 #[test]
 fn shrinkage_removes_the_spurious_z_dip() {

@@ -1,9 +1,7 @@
 //! The baxter-torques demo: the skill is tracked, IK follows it and the
 //! torques of eq. (3.10) respect Baxter's effort limits.
 
-mod support;
-
-use support::{QuickRun, metric, run_quick};
+use crate::support::{QuickRun, metric, run_quick};
 
 #[test]
 fn baxter_follows_the_skill_within_its_effort_limits() {

@@ -1,9 +1,7 @@
 //! The peg-in-hole demo (thesis §4.4.2) in a quick run: inference and
 //! synthesis quality against the σ-distance of the context.
 
-mod support;
-
-use support::{QuickRun, run_quick};
+use crate::support::{QuickRun, run_quick};
 
 #[test]
 fn errors_grow_with_the_sigma_distance_of_the_context() {

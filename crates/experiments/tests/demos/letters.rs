@@ -1,10 +1,8 @@
 //! The letters demo (thesis §4.4.1) in a quick run: synthesis under Table
 //! 4.4, context inference and classification, and the errors on bad data.
 
-mod support;
-
+use crate::support::{QuickRun, fresh_dir, quick, run_quick};
 use riepbd_experiments::{ExperimentError, run_demo};
-use support::{QuickRun, fresh_dir, quick, run_quick};
 
 #[test]
 fn synthesis_inference_and_classification_reproduce() {

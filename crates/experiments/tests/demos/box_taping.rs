@@ -1,9 +1,7 @@
 //! The box-taping demo (thesis §B.2) in a quick run: reproduction on a
 //! demonstrated and an unseen box with the affine box frame of eq. B.2.
 
-mod support;
-
-use support::{QuickRun, run_quick};
+use crate::support::{QuickRun, run_quick};
 
 #[test]
 fn the_tape_follows_the_seam_on_seen_and_unseen_boxes() {

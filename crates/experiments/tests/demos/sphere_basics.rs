@@ -1,9 +1,7 @@
 //! The sphere-basics demo against closed forms and the thesis's claims
 //! (Figs. 2.2, 2.11, 2.17 and the q ≡ −q invariance).
 
-mod support;
-
-use support::{QuickRun, metric, run_quick};
+use crate::support::{QuickRun, metric, run_quick};
 
 #[test]
 fn sphere_basics_reproduces_the_closed_forms_and_the_transport_claims() {

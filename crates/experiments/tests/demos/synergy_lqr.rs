@@ -1,9 +1,7 @@
 //! The synergy-lqr demo against the thesis's claims for §3.4 (Figs. 3.4–3.5)
 //! and the sampled linear system.
 
-mod support;
-
-use support::{QuickRun, metric, run_quick};
+use crate::support::{QuickRun, metric, run_quick};
 
 #[test]
 fn synergies_spectra_step_response_and_torques() {

@@ -2,9 +2,7 @@
 //! task area, the SSC level of automation far from the cap against its closed
 //! form, and the alignment with and without assistance.
 
-mod support;
-
-use support::{QuickRun, metric, run_quick};
+use crate::support::{QuickRun, metric, run_quick};
 
 #[test]
 fn shared_control_gives_authority_in_the_task_area_and_aligns_the_tool() {

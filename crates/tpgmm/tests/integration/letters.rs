@@ -4,9 +4,7 @@
 //! classification. The data are not part of the repository; without them the
 //! tests print a note and pass vacuously.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use rand::RngExt;
 use riepbd_tpgmm::*;
 

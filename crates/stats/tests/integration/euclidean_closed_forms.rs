@@ -1,8 +1,6 @@
 //! On R^n every Riemannian operation must equal its textbook closed form to 1e-10.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use rand::RngExt;
 use riepbd_stats::{ConditionOptions, GaussNewton, Gaussian, mle, product};
 

@@ -2,9 +2,7 @@
 //! mixture on R¹ × R³ × Quat, determinism across thread counts,
 //! initialisations and bad input.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use rand::RngExt;
 use riepbd_manifold_core::{ManifoldExt, SharedManifold, rotation};
 use riepbd_stats::{

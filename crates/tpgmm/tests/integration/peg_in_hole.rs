@@ -2,9 +2,7 @@
 //! over the demonstrated contexts, synthesis and inference for contexts on
 //! the 1σ, 2σ and 3σ contours, inference from spatial data only.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use riepbd_manifold_core::ManifoldExt;
 use riepbd_sphere::Sphere;
 use riepbd_tpgmm::*;

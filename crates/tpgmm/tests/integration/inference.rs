@@ -1,9 +1,7 @@
 //! Context inference: the M-step gradient against finite differences, and
 //! recovery of known contexts.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use rand::RngExt;
 use riepbd_manifold_core::rotation;
 use riepbd_tpgmm::inference::testing::objective_and_gradient;

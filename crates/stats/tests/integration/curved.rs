@@ -1,11 +1,9 @@
 //! The Gaussian's estimators on curved manifolds, against closed forms,
 //! brute-force minimisers and invariants (thesis §2.5).
 
-mod common;
-
 use std::f64::consts::{E, PI};
 
-use common::*;
+use crate::common::*;
 use rand::RngExt;
 use riepbd_manifold_core::{ManifoldExt, rotation};
 use riepbd_stats::{

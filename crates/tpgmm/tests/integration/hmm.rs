@@ -1,9 +1,7 @@
 //! The state order as an HMM: forward–backward against enumeration, and the
 //! order estimated from demonstrations.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use riepbd_tpgmm::*;
 
 #[test]

@@ -1,9 +1,7 @@
 //! GMR against textbook GMR on R^n and conditioning on curved parts; model
 //! selection and cross-validation by demonstration.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use rand::RngExt;
 use riepbd_manifold_core::{ManifoldExt, rotation};
 use riepbd_stats::{

@@ -1,8 +1,6 @@
 //! Frames, modeling and synthesis against closed forms and invariants.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use riepbd_manifold_core::ManifoldExt;
 use riepbd_manifold_core::rotation;
 use riepbd_stats::{Gaussian, Gmr, GmrOptions};

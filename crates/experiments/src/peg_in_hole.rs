@@ -317,17 +317,20 @@ fn context_error(truth: &[Transform], got: &[Transform]) -> (f64, f64) {
         .fold((0.0, 0.0), |(a, v), (da, dv)| (a.max(da), v.max(dv)))
 }
 
+/// The planar point `x` in the coordinates of the rigid frame `t`:
+/// Qᵀ (x − v), i.e. (along the frame's x axis, across it).
+fn in_frame(t: &Transform, x: &[f64]) -> [f64; 2] {
+    let (q, v) = (t.linear(), t.translation_part());
+    let (dx, dy) = (x[0] - v[0], x[1] - v[1]);
+    [q[0] * dx + q[2] * dy, q[1] * dx + q[3] * dy]
+}
+
 /// The largest distance of the synthesis from the start hole's x axis over
 /// the first [`END_WINDOW`] of the motion and from the goal's over the last.
 fn axis_deviation(ctx: &[Transform], traj: &Trajectory) -> f64 {
     let n = traj.steps.len();
     let window = ((n as f64 * END_WINDOW) as usize).max(1);
-    let lateral = |t: &Transform, x: &[f64]| {
-        let q = t.linear();
-        let v = t.translation_part();
-        // The y coordinate in the frame: the second row of Qᵀ.
-        (q[1] * (x[0] - v[0]) + q[3] * (x[1] - v[1])).abs()
-    };
+    let lateral = |t: &Transform, x: &[f64]| in_frame(t, x)[1].abs();
     let start = traj.steps[..window]
         .iter()
         .map(|g| lateral(&ctx[0], g.mean()))
@@ -480,13 +483,6 @@ fn error_figure(levels: &[Level]) -> Figure {
 mod tests {
     use super::*;
 
-    /// `x` in the frame of `t`: Qᵀ (x − v).
-    fn local(t: &Transform, x: &[f64]) -> [f64; 2] {
-        let (q, v) = (t.linear(), t.translation_part());
-        let (dx, dy) = (x[0] - v[0], x[1] - v[1]);
-        [q[0] * dx + q[2] * dy, q[1] * dx + q[3] * dy]
-    }
-
     #[test]
     fn demonstrations_leave_and_enter_the_holes_along_their_axes() {
         let task = planar_task().unwrap();
@@ -497,12 +493,12 @@ mod tests {
                 // On the start axis, moving out, over the first straight part;
                 // on the goal axis, moving in, over the last (noise 0.01).
                 if s <= STRAIGHT_PHASE {
-                    let [along, across] = local(&ctx[0], x);
+                    let [along, across] = in_frame(&ctx[0], x);
                     assert!(across.abs() < 0.05, "s = {s}: {x:?}");
                     assert!((along - STRAIGHT * s / STRAIGHT_PHASE).abs() < 0.05);
                 }
                 if s >= 1.0 - STRAIGHT_PHASE {
-                    let [along, across] = local(&ctx[1], x);
+                    let [along, across] = in_frame(&ctx[1], x);
                     assert!(across.abs() < 0.05, "s = {s}: {x:?}");
                     assert!((along + STRAIGHT * (1.0 - s) / STRAIGHT_PHASE).abs() < 0.05);
                 }

@@ -211,10 +211,12 @@ impl BlockTransport {
                     false
                 }
                 (false, false) => {
-                    for i in 0..n {
-                        for j in 0..n {
-                            out[i * n + j] = (0..n).map(|l| ga[i * n + l] * gb[l * n + j]).sum();
-                        }
+                    match n {
+                        1 => matmul_fixed::<1>(ga, gb, out),
+                        2 => matmul_fixed::<2>(ga, gb, out),
+                        3 => matmul_fixed::<3>(ga, gb, out),
+                        4 => matmul_fixed::<4>(ga, gb, out),
+                        _ => matmul(ga, gb, out, n),
                     }
                     false
                 }
@@ -257,31 +259,21 @@ impl BlockTransport {
         let n = self.dim;
         self.length(Arg::Matrix, n * n, s.len())?;
         self.length(Arg::Output, n * n, out.len())?;
-        // W = Γ S, one block of rows at a time; then W Γᵀ, one block of
-        // columns at a time, in place row by row. Block sizes 1–4 (every
-        // plugin's common sizes) get kernels with constant loop bounds.
-        for b in &self.blocks {
-            let rows = b.start * n..(b.start + b.len) * n;
-            if b.identity {
-                out[rows.clone()].copy_from_slice(&s[rows]);
-                continue;
-            }
-            let g = &self.values[b.at..b.at + b.len * b.len];
-            crate::with_small_size!(b.len, l => left_block(g, l, &s[rows.clone()], &mut out[rows], n));
-        }
-        let mut any = false;
-        for b in self.blocks.iter().filter(|b| !b.identity) {
-            any = true;
-            let g = &self.values[b.at..b.at + b.len * b.len];
-            crate::with_small_size!(b.len, l => right_block(g, l, b.start, out, n));
-        }
-        if any {
-            for i in 0..n {
-                for j in 0..i {
-                    let v = 0.5 * (out[i * n + j] + out[j * n + i]);
-                    out[i * n + j] = v;
-                    out[j * n + i] = v;
+        // With Γ = diag(Γ_1, …, Γ_P), block (p, q) of the result is
+        // Γ_p S_pq Γ_qᵀ. Only the blocks on and below the diagonal are
+        // computed; each is also written transposed above it, so the result
+        // is symmetric by construction.
+        for (p, bp) in self.blocks.iter().enumerate() {
+            for bq in &self.blocks[..=p] {
+                BlockPair {
+                    gp: (!bp.identity).then(|| &self.values[bp.at..bp.at + bp.len * bp.len]),
+                    gq: (!bq.identity).then(|| &self.values[bq.at..bq.at + bq.len * bq.len]),
+                    rp: bp.start,
+                    rq: bq.start,
+                    lp: bp.len,
+                    lq: bq.len,
                 }
+                .congruence(s, out, n);
             }
         }
         Ok(())
@@ -310,39 +302,146 @@ impl BlockTransport {
     }
 }
 
-/// out = G S for the l×l block G and the l×n rows S of the block.
-#[inline(always)]
-fn left_block(g: &[f64], l: usize, s: &[f64], out: &mut [f64], n: usize) {
-    let (g, s, out) = (&g[..l * l], &s[..l * n], &mut out[..l * n]);
-    for (o, grow) in out.chunks_exact_mut(n).zip(g.chunks_exact(l)) {
-        o.fill(0.0);
-        for (&gik, sk) in grow.iter().zip(s.chunks_exact(n)) {
-            for (x, &y) in o.iter_mut().zip(sk) {
-                *x += gik * y;
-            }
+/// out = a b for n×n row-major matrices.
+fn matmul(a: &[f64], b: &[f64], out: &mut [f64], n: usize) {
+    for i in 0..n {
+        for j in 0..n {
+            out[i * n + j] = (0..n).map(|l| a[i * n + l] * b[l * n + j]).sum();
         }
     }
 }
 
-/// W[:, start..start + l] ← W[:, start..start + l] Gᵀ for the l×l block G of
-/// the n×n matrix W.
+/// [`matmul`] for a constant size, unrolled.
 #[inline(always)]
-fn right_block(g: &[f64], l: usize, start: usize, w: &mut [f64], n: usize) {
-    let g = &g[..l * l];
-    let (mut stack, mut heap) = ([0.0; 16], Vec::new());
-    let tmp = crate::numeric::scratch(&mut stack, &mut heap, l);
-    for row in w.chunks_exact_mut(n) {
-        let cols = &mut row[start..start + l];
-        tmp.copy_from_slice(cols);
-        for (c, grow) in cols.iter_mut().zip(g.chunks_exact(l)) {
-            *c = grow.iter().zip(tmp.iter()).map(|(a, v)| a * v).sum();
+fn matmul_fixed<const L: usize>(a: &[f64], b: &[f64], out: &mut [f64]) {
+    let (a, b, out) = (&a[..L * L], &b[..L * L], &mut out[..L * L]);
+    for i in 0..L {
+        for j in 0..L {
+            out[i * L + j] = (0..L).map(|l| a[i * L + l] * b[l * L + j]).sum();
+        }
+    }
+}
+
+/// Block (p, q) of a congruence: Γ_p (lp×lp, rows from `rp`) and Γ_q
+/// (lq×lq, columns from `rq`), `None` for an identity block.
+struct BlockPair<'a> {
+    gp: Option<&'a [f64]>,
+    gq: Option<&'a [f64]>,
+    rp: usize,
+    rq: usize,
+    lp: usize,
+    lq: usize,
+}
+
+impl BlockPair<'_> {
+    /// out_pq = Γ_p S_pq Γ_qᵀ and out_qp = out_pqᵀ in the n×n matrices.
+    /// Blocks of sizes 1–4 (every plugin's common sizes) take kernels of
+    /// constant sizes, unrolled on stack arrays; larger ones a loop.
+    fn congruence(&self, s: &[f64], out: &mut [f64], n: usize) {
+        match self.lp {
+            1 => self.rows_of::<1>(s, out, n),
+            2 => self.rows_of::<2>(s, out, n),
+            3 => self.rows_of::<3>(s, out, n),
+            4 => self.rows_of::<4>(s, out, n),
+            _ => self.any_size(s, out, n),
+        }
+    }
+
+    #[inline(always)]
+    fn rows_of<const LP: usize>(&self, s: &[f64], out: &mut [f64], n: usize) {
+        match self.lq {
+            1 => self.fixed::<LP, 1>(s, out, n),
+            2 => self.fixed::<LP, 2>(s, out, n),
+            3 => self.fixed::<LP, 3>(s, out, n),
+            4 => self.fixed::<LP, 4>(s, out, n),
+            _ => self.any_size(s, out, n),
+        }
+    }
+
+    #[inline(always)]
+    fn fixed<const LP: usize, const LQ: usize>(&self, s: &[f64], out: &mut [f64], n: usize) {
+        let (rp, rq) = (self.rp, self.rq);
+        let mut a = [[0.0; LQ]; LP];
+        for (i, row) in a.iter_mut().enumerate() {
+            row.copy_from_slice(&s[(rp + i) * n + rq..][..LQ]);
+        }
+        if let Some(g) = self.gp {
+            let g = &g[..LP * LP];
+            let w = a;
+            for (i, row) in a.iter_mut().enumerate() {
+                for (j, x) in row.iter_mut().enumerate() {
+                    *x = (0..LP).map(|k| g[i * LP + k] * w[k][j]).sum();
+                }
+            }
+        }
+        if let Some(g) = self.gq {
+            let g = &g[..LQ * LQ];
+            for row in &mut a {
+                let w = *row;
+                for (j, x) in row.iter_mut().enumerate() {
+                    *x = (0..LQ).map(|k| w[k] * g[j * LQ + k]).sum();
+                }
+            }
+        }
+        if rp == rq && LP == LQ {
+            // A diagonal block: the entries below its diagonal, on both sides.
+            for i in 0..LP {
+                for j in 0..i.min(LQ) {
+                    a[j][i] = a[i][j];
+                }
+            }
+        }
+        for (i, row) in a.iter().enumerate() {
+            out[(rp + i) * n + rq..][..LQ].copy_from_slice(row);
+        }
+        for j in 0..LQ {
+            let col = &mut out[(rq + j) * n + rp..][..LP];
+            for (i, x) in col.iter_mut().enumerate() {
+                *x = a[i][j];
+            }
+        }
+    }
+
+    /// The same for blocks of any sizes, one row of Γ_p S_pq at a time.
+    fn any_size(&self, s: &[f64], out: &mut [f64], n: usize) {
+        let (rp, rq, lp, lq) = (self.rp, self.rq, self.lp, self.lq);
+        let (mut stack, mut heap) = ([0.0; 16], Vec::new());
+        let w = crate::numeric::scratch(&mut stack, &mut heap, lq);
+        for i in 0..lp {
+            match self.gp {
+                None => w.copy_from_slice(&s[(rp + i) * n + rq..][..lq]),
+                Some(g) => {
+                    w.fill(0.0);
+                    for (k, &gik) in g[i * lp..(i + 1) * lp].iter().enumerate() {
+                        for (x, &y) in w.iter_mut().zip(&s[(rp + k) * n + rq..][..lq]) {
+                            *x += gik * y;
+                        }
+                    }
+                }
+            }
+            for j in 0..lq {
+                let v = match self.gq {
+                    None => w[j],
+                    Some(g) => g[j * lq..(j + 1) * lq]
+                        .iter()
+                        .zip(w.iter())
+                        .map(|(a, b)| a * b)
+                        .sum(),
+                };
+                // On a diagonal block the later write, of the entry below
+                // the diagonal, wins on both sides.
+                out[(rp + i) * n + rq + j] = v;
+                out[(rq + j) * n + rp + i] = v;
+            }
         }
     }
 }
 
 /// Whether the len×len block is exactly the identity.
 fn is_identity(g: &[f64], len: usize) -> bool {
-    g.iter()
-        .enumerate()
-        .all(|(k, &v)| v == if k % (len + 1) == 0 { 1.0 } else { 0.0 })
+    g.chunks_exact(len.max(1)).enumerate().all(|(i, row)| {
+        row.iter()
+            .enumerate()
+            .all(|(j, &v)| v == f64::from(u8::from(i == j)))
+    })
 }

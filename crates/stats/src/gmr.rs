@@ -284,7 +284,9 @@ impl Gmr {
         }
         om.exp_batch(rows(bases, amb)?, rows(shifts, d)?, rows_mut(means, amb)?)
             .map_err(|e| in_component(e, active, "conditional mean"))?;
+        // The active components' weights, renormalised once.
         let weight: f64 = active.iter().map(|&i| h[i]).sum();
+        active.iter().for_each(|&i| h[i] /= weight);
 
         // Output mean (2.58–2.59), from the most responsible conditional mean.
         let start = (0..na)
@@ -304,7 +306,7 @@ impl Gmr {
                 delta.iter_mut().for_each(|v| *v = 0.0);
                 let mut spread = 0.0;
                 for (&i, di_) in active.iter().zip(deltas.chunks_exact(d)) {
-                    let w = h[i] / weight;
+                    let w = h[i];
                     let mut sq = 0.0;
                     for (dv, x) in delta.iter_mut().zip(di_) {
                         *dv += w * x;
@@ -323,7 +325,7 @@ impl Gmr {
         for (a, &i) in active.iter().enumerate() {
             let c = &self.conditioners[i];
             let m_i = &means[a * amb..(a + 1) * amb];
-            let w = h[i] / weight;
+            let w = h[i];
             let transport_error =
                 |e| StatsError::at(format!("transport of conditional covariance {i}"), e);
             // Γ_{m_i→μ̂} Γ_{μ_O→m_i} carries the Schur complement to μ̂ (2.61).

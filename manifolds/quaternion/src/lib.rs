@@ -130,10 +130,11 @@ fn relative(g: &Quat, h: &Quat) -> Result<Quat, Fault> {
     // batch would be mispredicted half the time).
     let sign = if d[0] < 0.0 { -1.0 } else { 1.0 };
     let d = d.map(|c| sign * c);
-    let n = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
+    let n_sq = d[1] * d[1] + d[2] * d[2] + d[3] * d[3];
     // π/2 − ‖Log‖ = atan2(d_w, ‖d_v‖) is the geodesic distance to the cut
-    // locus; below 1e-9 it equals d_w / ‖d_v‖ to 1e-18, so no atan2 is needed.
-    if d[0] < tol::CUT_LOCUS * n {
+    // locus; below 1e-9 it equals d_w / ‖d_v‖ to 1e-18, so no atan2 is needed,
+    // and as d_w ≥ 0 the test d_w < tol ‖d_v‖ needs no square root.
+    if d[0] * d[0] < tol::CUT_LOCUS * tol::CUT_LOCUS * n_sq {
         Err(Fault::CutLocus)
     } else {
         Ok(d)
@@ -180,23 +181,37 @@ fn transport_kernel(x: &[f64], y: &[f64], v: &[f64]) -> Result<[f64; 3], Fault> 
 const LANES: usize = 16;
 
 /// Blocks of fewer rows than this go row by row: the block kernels evaluate
-/// all [`LANES`] lanes whatever the number of rows.
+/// all their lanes whatever the number of rows. Blocks of at most
+/// `LANES / 2` rows (the last block of a batch, or the few components of a
+/// GMR query) use kernels of `LANES / 2` lanes.
 const MIN_BLOCK: usize = 5;
 
-/// Log over a block of at most [`LANES`] rows, computed stage by stage on
+/// Runs the block kernel of `LANES / 2` lanes or of `LANES` on a block of
+/// `len` rows; false for blocks shorter than [`MIN_BLOCK`].
+macro_rules! by_block_size {
+    ($len:expr, $kernel:ident($($arg:expr),*)) => {
+        match $len {
+            l if l < MIN_BLOCK => false,
+            l if l <= LANES / 2 => $kernel::<{ LANES / 2 }>($($arg),*),
+            _ => $kernel::<LANES>($($arg),*),
+        }
+    };
+}
+
+/// Log over a block of at most `L` rows, computed stage by stage on
 /// structure-of-arrays buffers. Each stage is a short loop of independent
 /// iterations, so the processor overlaps the square roots, divisions and
 /// polynomials of different rows instead of waiting on one row's chain of them
 /// (and the compiler may vectorise the stages). Returns false, leaving `out`
 /// partly written, if some row is not a unit quaternion or is on the cut locus;
 /// the caller then names it with the scalar kernel.
-fn log_block(x: &Batch<'_>, y: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
+fn log_block<const L: usize>(x: &Batch<'_>, y: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
     use numeric::{atan_ratio_reduce, atan_reduced};
     // Relative rotations d = g⁻¹h; unused lanes hold the identity.
-    let mut d = [[0.0; LANES]; 4];
-    d[0] = [1.0; LANES];
+    let mut d = [[0.0; L]; 4];
+    d[0] = [1.0; L];
     let mut bad = 0u32;
-    for (i, (a, b)) in x.rows().zip(y.rows()).enumerate().take(LANES) {
+    for (i, (a, b)) in x.rows().zip(y.rows()).enumerate().take(L) {
         let (Some(a), Some(b)) = (a.first_chunk::<4>(), b.first_chunk::<4>()) else {
             return false;
         };
@@ -209,8 +224,8 @@ fn log_block(x: &Batch<'_>, y: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
         }
     }
     // Hemisphere, ‖d_v‖ and the cut locus.
-    let (mut w, mut n, mut sign) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
-    for i in 0..LANES {
+    let (mut w, mut n, mut sign) = ([0.0; L], [0.0; L], [0.0; L]);
+    for i in 0..L {
         sign[i] = if d[0][i] < 0.0 { -1.0 } else { 1.0 };
         w[i] = sign[i] * d[0][i];
         n[i] = (d[1][i] * d[1][i] + d[2][i] * d[2][i] + d[3][i] * d[3][i]).sqrt();
@@ -220,14 +235,14 @@ fn log_block(x: &Batch<'_>, y: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
         return false;
     }
     // θ = atan2(n, w) ∈ [0, π/2]: the ratio min/max, its reduction, the polynomial.
-    let (mut u, mut base, mut swap) = ([0.0; LANES], [0.0; LANES], [false; LANES]);
-    for i in 0..LANES {
+    let (mut u, mut base, mut swap) = ([0.0; L], [0.0; L], [false; L]);
+    for i in 0..L {
         swap[i] = n[i] > w[i];
         let (num, den) = if swap[i] { (w[i], n[i]) } else { (n[i], w[i]) };
         (u[i], base[i]) = atan_ratio_reduce(num, den);
     }
-    let mut theta = [0.0; LANES];
-    for i in 0..LANES {
+    let mut theta = [0.0; L];
+    for i in 0..L {
         let a = base[i] + atan_reduced(u[i]);
         theta[i] = if swap[i] {
             std::f64::consts::FRAC_PI_2 - a
@@ -235,7 +250,7 @@ fn log_block(x: &Batch<'_>, y: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
             a
         };
     }
-    for (i, o) in out.rows_mut().enumerate().take(LANES) {
+    for (i, o) in out.rows_mut().enumerate().take(L) {
         let f = if n[i] > 0.0 {
             sign[i] * theta[i] / n[i]
         } else {
@@ -248,7 +263,7 @@ fn log_block(x: &Batch<'_>, y: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
     true
 }
 
-/// Exp over a block of at most [`LANES`] rows, stage by stage on
+/// Exp over a block of at most `L` rows, stage by stage on
 /// structure-of-arrays buffers like [`log_block`]: the norms, the reductions
 /// of the angles, the sine and cosine polynomials and the products with the
 /// bases each run over all rows before the next stage starts. Computes exactly
@@ -256,14 +271,14 @@ fn log_block(x: &Batch<'_>, y: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
 /// written, if some row is not a unit quaternion, has a non-finite tangent or an
 /// angle beyond the polynomial range ([`numeric::SIN_COS_MAX`]); the caller then
 /// redoes the block with the scalar kernel.
-fn exp_block(x: &Batch<'_>, v: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
+fn exp_block<const L: usize>(x: &Batch<'_>, v: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
     use numeric::{SIN_COS_MAX, sin_cos_poly, sin_cos_quadrant, sin_cos_reduce};
     // Bases and tangents; unused lanes hold the identity and zero.
-    let mut g = [[0.0; LANES]; 4];
-    g[0] = [1.0; LANES];
-    let mut u = [[0.0; LANES]; 3];
+    let mut g = [[0.0; L]; 4];
+    g[0] = [1.0; L];
+    let mut u = [[0.0; L]; 3];
     let mut bad = 0u32;
-    for (i, (a, b)) in x.rows().zip(v.rows()).enumerate().take(LANES) {
+    for (i, (a, b)) in x.rows().zip(v.rows()).enumerate().take(L) {
         let (Some(a), Some(b)) = (a.first_chunk::<4>(), b.first_chunk::<3>()) else {
             return false;
         };
@@ -280,8 +295,8 @@ fn exp_block(x: &Batch<'_>, v: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
         }
     }
     // θ = ‖u‖ and its reduction θ = k π/2 + r.
-    let (mut theta, mut r, mut q) = ([0.0; LANES], [0.0; LANES], [0u64; LANES]);
-    for i in 0..LANES {
+    let (mut theta, mut r, mut q) = ([0.0; L], [0.0; L], [0u64; L]);
+    for i in 0..L {
         theta[i] = (u[0][i] * u[0][i] + u[1][i] * u[1][i] + u[2][i] * u[2][i]).sqrt();
         let in_range = theta[i] <= SIN_COS_MAX;
         bad += u32::from(!in_range);
@@ -291,8 +306,8 @@ fn exp_block(x: &Batch<'_>, v: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
         return false;
     }
     // sin θ / θ and cos θ, as numeric::sinc_cos computes them.
-    let (mut sinc, mut cos) = ([0.0; LANES], [0.0; LANES]);
-    for i in 0..LANES {
+    let (mut sinc, mut cos) = ([0.0; L], [0.0; L]);
+    for i in 0..L {
         let (s, c, sinc_r) = sin_cos_poly(r[i]);
         let (s, c) = sin_cos_quadrant(s, c, q[i]);
         sinc[i] = if r[i] == theta[i] {
@@ -303,8 +318,8 @@ fn exp_block(x: &Batch<'_>, v: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
         cos[i] = c;
     }
     // g ∗ Exp_e(u), renormalised.
-    let mut p = [[0.0; LANES]; 4];
-    for i in 0..LANES {
+    let mut p = [[0.0; L]; 4];
+    for i in 0..L {
         let e = [
             cos[i],
             sinc[i] * u[0][i],
@@ -317,7 +332,7 @@ fn exp_block(x: &Batch<'_>, v: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
             p[c][i] = pi[c];
         }
     }
-    for (i, o) in out.rows_mut().enumerate().take(LANES) {
+    for (i, o) in out.rows_mut().enumerate().take(L) {
         for c in 0..4 {
             o[c] = p[c][i];
         }
@@ -472,7 +487,7 @@ impl Manifold for Quaternion {
         Ok(atan2_upper(n, d[0].abs()))
     }
 
-    /// Blocks of 16 rows computed stage by stage on structure-of-arrays
+    /// Blocks of 16 rows (8 for a short block) computed stage by stage on structure-of-arrays
     /// buffers (so the rows' chains of operations overlap), shapes checked once.
     fn exp_batch(
         &self,
@@ -486,7 +501,7 @@ impl Manifold for Quaternion {
             let len = LANES.min(x.len() - start);
             let (xb, vb) = (x.rows_range(start, len)?, v.rows_range(start, len)?);
             let mut ob = out.rows_range_mut(start, len)?;
-            if len < MIN_BLOCK || !exp_block(&xb, &vb, &mut ob) {
+            if !by_block_size!(len, exp_block(&xb, &vb, &mut ob)) {
                 // A short block, or some row is invalid or has a huge angle:
                 // (re)do the block row by row, naming the first invalid one.
                 for_each_row(&xb, &vb, &mut ob, |xi, vi, oi| {
@@ -501,7 +516,7 @@ impl Manifold for Quaternion {
         Ok(())
     }
 
-    /// Blocks of 16 rows computed stage by stage on structure-of-arrays
+    /// Blocks of 16 rows (8 for a short block) computed stage by stage on structure-of-arrays
     /// buffers (so the rows' chains of operations overlap), shapes checked once.
     fn log_batch(
         &self,
@@ -515,7 +530,7 @@ impl Manifold for Quaternion {
             let len = LANES.min(x.len() - start);
             let (xb, yb) = (x.rows_range(start, len)?, y.rows_range(start, len)?);
             let mut ob = out.rows_range_mut(start, len)?;
-            if len < MIN_BLOCK || !log_block(&xb, &yb, &mut ob) {
+            if !by_block_size!(len, log_block(&xb, &yb, &mut ob)) {
                 // A short block, or some row is invalid or on the cut locus:
                 // (re)do the block row by row to name the first one.
                 for_each_row(&xb, &yb, &mut ob, |xi, yi, oi| {
@@ -695,22 +710,25 @@ mod tests {
                 "row {i}"
             );
         }
-        // Row LANES + 3 becomes a half-turn away from its base: the cut locus.
-        let bad = LANES + 3;
-        let g: [f64; 4] = xs[4 * bad..4 * bad + 4].try_into().unwrap();
-        ys[4 * bad..4 * bad + 4].copy_from_slice(&quat_mul(&g, &[0.0, 0.0, 1.0, 0.0]));
-        let err = Quaternion
-            .log_batch(
-                Batch::new(&xs, 4).unwrap(),
-                Batch::new(&ys, 4).unwrap(),
-                BatchMut::new(&mut logs, 3).unwrap(),
-            )
-            .unwrap_err();
-        assert_eq!(batch_row(&err), Some(bad));
-        assert!(
-            matches!(err.root(), ManifoldError::CutLocus { .. }),
-            "{err}"
-        );
+        // A row a half-turn away from its base (the cut locus), in a full
+        // block and in the short last block, is named by its row.
+        for bad in [LANES + 3, 3 * LANES + 2] {
+            let mut ys = ys.clone();
+            let g: [f64; 4] = xs[4 * bad..4 * bad + 4].try_into().unwrap();
+            ys[4 * bad..4 * bad + 4].copy_from_slice(&quat_mul(&g, &[0.0, 0.0, 1.0, 0.0]));
+            let err = Quaternion
+                .log_batch(
+                    Batch::new(&xs, 4).unwrap(),
+                    Batch::new(&ys, 4).unwrap(),
+                    BatchMut::new(&mut logs, 3).unwrap(),
+                )
+                .unwrap_err();
+            assert_eq!(batch_row(&err), Some(bad));
+            assert!(
+                matches!(err.root(), ManifoldError::CutLocus { .. }),
+                "{err}"
+            );
+        }
     }
 
     #[test]
@@ -758,8 +776,7 @@ mod tests {
             let g: [f64; 4] = xs[4 * i..4 * i + 4].try_into().unwrap();
             assert!(max_abs_diff(&want, &quat_mul(&g, &e)) < 1e-15, "row {i}");
         }
-        // A non-unit base in row LANES + 4 and a NaN tangent in row 2 LANES + 2
-        // are named by their rows.
+        // A non-unit base in row LANES + 4 is named by its row.
         let bad = LANES + 4;
         let mut bad_xs = xs.clone();
         bad_xs[4 * bad] += 0.1;
@@ -775,10 +792,13 @@ mod tests {
             matches!(err.root(), ManifoldError::NotOnManifold { .. }),
             "{err}"
         );
-        let mut bad_vs = vs.clone();
-        bad_vs[3 * (2 * LANES + 2) + 1] = f64::NAN;
-        let err = exp(&bad_vs, &mut out).unwrap_err();
-        assert_eq!(batch_row(&err), Some(2 * LANES + 2));
+        // A NaN tangent in a full block and in the short last block.
+        for bad in [2 * LANES + 2, 3 * LANES + 5] {
+            let mut bad_vs = vs.clone();
+            bad_vs[3 * bad + 1] = f64::NAN;
+            let err = exp(&bad_vs, &mut out).unwrap_err();
+            assert_eq!(batch_row(&err), Some(bad));
+        }
     }
 
     #[test]

@@ -171,17 +171,23 @@ fn iterate_with(
 #[derive(Debug, Clone)]
 pub(crate) struct Anderson {
     dim: usize,
-    /// The last plain step and move.
-    last_step: Vec<f64>,
-    last_move: Vec<f64>,
+    /// One allocation for all the vectors of `dim` numbers (see [`Parts`]).
+    buf: Vec<f64>,
     primed: bool,
-    /// Columns of ΔG and ΔX, `dim` numbers each, oldest first: `len` ≤
-    /// `DEPTH` of them are in use.
-    dg: Vec<f64>,
-    dx: Vec<f64>,
+    /// Columns of ΔG and ΔX in use, ≤ `DEPTH`.
     len: usize,
+}
+
+/// The vectors of an [`Anderson`] state.
+struct Parts<'a> {
+    /// The last plain step and move.
+    last_step: &'a mut [f64],
+    last_move: &'a mut [f64],
+    /// Columns of ΔG and ΔX, `dim` numbers each, oldest first.
+    dg: &'a mut [f64],
+    dx: &'a mut [f64],
     /// The extrapolated move.
-    next: Vec<f64>,
+    next: &'a mut [f64],
 }
 
 impl Anderson {
@@ -193,20 +199,31 @@ impl Anderson {
     pub(crate) fn new(dim: usize) -> Self {
         Anderson {
             dim,
-            last_step: vec![0.0; dim],
-            last_move: vec![0.0; dim],
+            buf: vec![0.0; (3 + 2 * Self::DEPTH) * dim],
             primed: false,
-            dg: vec![0.0; Self::DEPTH * dim],
-            dx: vec![0.0; Self::DEPTH * dim],
             len: 0,
-            next: vec![0.0; dim],
+        }
+    }
+
+    fn parts(buf: &mut [f64], n: usize) -> Parts<'_> {
+        let (last_step, rest) = buf.split_at_mut(n);
+        let (last_move, rest) = rest.split_at_mut(n);
+        let (dg, rest) = rest.split_at_mut(Self::DEPTH * n);
+        let (dx, next) = rest.split_at_mut(Self::DEPTH * n);
+        Parts {
+            last_step,
+            last_move,
+            dg,
+            dx,
+            next,
         }
     }
 
     fn restart(&mut self, delta: &[f64]) {
+        let p = Self::parts(&mut self.buf, self.dim);
+        p.last_step.copy_from_slice(delta);
+        p.last_move.copy_from_slice(delta);
         self.len = 0;
-        self.last_step.copy_from_slice(delta);
-        self.last_move.copy_from_slice(delta);
         self.primed = true;
     }
 
@@ -222,16 +239,23 @@ impl Anderson {
             return;
         }
         let n = self.dim;
+        let Parts {
+            last_step,
+            last_move,
+            dg,
+            dx,
+            next,
+        } = Self::parts(&mut self.buf, n);
         if self.len == Self::DEPTH {
             // Drop the oldest column.
-            self.dg.copy_within(n.., 0);
-            self.dx.copy_within(n.., 0);
+            dg.copy_within(n.., 0);
+            dx.copy_within(n.., 0);
             self.len -= 1;
         }
         let c = self.len;
         for i in 0..n {
-            self.dg[c * n + i] = delta[i] - self.last_step[i];
-            self.dx[c * n + i] = self.last_move[i];
+            dg[c * n + i] = delta[i] - last_step[i];
+            dx[c * n + i] = last_move[i];
         }
         self.len += 1;
         // Normal equations (ΔGᵀ ΔG) γ = ΔGᵀ g, solved by Cholesky with a
@@ -240,13 +264,9 @@ impl Anderson {
         let mut gram = [[0.0; Self::DEPTH]; Self::DEPTH];
         let mut rhs = [0.0; Self::DEPTH];
         for a in 0..m {
-            let ga = Self::col(&self.dg, n, a);
+            let ga = Self::col(dg, n, a);
             for b in 0..=a {
-                let v: f64 = ga
-                    .iter()
-                    .zip(Self::col(&self.dg, n, b))
-                    .map(|(x, y)| x * y)
-                    .sum();
+                let v: f64 = ga.iter().zip(Self::col(dg, n, b)).map(|(x, y)| x * y).sum();
                 gram[a][b] = v;
                 gram[b][a] = v;
             }
@@ -254,23 +274,23 @@ impl Anderson {
         }
         let gamma = solve_ridge(&mut gram, &mut rhs, m);
         let plain_norm = riepbd_manifold_core::numeric::norm(delta);
-        self.next.copy_from_slice(delta);
+        next.copy_from_slice(delta);
         if let Some(gamma) = gamma {
             for (c, &gc) in gamma.iter().enumerate().take(m) {
-                let (dx, dg) = (Self::col(&self.dx, n, c), Self::col(&self.dg, n, c));
+                let (dxc, dgc) = (Self::col(dx, n, c), Self::col(dg, n, c));
                 for i in 0..n {
-                    self.next[i] -= gc * (dx[i] + dg[i]);
+                    next[i] -= gc * (dxc[i] + dgc[i]);
                 }
             }
         }
-        let norm = riepbd_manifold_core::numeric::norm(&self.next);
+        let norm = riepbd_manifold_core::numeric::norm(next);
         if gamma.is_none() || !norm.is_finite() || norm > Self::MAX_GAIN * plain_norm {
             self.restart(delta);
             return;
         }
-        self.last_step.copy_from_slice(delta);
-        self.last_move.copy_from_slice(&self.next);
-        delta.copy_from_slice(&self.next);
+        last_step.copy_from_slice(delta);
+        last_move.copy_from_slice(next);
+        delta.copy_from_slice(next);
     }
 }
 

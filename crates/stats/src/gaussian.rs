@@ -126,6 +126,11 @@ impl Gaussian {
         la::inverse_from_whitening(&self.whiten, self.dim())
     }
 
+    /// [`precision`](Self::precision) into `out` (d × d).
+    pub(crate) fn precision_into(&self, out: &mut [f64]) {
+        la::inverse_from_whitening_into(&self.whiten, self.dim(), out);
+    }
+
     /// ln of the normalising constant, −½ (d ln 2π + ln |Σ|).
     #[must_use]
     pub fn log_normalizer(&self) -> f64 {

@@ -110,20 +110,12 @@ impl Cholesky {
 
     /// Solves Lᵀ x = y in place.
     pub fn solve_upper_in_place(&self, b: &mut [f64]) {
-        let n = self.n;
-        for i in (0..n).rev() {
-            let mut s = b[i];
-            for k in i + 1..n {
-                s -= self.l[k * n + i] * b[k];
-            }
-            b[i] = s / self.l[i * n + i];
-        }
+        back_substitute(&self.l, self.n, b);
     }
 
     /// Solves A x = b in place.
     pub fn solve_in_place(&self, b: &mut [f64]) {
-        self.solve_lower_in_place(b);
-        self.solve_upper_in_place(b);
+        with_const_dim!(self.n, N => solve_dyn(&self.l, N, b), _ => solve_dyn(&self.l, self.n, b));
     }
 
     /// vᵀ A⁻¹ v = ‖L⁻¹ v‖², using `scratch` (n numbers).
@@ -167,6 +159,12 @@ impl Cholesky {
 #[must_use]
 pub fn inverse_from_whitening(p: &[f64], n: usize) -> Vec<f64> {
     let mut inv = vec![0.0; n * n];
+    inverse_from_whitening_into(p, n, &mut inv);
+    inv
+}
+
+/// [`inverse_from_whitening`] into `inv` (n × n).
+pub fn inverse_from_whitening_into(p: &[f64], n: usize, inv: &mut [f64]) {
     for i in 0..n {
         for j in 0..=i {
             // (PᵀP)_ij = Σ_k P_ki P_kj, with P_ki = 0 for k < i.
@@ -175,7 +173,6 @@ pub fn inverse_from_whitening(p: &[f64], n: usize) -> Vec<f64> {
             inv[j * n + i] = v;
         }
     }
-    inv
 }
 
 /// ‖P u‖² for a lower-triangular n×n P (row-major) and n = `u.len()`: the
@@ -301,31 +298,52 @@ fn factor_dyn(a: &[f64], n: usize, l: &mut [f64]) -> Result<(), (usize, f64)> {
     let (mut stack, mut heap) = ([0.0; 32], Vec::new());
     let recip = riepbd_manifold_core::numeric::scratch(&mut stack, &mut heap, n);
     for i in 0..n {
-        for j in 0..=i {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s -= l[i * n + k] * l[j * n + k];
-            }
-            if i == j {
-                if s.is_nan() || s <= floor {
-                    return Err((i, s));
-                }
-                let p = s.sqrt();
-                l[i * n + i] = p;
-                recip[i] = 1.0 / p;
-            } else {
-                l[i * n + j] = s * recip[j];
-            }
+        // Row i from the rows above it, as slices (no index checks inside).
+        let (above, rest) = l.split_at_mut(i * n);
+        let row = &mut rest[..n];
+        for j in 0..i {
+            let (done, lij) = row.split_at_mut(j);
+            let s = done
+                .iter()
+                .zip(&above[j * n..j * n + j])
+                .fold(a[i * n + j], |s, (x, y)| s - x * y);
+            lij[0] = s * recip[j];
         }
-        for j in i + 1..n {
-            l[i * n + j] = 0.0;
+        let s = row[..i].iter().fold(a[i * n + i], |s, x| s - x * x);
+        if s.is_nan() || s <= floor {
+            return Err((i, s));
         }
+        let p = s.sqrt();
+        row[i] = p;
+        recip[i] = 1.0 / p;
+        row[i + 1..].fill(0.0);
     }
     Ok(())
 }
 
+/// Solves L Lᵀ x = b in place: forward, then back substitution. Inlined where
+/// n is a constant.
+#[inline(always)]
+fn solve_dyn(l: &[f64], n: usize, b: &mut [f64]) {
+    let (l, b) = (&l[..n * n], &mut b[..n]);
+    forward_substitute(l, n, b);
+    back_substitute(l, n, b);
+}
+
+/// Solves Lᵀ x = y in place for lower-triangular row-major L.
+#[inline(always)]
+fn back_substitute(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= l[k * n + i] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+}
+
 /// Solves L y = b in place for lower-triangular row-major L.
-#[inline]
+#[inline(always)]
 fn forward_substitute(l: &[f64], n: usize, b: &mut [f64]) {
     for i in 0..n {
         let row = &l[i * n..i * n + i];

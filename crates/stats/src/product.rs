@@ -102,7 +102,17 @@ pub fn product_with(
     let manifold = gaussians[0].manifold().clone();
     let m: &dyn Manifold = &*manifold;
     let d = m.dim();
-    let precisions: Vec<Vec<f64>> = gaussians.iter().map(|g| g.precision()).collect();
+    // The factors' precisions, then Σ_∥p⁻¹, the information, η and the
+    // residual: one allocation.
+    let n_factors = gaussians.len();
+    let mut buf = vec![0.0; (n_factors + 2) * d * d + 2 * d];
+    let (precisions, rest) = buf.split_at_mut(n_factors * d * d);
+    let (lam_p, rest) = rest.split_at_mut(d * d);
+    let (info, rest) = rest.split_at_mut(d * d);
+    let (eta, u) = rest.split_at_mut(d);
+    for (lam, g) in precisions.chunks_exact_mut(d * d).zip(gaussians) {
+        g.precision_into(lam);
+    }
     let tightest = (0..gaussians.len())
         .min_by(|&i, &j| {
             let (a, b) = (
@@ -115,10 +125,6 @@ pub fn product_with(
     let mut mean = gaussians[tightest].mean().to_vec();
 
     let mut transport = BlockTransport::new(m);
-    let mut lam_p = vec![0.0; d * d];
-    let mut info = vec![0.0; d * d];
-    let mut eta = vec![0.0; d];
-    let mut u = vec![0.0; d];
     let mut last_info: Option<Cholesky> = None;
     let report = gauss_newton::iterate_accelerated(
         m,
@@ -129,14 +135,18 @@ pub fn product_with(
             info.iter_mut().for_each(|v| *v = 0.0);
             eta.iter_mut().for_each(|v| *v = 0.0);
             let mut spread = 0.0_f64;
-            for (p, (g, lam)) in gaussians.iter().zip(&precisions).enumerate() {
-                m.log_into(mu, g.mean(), &mut u)
+            for (p, (g, lam)) in gaussians
+                .iter()
+                .zip(precisions.chunks_exact(d * d))
+                .enumerate()
+            {
+                m.log_into(mu, g.mean(), u)
                     .map_err(|e| StatsError::at(format!("mean of factor {p} of the product"), e))?;
                 if opts.transport {
                     // Σ_∥⁻¹ = Γ Σ⁻¹ Γᵀ because Γ is orthogonal.
                     transport
                         .set(m, g.mean(), mu)
-                        .and_then(|()| transport.congruence(lam, &mut lam_p))
+                        .and_then(|()| transport.congruence(lam, lam_p))
                         .map_err(|e| {
                             StatsError::at(format!("transport of factor {p} of the product"), e)
                         })?;
@@ -145,20 +155,20 @@ pub fn product_with(
                 }
                 for i in 0..d {
                     let row = &lam_p[i * d..(i + 1) * d];
-                    eta[i] += row.iter().zip(&u).map(|(a, b)| a * b).sum::<f64>();
+                    eta[i] += row.iter().zip(u.iter()).map(|(a, b)| a * b).sum::<f64>();
                 }
-                info.iter_mut().zip(&lam_p).for_each(|(a, b)| *a += b);
-                spread = spread.max(riepbd_manifold_core::numeric::norm(&u));
+                info.iter_mut().zip(lam_p.iter()).for_each(|(a, b)| *a += b);
+                spread = spread.max(riepbd_manifold_core::numeric::norm(u));
             }
             let what = || "information of the product".to_string();
             let chol = match &mut last_info {
                 Some(chol) => {
-                    chol.refactor(&info, what)?;
+                    chol.refactor(info, what)?;
                     chol
                 }
-                None => last_info.insert(Cholesky::new(&info, d, what)?),
+                None => last_info.insert(Cholesky::new(info, d, what)?),
             };
-            delta.copy_from_slice(&eta);
+            delta.copy_from_slice(eta);
             chol.solve_in_place(delta);
             Ok(spread)
         },

@@ -27,6 +27,7 @@
 //! | `transport_log` | Γ_{x→y} Log_x y = −Log_y x |
 //! | `transport_round_trip` | Γ_{y→x} Γ_{x→y} v = v, and Γ_{x→x} = id |
 //! | `transport_matrix` | transport_matrix(x, y) v = Γ_{x→y} v |
+//! | `flat_transport` | on a manifold that says it [is flat](crate::Manifold::is_flat), transport_matrix(x, y) = I |
 //! | `ladder` | Γ_{x→y} v equals a pole ladder (or Schild's ladder) built from Exp and Log alone |
 //! | `project` | projecting a point of the manifold leaves it in place |
 //! | `bad_input` | NaN and wrongly sized inputs give structured errors, not panics |
@@ -446,6 +447,17 @@ pub fn check_case(m: &dyn Manifold, case: &Case, cfg: &LawConfig) -> Result<(), 
                 "transport_matrix",
                 format!("Γ v = {gv:?} but transport gives {tv:?}"),
             ));
+        }
+        if m.is_flat() {
+            let identity: Vec<f64> = (0..dim * dim)
+                .map(|k| f64::from(u8::from(k % (dim + 1) == 0)))
+                .collect();
+            if g != identity {
+                return Err(fail(
+                    "flat_transport",
+                    format!("the manifold says it is flat, but Γ = {g:?}"),
+                ));
+            }
         }
 
         // ladder

@@ -143,6 +143,16 @@ pub trait Manifold: Send + Sync + fmt::Debug {
         Ok(())
     }
 
+    /// Whether parallel transport is the identity between any two points, as
+    /// on R^n: the space is flat and its tangent coordinates are the same at
+    /// every point. [`BlockTransport`](crate::transport::BlockTransport) then
+    /// skips this part's transport matrices and only checks its points. The
+    /// `flat_transport` law holds a `true` here to an identity
+    /// [`transport_matrix_into`](Self::transport_matrix_into).
+    fn is_flat(&self) -> bool {
+        false
+    }
+
     /// Geodesic distance, equal to ‖Log_x(y)‖.
     ///
     /// # Errors

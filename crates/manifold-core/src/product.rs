@@ -583,6 +583,11 @@ impl Manifold for Product {
         Ok(())
     }
 
+    /// Flat when every part is.
+    fn is_flat(&self) -> bool {
+        self.parts.iter().all(|p| p.is_flat())
+    }
+
     fn as_product(&self) -> Option<&Product> {
         Some(self)
     }

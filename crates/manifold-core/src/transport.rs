@@ -13,13 +13,15 @@
 use crate::{Arg, Manifold, ManifoldError, validate};
 
 /// One diagonal block: tangent rows/columns `start..start + len`, its len×len
-/// entries at `values[at..]`, or the identity.
+/// entries at `values[at..]`, or the identity. The block of a
+/// [flat](Manifold::is_flat) part is always the identity.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Block {
     start: usize,
     len: usize,
     at: usize,
     identity: bool,
+    flat: bool,
 }
 
 /// A parallel transport Γ (or a composition of transports) stored as its
@@ -65,23 +67,24 @@ impl BlockTransport {
     fn lay_out(&mut self, m: &dyn Manifold) {
         self.blocks.clear();
         let mut at = 0;
-        let mut push = |start: usize, len: usize, blocks: &mut Vec<Block>| {
+        let mut push = |start: usize, len: usize, flat: bool, blocks: &mut Vec<Block>| {
             blocks.push(Block {
                 start,
                 len,
                 at,
                 identity: true,
+                flat,
             });
             at += len * len;
         };
         match m.as_product() {
             Some(p) => {
-                for i in 0..p.len() {
+                for (i, part) in p.parts().iter().enumerate() {
                     let r = p.tangent_range(i);
-                    push(r.start, r.len(), &mut self.blocks);
+                    push(r.start, r.len(), part.is_flat(), &mut self.blocks);
                 }
             }
-            None => push(0, m.dim(), &mut self.blocks),
+            None => push(0, m.dim(), m.is_flat(), &mut self.blocks),
         }
         self.dim = m.dim();
         self.values.clear();
@@ -98,10 +101,14 @@ impl BlockTransport {
                     && self
                         .blocks
                         .iter()
+                        .zip(p.parts())
                         .enumerate()
-                        .all(|(i, b)| p.tangent_range(i) == (b.start..b.start + b.len))
+                        .all(|(i, (b, part))| {
+                            p.tangent_range(i) == (b.start..b.start + b.len)
+                                && b.flat == part.is_flat()
+                        })
             }
-            None => self.blocks.len() == 1,
+            None => self.blocks.len() == 1 && self.blocks[0].flat == m.is_flat(),
         }
     }
 
@@ -122,21 +129,14 @@ impl BlockTransport {
         validate::length(m, Arg::Target, amb, y.len())?;
         match m.as_product() {
             Some(p) => {
-                for (i, b) in self.blocks.iter_mut().enumerate() {
+                for (i, (b, part)) in self.blocks.iter_mut().zip(p.parts()).enumerate() {
                     let r = p.point_range(i);
-                    let part = &p.parts()[i];
                     let g = &mut self.values[b.at..b.at + b.len * b.len];
-                    part.transport_matrix_into(&x[r.clone()], &y[r], g)
+                    set_block(b, &**part, &x[r.clone()], &y[r], g)
                         .map_err(|e| e.in_part(i, part.label()))?;
-                    b.identity = is_identity(g, b.len);
                 }
             }
-            None => {
-                let b = &mut self.blocks[0];
-                let g = &mut self.values[..b.len * b.len];
-                m.transport_matrix_into(x, y, g)?;
-                b.identity = is_identity(g, b.len);
-            }
+            None => set_block(&mut self.blocks[0], m, x, y, &mut self.values)?,
         }
         Ok(())
     }
@@ -435,6 +435,25 @@ impl BlockPair<'_> {
             }
         }
     }
+}
+
+/// Sets block `b` to the transport of `m` from `x` to `y`, or, on a flat
+/// `m`, checks the points and keeps the identity.
+#[inline(always)]
+fn set_block(
+    b: &mut Block,
+    m: &dyn Manifold,
+    x: &[f64],
+    y: &[f64],
+    g: &mut [f64],
+) -> Result<(), ManifoldError> {
+    if b.flat {
+        return m.check(x).and_then(|()| m.check(y));
+    }
+    let g = &mut g[..b.len * b.len];
+    m.transport_matrix_into(x, y, g)?;
+    b.identity = is_identity(g, b.len);
+    Ok(())
 }
 
 /// Whether the len×len block is exactly the identity.

@@ -142,6 +142,70 @@ fn the_ladder_law_rejects_the_left_invariant_transport() {
     assert!(a.iter().zip(&b).all(|(x, y)| (x + y).abs() < 1e-14));
 }
 
+/// S² claiming to be flat: every law but `flat_transport` holds, and
+/// `BlockTransport` would silently take its transports for the identity.
+#[derive(Debug, Serialize, Deserialize)]
+struct SphereClaimingFlat;
+
+#[typetag::serde(name = "test_sphere_claiming_flat")]
+impl Manifold for SphereClaimingFlat {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn ambient_dim(&self) -> usize {
+        3
+    }
+    fn label(&self) -> String {
+        "S^2 claiming to be flat".into()
+    }
+    fn origin(&self) -> Vec<f64> {
+        s2().origin()
+    }
+    fn injectivity_radius(&self) -> f64 {
+        s2().injectivity_radius()
+    }
+    fn check(&self, x: &[f64]) -> Result<(), ManifoldError> {
+        s2().check(x)
+    }
+    fn project(&self, x: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
+        s2().project(x, out)
+    }
+    fn exp_into(&self, x: &[f64], v: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
+        s2().exp_into(x, v, out)
+    }
+    fn log_into(&self, x: &[f64], y: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
+        s2().log_into(x, y, out)
+    }
+    fn transport_into(
+        &self,
+        x: &[f64],
+        y: &[f64],
+        v: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ManifoldError> {
+        s2().transport_into(x, y, v, out)
+    }
+    fn random_point(&self, rng: &mut dyn rand::Rng, out: &mut [f64]) -> Result<(), ManifoldError> {
+        s2().random_point(rng, out)
+    }
+    fn is_flat(&self) -> bool {
+        true
+    }
+}
+
+fn s2() -> Sphere {
+    Sphere::new(2).unwrap()
+}
+
+#[test]
+fn a_false_claim_of_flatness_is_caught() {
+    let e = check_all(&SphereClaimingFlat, &LawConfig::default()).unwrap_err();
+    assert_eq!(e.law, "flat_transport", "{e}");
+    // The real plugins' claims: R^n and products of flat parts only.
+    assert!(r(3).is_flat() && Product::new(vec![r(1), r(2)]).unwrap().is_flat());
+    assert!(!Quaternion.is_flat() && !pose().is_flat() && !s2().is_flat());
+}
+
 #[test]
 fn schild_ladder_converges_to_the_sphere_transport() {
     let s2 = Sphere::new(2).unwrap();

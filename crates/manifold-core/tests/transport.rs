@@ -138,6 +138,18 @@ fn set_relays_the_blocks_out_for_another_manifold() {
     );
     t.set(&b, &x, &y).unwrap();
     assert_eq!(t.to_dense(), b.transport_matrix(&x, &y).unwrap());
+    // The same tangent layout with a curved part where the flat one was.
+    let (c, d) = (
+        Product::new(vec![r(3), Quaternion.shared()]).unwrap(),
+        Product::new(vec![Sphere::new(3).unwrap().shared(), Quaternion.shared()]).unwrap(),
+    );
+    let mut t = BlockTransport::new(&c);
+    let (x, y) = (
+        d.sample_point(&mut rng).unwrap(),
+        d.sample_point(&mut rng).unwrap(),
+    );
+    t.set(&d, &x, &y).unwrap();
+    assert_eq!(t.to_dense(), d.transport_matrix(&x, &y).unwrap());
 }
 
 #[test]
@@ -150,6 +162,15 @@ fn errors_name_the_part_and_the_argument() {
     assert!(
         matches!(&err, ManifoldError::InPart { part: 1, source, .. }
             if matches!(**source, ManifoldError::CutLocus { .. })),
+        "{err:?}"
+    );
+    // The flat part's points are still checked, though its transport is not
+    // computed.
+    let nan = [0.0, f64::NAN, 0.0, 0.0, 0.0, 1.0];
+    let err = t.set(&m, &x, &nan).unwrap_err();
+    assert!(
+        matches!(&err, ManifoldError::InPart { part: 0, source, .. }
+            if matches!(**source, ManifoldError::NonFinite { .. })),
         "{err:?}"
     );
     assert!(matches!(

@@ -159,16 +159,17 @@ impl Gmr {
         let (amb, d) = (self.output.ambient_dim(), self.output.dim());
         let (mut means, mut covs) = (vec![0.0; n * amb], vec![0.0; n * d * d]);
         self.predict_batch_into(inputs, &mut means, &mut covs)?;
-        means
-            .chunks_exact(amb.max(1))
-            .zip(covs.chunks_exact(d * d))
-            .enumerate()
-            .map(|(r, (mu, cov))| {
-                Gaussian::from_parts(self.output.clone(), mu.to_vec(), cov.to_vec(), &|| {
-                    format!("GMR output covariance of input row {r}")
-                })
-            })
-            .collect()
+        // Each Gaussian factors its covariance: in parallel too.
+        par::map_indices(n, |r| {
+            Gaussian::from_parts(
+                self.output.clone(),
+                means[r * amb..(r + 1) * amb].to_vec(),
+                covs[r * d * d..(r + 1) * d * d].to_vec(),
+                &|| format!("GMR output covariance of input row {r}"),
+            )
+        })
+        .into_iter()
+        .collect()
     }
 
     /// The output means and covariances for many inputs, written row by row

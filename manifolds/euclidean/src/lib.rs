@@ -175,6 +175,12 @@ fn combine_rows_of_width(
         for ((xa, xb), o) in ca.zip(cb).zip(out.row_chunks_mut()) {
             row(k, xa, xb, sign, o, &mut bad);
         }
+    } else if let (0, false, Some(cb)) = (a.stride(), a.is_empty(), b.row_chunks()) {
+        // A broadcast first operand (the base of a Log against many points).
+        let xa = a.row(0);
+        for (xb, o) in cb.zip(out.row_chunks_mut()) {
+            row(k, xa, xb, sign, o, &mut bad);
+        }
     } else {
         for ((xa, xb), o) in a.rows().zip(b.rows()).zip(out.rows_mut()) {
             row(k, xa, xb, sign, o, &mut bad);
@@ -258,6 +264,10 @@ impl Manifold for Euclidean {
             out[i * self.n + i] = 1.0;
         }
         Ok(())
+    }
+
+    fn is_flat(&self) -> bool {
+        true
     }
 
     fn dist(&self, x: &[f64], y: &[f64]) -> Result<f64, ManifoldError> {

@@ -198,6 +198,38 @@ macro_rules! by_block_size {
     };
 }
 
+/// Defines `$best`, which runs the block kernel `$kernel` compiled for AVX2
+/// where the CPU has it: its stages then run 4 lanes per instruction instead
+/// of SSE2's 2. No fused multiply–adds are enabled, so every result is the
+/// same to the bit on either path.
+macro_rules! widest_block_kernel {
+    ($best:ident, $avx2:ident, $kernel:ident, $b:ident) => {
+        fn $best<const L: usize>(x: &Batch<'_>, $b: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
+            #[cfg(target_arch = "x86_64")]
+            {
+                if std::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU supports the feature the copy is compiled for.
+                    return unsafe { $avx2::<L>(x, $b, out) };
+                }
+            }
+            $kernel::<L>(x, $b, out)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        unsafe fn $avx2<const L: usize>(
+            x: &Batch<'_>,
+            $b: &Batch<'_>,
+            out: &mut BatchMut<'_>,
+        ) -> bool {
+            $kernel::<L>(x, $b, out)
+        }
+    };
+}
+
+widest_block_kernel!(log_block_best, log_block_avx2, log_block, y);
+widest_block_kernel!(exp_block_best, exp_block_avx2, exp_block, v);
+
 /// Log over a block of at most `L` rows, computed stage by stage on
 /// structure-of-arrays buffers. Each stage is a short loop of independent
 /// iterations, so the processor overlaps the square roots, divisions and
@@ -205,6 +237,7 @@ macro_rules! by_block_size {
 /// (and the compiler may vectorise the stages). Returns false, leaving `out`
 /// partly written, if some row is not a unit quaternion or is on the cut locus;
 /// the caller then names it with the scalar kernel.
+#[inline(always)]
 fn log_block<const L: usize>(x: &Batch<'_>, y: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
     use numeric::{atan_ratio_reduce, atan_reduced};
     // Relative rotations d = g⁻¹h; unused lanes hold the identity.
@@ -271,6 +304,7 @@ fn log_block<const L: usize>(x: &Batch<'_>, y: &Batch<'_>, out: &mut BatchMut<'_
 /// written, if some row is not a unit quaternion, has a non-finite tangent or an
 /// angle beyond the polynomial range ([`numeric::SIN_COS_MAX`]); the caller then
 /// redoes the block with the scalar kernel.
+#[inline(always)]
 fn exp_block<const L: usize>(x: &Batch<'_>, v: &Batch<'_>, out: &mut BatchMut<'_>) -> bool {
     use numeric::{SIN_COS_MAX, sin_cos_poly, sin_cos_quadrant, sin_cos_reduce};
     // Bases and tangents; unused lanes hold the identity and zero.
@@ -501,7 +535,7 @@ impl Manifold for Quaternion {
             let len = LANES.min(x.len() - start);
             let (xb, vb) = (x.rows_range(start, len)?, v.rows_range(start, len)?);
             let mut ob = out.rows_range_mut(start, len)?;
-            if !by_block_size!(len, exp_block(&xb, &vb, &mut ob)) {
+            if !by_block_size!(len, exp_block_best(&xb, &vb, &mut ob)) {
                 // A short block, or some row is invalid or has a huge angle:
                 // (re)do the block row by row, naming the first invalid one.
                 for_each_row(&xb, &vb, &mut ob, |xi, vi, oi| {
@@ -530,7 +564,7 @@ impl Manifold for Quaternion {
             let len = LANES.min(x.len() - start);
             let (xb, yb) = (x.rows_range(start, len)?, y.rows_range(start, len)?);
             let mut ob = out.rows_range_mut(start, len)?;
-            if !by_block_size!(len, log_block(&xb, &yb, &mut ob)) {
+            if !by_block_size!(len, log_block_best(&xb, &yb, &mut ob)) {
                 // A short block, or some row is invalid or on the cut locus:
                 // (re)do the block row by row to name the first one.
                 for_each_row(&xb, &yb, &mut ob, |xi, yi, oi| {

@@ -77,14 +77,29 @@ fn deeper_and_mixed_products_pass_the_laws() {
     check_all(&m, &LawConfig::default()).unwrap_or_else(|v| panic!("{v}"));
 }
 
-/// The quaternions with the identity as "transport": the left-invariant
-/// connection in body coordinates. It is an isometry, maps Log_g h to −Log_h g
-/// and round-trips, so only the ladder law can tell it is not Levi-Civita.
+/// The quaternions with one flaw, for tests that the law suite catches it.
 #[derive(Debug, Serialize, Deserialize)]
-struct LeftInvariantQuaternion;
+struct FlawedQuaternion {
+    flaw: Flaw,
+}
 
-#[typetag::serde(name = "test_left_invariant_quaternion")]
-impl Manifold for LeftInvariantQuaternion {
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+enum Flaw {
+    /// The identity as "transport": the left-invariant connection in body
+    /// coordinates. It is an isometry, maps Log_g h to −Log_h g and
+    /// round-trips, so only the ladder law can tell it is not Levi-Civita.
+    LeftInvariantTransport,
+    /// A claim to be flat, which would make `BlockTransport` take every
+    /// transport for the identity.
+    ClaimsFlat,
+}
+
+const LEFT_INVARIANT: FlawedQuaternion = FlawedQuaternion {
+    flaw: Flaw::LeftInvariantTransport,
+};
+
+#[typetag::serde(name = "test_flawed_quaternion")]
+impl Manifold for FlawedQuaternion {
     fn dim(&self) -> usize {
         3
     }
@@ -92,7 +107,7 @@ impl Manifold for LeftInvariantQuaternion {
         4
     }
     fn label(&self) -> String {
-        "Quat with left-invariant transport".into()
+        format!("Quat with the flaw {:?}", self.flaw)
     }
     fn origin(&self) -> Vec<f64> {
         Quaternion.origin()
@@ -119,91 +134,45 @@ impl Manifold for LeftInvariantQuaternion {
         v: &[f64],
         out: &mut [f64],
     ) -> Result<(), ManifoldError> {
-        // Validate like the real one, then do nothing to v.
         Quaternion.transport_into(x, y, v, out)?;
-        out.copy_from_slice(v);
+        if self.flaw == Flaw::LeftInvariantTransport {
+            // Validated like the real one; then v is left as it is.
+            out.copy_from_slice(v);
+        }
         Ok(())
     }
     fn random_point(&self, rng: &mut dyn rand::Rng, out: &mut [f64]) -> Result<(), ManifoldError> {
         Quaternion.random_point(rng, out)
     }
+    fn is_flat(&self) -> bool {
+        self.flaw == Flaw::ClaimsFlat
+    }
 }
 
 #[test]
 fn the_ladder_law_rejects_the_left_invariant_transport() {
-    let e = check_all(&LeftInvariantQuaternion, &LawConfig::default()).unwrap_err();
+    let e = check_all(&LEFT_INVARIANT, &LawConfig::default()).unwrap_err();
     assert_eq!(e.law, "ladder", "{e}");
     // Only the ladder can catch it: with the identity, Γ Log_g h = Log_g h, and
     // Log_g h = −Log_h g holds in body coordinates of a group.
     let g = quat_from_rotation_vector(&[0.3, 0.2, -0.1]);
     let h = quat_from_rotation_vector(&[-0.5, 1.0, 0.4]);
-    let a = LeftInvariantQuaternion.log(&g, &h).unwrap();
-    let b = LeftInvariantQuaternion.log(&h, &g).unwrap();
+    let a = LEFT_INVARIANT.log(&g, &h).unwrap();
+    let b = LEFT_INVARIANT.log(&h, &g).unwrap();
     assert!(a.iter().zip(&b).all(|(x, y)| (x + y).abs() < 1e-14));
-}
-
-/// S² claiming to be flat: every law but `flat_transport` holds, and
-/// `BlockTransport` would silently take its transports for the identity.
-#[derive(Debug, Serialize, Deserialize)]
-struct SphereClaimingFlat;
-
-#[typetag::serde(name = "test_sphere_claiming_flat")]
-impl Manifold for SphereClaimingFlat {
-    fn dim(&self) -> usize {
-        2
-    }
-    fn ambient_dim(&self) -> usize {
-        3
-    }
-    fn label(&self) -> String {
-        "S^2 claiming to be flat".into()
-    }
-    fn origin(&self) -> Vec<f64> {
-        s2().origin()
-    }
-    fn injectivity_radius(&self) -> f64 {
-        s2().injectivity_radius()
-    }
-    fn check(&self, x: &[f64]) -> Result<(), ManifoldError> {
-        s2().check(x)
-    }
-    fn project(&self, x: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
-        s2().project(x, out)
-    }
-    fn exp_into(&self, x: &[f64], v: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
-        s2().exp_into(x, v, out)
-    }
-    fn log_into(&self, x: &[f64], y: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
-        s2().log_into(x, y, out)
-    }
-    fn transport_into(
-        &self,
-        x: &[f64],
-        y: &[f64],
-        v: &[f64],
-        out: &mut [f64],
-    ) -> Result<(), ManifoldError> {
-        s2().transport_into(x, y, v, out)
-    }
-    fn random_point(&self, rng: &mut dyn rand::Rng, out: &mut [f64]) -> Result<(), ManifoldError> {
-        s2().random_point(rng, out)
-    }
-    fn is_flat(&self) -> bool {
-        true
-    }
-}
-
-fn s2() -> Sphere {
-    Sphere::new(2).unwrap()
 }
 
 #[test]
 fn a_false_claim_of_flatness_is_caught() {
-    let e = check_all(&SphereClaimingFlat, &LawConfig::default()).unwrap_err();
+    let flat = FlawedQuaternion {
+        flaw: Flaw::ClaimsFlat,
+    };
+    let e = check_all(&flat, &LawConfig::default()).unwrap_err();
     assert_eq!(e.law, "flat_transport", "{e}");
     // The real plugins' claims: R^n and products of flat parts only.
     assert!(r(3).is_flat() && Product::new(vec![r(1), r(2)]).unwrap().is_flat());
-    assert!(!Quaternion.is_flat() && !pose().is_flat() && !s2().is_flat());
+    let s2 = Sphere::new(2).unwrap();
+    assert!(!Quaternion.is_flat() && !pose().is_flat() && !s2.is_flat());
 }
 
 #[test]

@@ -1,30 +1,12 @@
 //! Helpers shared by the tpgmm integration tests.
-#![allow(dead_code, unreachable_pub)]
+#![allow(dead_code, unreachable_pub, unused_imports)]
 
 use std::path::PathBuf;
 
+use rand::RngExt;
 use rand::rngs::StdRng;
-use rand::{RngExt, SeedableRng};
-use riepbd_euclidean::Euclidean;
-use riepbd_manifold_core::{ManifoldExt, Product, SharedManifold};
-use riepbd_quaternion::Quaternion;
+pub use riepbd_testkit::{assert_close, prod, quat, r, rng};
 use riepbd_tpgmm::{Role, TaskSpace};
-
-pub fn rng(seed: u64) -> StdRng {
-    StdRng::seed_from_u64(seed)
-}
-
-pub fn r(n: usize) -> SharedManifold {
-    Euclidean::new(n).unwrap().shared()
-}
-
-pub fn quat() -> SharedManifold {
-    Quaternion.shared()
-}
-
-pub fn prod(parts: Vec<SharedManifold>) -> SharedManifold {
-    Product::new(parts).unwrap().shared()
-}
 
 /// R¹ × R²: time and a planar position.
 pub fn planar_task() -> TaskSpace {
@@ -44,20 +26,6 @@ pub fn bimanual_task() -> TaskSpace {
         ],
     )
     .unwrap()
-}
-
-/// Max |a − b| ≤ tol, with a message naming `what`.
-pub fn assert_close(a: &[f64], b: &[f64], tol: f64, what: &str) {
-    assert_eq!(a.len(), b.len(), "{what}: lengths");
-    let worst = a
-        .iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max);
-    assert!(
-        worst <= tol,
-        "{what}: max difference {worst:e} > {tol:e}\n{a:?}\n{b:?}"
-    );
 }
 
 pub fn normal(rng: &mut StdRng) -> f64 {

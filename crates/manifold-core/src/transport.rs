@@ -211,13 +211,7 @@ impl BlockTransport {
                     false
                 }
                 (false, false) => {
-                    match n {
-                        1 => matmul_fixed::<1>(ga, gb, out),
-                        2 => matmul_fixed::<2>(ga, gb, out),
-                        3 => matmul_fixed::<3>(ga, gb, out),
-                        4 => matmul_fixed::<4>(ga, gb, out),
-                        _ => matmul(ga, gb, out, n),
-                    }
+                    crate::with_small_size!(n, k => matmul(ga, gb, out, k));
                     false
                 }
             };
@@ -302,22 +296,13 @@ impl BlockTransport {
     }
 }
 
-/// out = a b for n×n row-major matrices.
+/// out = a b for n×n row-major matrices; unrolled where n is a constant.
+#[inline(always)]
 fn matmul(a: &[f64], b: &[f64], out: &mut [f64], n: usize) {
+    let (a, b, out) = (&a[..n * n], &b[..n * n], &mut out[..n * n]);
     for i in 0..n {
         for j in 0..n {
             out[i * n + j] = (0..n).map(|l| a[i * n + l] * b[l * n + j]).sum();
-        }
-    }
-}
-
-/// [`matmul`] for a constant size, unrolled.
-#[inline(always)]
-fn matmul_fixed<const L: usize>(a: &[f64], b: &[f64], out: &mut [f64]) {
-    let (a, b, out) = (&a[..L * L], &b[..L * L], &mut out[..L * L]);
-    for i in 0..L {
-        for j in 0..L {
-            out[i * L + j] = (0..L).map(|l| a[i * L + l] * b[l * L + j]).sum();
         }
     }
 }

@@ -155,21 +155,18 @@ impl Gmr {
     /// # Errors
     /// The first failing input, named by its row.
     pub fn predict_batch(&self, inputs: &[f64]) -> Result<Vec<Gaussian>> {
-        let n = data_batch(&*self.input, inputs, "GMR inputs")?.len();
+        // Rows as many as fit; `batch` checks the inputs themselves.
+        let n = inputs.len() / self.input.ambient_dim().max(1);
         let (amb, d) = (self.output.ambient_dim(), self.output.dim());
         let (mut means, mut covs) = (vec![0.0; n * amb], vec![0.0; n * d * d]);
-        self.predict_batch_into(inputs, &mut means, &mut covs)?;
-        // Each Gaussian factors its covariance: in parallel too.
-        par::map_indices(n, |r| {
-            Gaussian::from_parts(
-                self.output.clone(),
-                means[r * amb..(r + 1) * amb].to_vec(),
-                covs[r * d * d..(r + 1) * d * d].to_vec(),
-                &|| format!("GMR output covariance of input row {r}"),
-            )
-        })
-        .into_iter()
-        .collect()
+        // Each worker also builds its rows' Gaussians (each factors its
+        // covariance), right after computing them.
+        let chunks = self.batch(inputs, &mut means, &mut covs, |row, mu, cov| {
+            Gaussian::from_parts(self.output.clone(), mu.to_vec(), cov.to_vec(), &|| {
+                format!("GMR output covariance of input row {row}")
+            })
+        })?;
+        Ok(chunks.into_iter().flatten().collect())
     }
 
     /// The output means and covariances for many inputs, written row by row
@@ -187,6 +184,20 @@ impl Gmr {
         means: &mut [f64],
         covs: &mut [f64],
     ) -> Result<()> {
+        self.batch(inputs, means, covs, |_, _, _| Ok(()))?;
+        Ok(())
+    }
+
+    /// The queries of a batch in parallel chunks of [`QUERIES_PER_CHUNK`]
+    /// rows, into `means` and `covs` (their lengths checked), and
+    /// `finish(row, mean, cov)` of each row, by chunk.
+    fn batch<T: Send>(
+        &self,
+        inputs: &[f64],
+        means: &mut [f64],
+        covs: &mut [f64],
+        finish: impl Fn(usize, &[f64], &[f64]) -> Result<T> + Sync + Send,
+    ) -> Result<Vec<Vec<T>>> {
         let rows = data_batch(&*self.input, inputs, "GMR inputs")?;
         let (n, amb, d) = (rows.len(), self.output.ambient_dim(), self.output.dim());
         for (what, expected, got) in [
@@ -209,16 +220,16 @@ impl Gmr {
             || Workspace::new(self),
             |ws, chunk, mus, cs| {
                 let first = chunk * QUERIES_PER_CHUNK;
-                for (r, (mu, cov)) in mus
-                    .chunks_exact_mut(amb.max(1))
+                mus.chunks_exact_mut(amb.max(1))
                     .zip(cs.chunks_exact_mut(d * d))
                     .enumerate()
-                {
-                    let row = first + r;
-                    self.predict_in(ws, rows.row(row), mu, cov)
-                        .map_err(|e| in_row(e, row))?;
-                }
-                Ok(())
+                    .map(|(r, (mu, cov))| {
+                        let row = first + r;
+                        self.predict_in(ws, rows.row(row), mu, cov)
+                            .map_err(|e| in_row(e, row))?;
+                        finish(row, mu, cov)
+                    })
+                    .collect::<Result<Vec<T>>>()
             },
         );
         results.into_iter().collect()

@@ -371,7 +371,7 @@ impl BlockPair<'_> {
         if rp == rq && LP == LQ {
             // A diagonal block: the entries below its diagonal, on both sides.
             for i in 0..LP {
-                for j in 0..i.min(LQ) {
+                for j in 0..i {
                     a[j][i] = a[i][j];
                 }
             }

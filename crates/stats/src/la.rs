@@ -298,7 +298,7 @@ fn factor_dyn(a: &[f64], n: usize, l: &mut [f64]) -> Result<(), (usize, f64)> {
     let (mut stack, mut heap) = ([0.0; 32], Vec::new());
     let recip = riepbd_manifold_core::numeric::scratch(&mut stack, &mut heap, n);
     for i in 0..n {
-        // Row i from the rows above it, as slices (no index checks inside).
+        // Row i from the rows above it: the inner products run over slices.
         let (above, rest) = l.split_at_mut(i * n);
         let row = &mut rest[..n];
         for j in 0..i {

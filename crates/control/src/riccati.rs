@@ -20,7 +20,8 @@
 //!   H = [[A, −G], [−Q, −Aᵀ]] by the Newton iteration Z ← (Z/c + c Z⁻¹)/2 with
 //!   Frobenius-norm scaling c = (‖Z‖_F/‖Z⁻¹‖_F)^{1/2} (the Lyapunov solver
 //!   uses determinant scaling c = |det Z|^{1/n}, Byers 1987); the inverses are
-//!   Gauss–Jordan eliminations ([`invert_in_place`]). The stable invariant
+//!   Gauss–Jordan eliminations
+//!   ([`invert_in_place`](riepbd_manifold_core::linalg::invert_in_place)). The stable invariant
 //!   subspace of H is ker(sign H + I), whose graph [I; X] gives X by the
 //!   least-squares solve [W₁₂; W₂₂ + I] X = −[W₁₁ + I; W₂₁].
 //! - **DARE**: the structured doubling algorithm (SDA),
@@ -44,6 +45,7 @@
 
 use faer::linalg::solvers::{DenseSolveCore, SolveLstsq};
 use faer::{Mat, MatRef, Side};
+use riepbd_manifold_core::linalg::invert_in_place;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ControlError, Result};
@@ -354,92 +356,6 @@ fn care_residual(c: &Checked, x: &Mat<f64>) -> (Mat<f64>, f64) {
     let scale = ax.norm_l2() + xa.norm_l2() + xgx.norm_l2() + c.q.norm_l2();
     let rel = res.norm_l2() / scale.max(f64::MIN_POSITIVE);
     (res, rel)
-}
-
-/// Inverts the n×n row-major matrix `a` in place by Gauss–Jordan elimination
-/// with partial pivoting and returns ln|det a|; `None` (with `a` spoiled) for
-/// a singular or non-finite matrix. `perm` is scratch of n entries.
-///
-/// One elimination costs n³ multiply–adds on contiguous rows, which for the
-/// 2n ≤ 100 Hamiltonians of robotics beats a general LU + inverse.
-pub fn invert_in_place(a: &mut [f64], n: usize, perm: &mut [usize]) -> Option<f64> {
-    if a.len() != n * n || perm.len() < n {
-        return None;
-    }
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU supports the features the function is compiled for.
-            return unsafe { invert_avx2(a, n, perm) };
-        }
-    }
-    invert_kernel::<false>(a, n, perm)
-}
-
-/// [`invert_kernel`] compiled for AVX2 + FMA (4-wide fused row updates).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn invert_avx2(a: &mut [f64], n: usize, perm: &mut [usize]) -> Option<f64> {
-    invert_kernel::<true>(a, n, perm)
-}
-
-/// The body of [`invert_in_place`], inlined into each feature-specific copy;
-/// `FUSED` uses fused multiply–adds (only where the CPU has them: a software
-/// `mul_add` would be slow).
-#[inline(always)]
-fn invert_kernel<const FUSED: bool>(a: &mut [f64], n: usize, perm: &mut [usize]) -> Option<f64> {
-    let mut log_det = 0.0;
-    for k in 0..n {
-        let (mut p, mut best) = (k, a[k * n + k].abs());
-        for i in k + 1..n {
-            let v = a[i * n + k].abs();
-            if v > best {
-                (p, best) = (i, v);
-            }
-        }
-        if !(best > 0.0) || !best.is_finite() {
-            return None;
-        }
-        perm[k] = p;
-        if p != k {
-            for j in 0..n {
-                a.swap(k * n + j, p * n + j);
-            }
-        }
-        let pivot = a[k * n + k];
-        log_det += pivot.abs().ln();
-        let inv = 1.0 / pivot;
-        a[k * n + k] = 1.0;
-        for v in &mut a[k * n..(k + 1) * n] {
-            *v *= inv;
-        }
-        let (before, rest) = a.split_at_mut(k * n);
-        let (row_k, after) = rest.split_at_mut(n);
-        for row in before.chunks_exact_mut(n).chain(after.chunks_exact_mut(n)) {
-            let f = row[k];
-            if f != 0.0 {
-                row[k] = 0.0;
-                if FUSED {
-                    for (x, y) in row.iter_mut().zip(row_k.iter()) {
-                        *x = (-f).mul_add(*y, *x);
-                    }
-                } else {
-                    for (x, y) in row.iter_mut().zip(row_k.iter()) {
-                        *x -= f * y;
-                    }
-                }
-            }
-        }
-    }
-    for k in (0..n).rev() {
-        let p = perm[k];
-        if p != k {
-            for i in 0..n {
-                a.swap(i * n + k, i * n + p);
-            }
-        }
-    }
-    a.iter().all(|v| v.is_finite()).then_some(log_det)
 }
 
 /// The scaling switch and stopping rule shared by the sign iterations:

@@ -561,7 +561,7 @@ fn gauss_jordan_inverse_matches_lu_and_detects_singularity() {
         let a = random(n, n, &mut rng);
         let mut v: Vec<f64> = (0..n * n).map(|k| a[(k / n, k % n)]).collect();
         let mut perm = vec![0; n];
-        let log_det = riccati::invert_in_place(&mut v, n, &mut perm).unwrap();
+        let log_det = riepbd_manifold_core::linalg::invert_in_place(&mut v, n, &mut perm).unwrap();
         let inv = Mat::from_fn(n, n, |i, j| v[i * n + j]);
         let eye = &a * &inv;
         assert!(max_diff(&eye, &Mat::<f64>::identity(n, n)) < 1e-11, "n={n}");
@@ -569,11 +569,17 @@ fn gauss_jordan_inverse_matches_lu_and_detects_singularity() {
         assert!((log_det - det.abs().ln()).abs() < 1e-10, "n={n}");
     }
     let mut singular = vec![1.0, 2.0, 2.0, 4.0];
-    assert!(riccati::invert_in_place(&mut singular, 2, &mut [0; 2]).is_none());
+    assert!(riepbd_manifold_core::linalg::invert_in_place(&mut singular, 2, &mut [0; 2]).is_none());
 }
 
 #[test]
 fn gauss_jordan_rejects_wrong_sizes() {
-    assert!(riccati::invert_in_place(&mut [1.0, 0.0, 0.0], 2, &mut [0; 2]).is_none());
-    assert!(riccati::invert_in_place(&mut [1.0, 0.0, 0.0, 1.0], 2, &mut [0; 1]).is_none());
+    assert!(
+        riepbd_manifold_core::linalg::invert_in_place(&mut [1.0, 0.0, 0.0], 2, &mut [0; 2])
+            .is_none()
+    );
+    assert!(
+        riepbd_manifold_core::linalg::invert_in_place(&mut [1.0, 0.0, 0.0, 1.0], 2, &mut [0; 1])
+            .is_none()
+    );
 }

@@ -38,7 +38,6 @@
 use std::fmt::Debug;
 use std::marker::PhantomData;
 
-use riepbd_manifold_core::nalgebra;
 use riepbd_manifold_core::rotation::{
     Quat, mat3_transpose, mat3_vec, quat_conj_mul, quat_exp, quat_from_matrix, quat_log, quat_mul,
     quat_to_matrix,
@@ -116,7 +115,8 @@ impl Pose {
         }
     }
 
-    /// As a nalgebra isometry.
+    /// As a nalgebra isometry (feature `nalgebra`).
+    #[cfg(feature = "nalgebra")]
     #[must_use]
     pub fn to_isometry(&self) -> nalgebra::Isometry3<f64> {
         nalgebra::Isometry3::from_parts(
@@ -356,7 +356,8 @@ impl<C: Coordinates> Jacobian<C> {
         }
     }
 
-    /// As a nalgebra matrix.
+    /// As a nalgebra matrix (feature `nalgebra`).
+    #[cfg(feature = "nalgebra")]
     #[must_use]
     pub fn to_nalgebra(&self) -> nalgebra::DMatrix<f64> {
         nalgebra::DMatrix::from_row_slice(self.rows, self.cols, &self.data)

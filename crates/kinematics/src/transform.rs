@@ -1,9 +1,8 @@
 //! Rigid transforms on plain arrays: a row-major rotation matrix and a
 //! translation, composed as T_ac = T_ab T_bc.
 
-use riepbd_manifold_core::nalgebra;
 use riepbd_manifold_core::rotation::{
-    MAT3_IDENTITY, Mat3, mat3_mul, mat3_transpose, mat3_transpose_mul, mat3_vec, quat_from_matrix,
+    MAT3_IDENTITY, Mat3, mat3_mul, mat3_transpose, mat3_transpose_mul, mat3_vec,
 };
 
 /// A rigid transform x ↦ R x + t: the pose of a frame b in a frame a.
@@ -104,10 +103,11 @@ impl Transform {
         ]
     }
 
-    /// As a nalgebra isometry (the nalgebra version `k` 0.32 uses).
+    /// As a nalgebra isometry (feature `nalgebra`).
+    #[cfg(feature = "nalgebra")]
     #[must_use]
     pub fn to_isometry(&self) -> nalgebra::Isometry3<f64> {
-        let q = quat_from_matrix(&self.rotation);
+        let q = riepbd_manifold_core::rotation::quat_from_matrix(&self.rotation);
         nalgebra::Isometry3::from_parts(
             nalgebra::Translation3::from(nalgebra::Vector3::from(self.translation)),
             riepbd_manifold_core::rotation::to_nalgebra(&q),

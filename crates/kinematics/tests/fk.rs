@@ -5,8 +5,8 @@
 mod common;
 
 use common::{max_abs_diff, reference_dir, rng, serial_chains};
+use k::nalgebra::Matrix4;
 use riepbd_kinematics::{Robot, Transform, robots};
-use riepbd_manifold_core::nalgebra::Matrix4;
 
 /// The standard DH transform Rz(θ) Tz(d) Tx(a) Rx(α), with nalgebra.
 fn dh(theta: f64, d: f64, a: f64, alpha: f64) -> Matrix4<f64> {
@@ -201,10 +201,8 @@ fn every_chain_link_matches_k() {
             for link in chain.link_names() {
                 let node = k_chain.find_link(link).unwrap();
                 let theirs = root.inverse() * node.world_transform().unwrap();
-                let ours = chain.link_fk(&q, link).unwrap().to_isometry();
-                let d = (ours.to_homogeneous() - theirs.to_homogeneous())
-                    .abs()
-                    .max();
+                let ours = homogeneous(&chain.link_fk(&q, link).unwrap());
+                let d = (ours - theirs.to_homogeneous()).abs().max();
                 assert!(d < 1e-12, "{name} {link}: {d:e}");
             }
         }

@@ -231,12 +231,11 @@ fn general_axes_and_prismatic_joints() {
         k_chain.update_transforms();
         for link in ["b", "c", "d", "e"] {
             let theirs = k_chain.find_link(link).unwrap().world_transform().unwrap();
-            let ours = chain.link_fk(&q, link).unwrap().to_isometry();
+            let ours = k::nalgebra::Matrix4::from_row_slice(
+                &chain.link_fk(&q, link).unwrap().to_homogeneous(),
+            );
             assert!(
-                (ours.to_homogeneous() - theirs.to_homogeneous())
-                    .abs()
-                    .max()
-                    < 1e-12,
+                (ours - theirs.to_homogeneous()).abs().max() < 1e-12,
                 "{link}"
             );
         }

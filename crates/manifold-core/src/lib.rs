@@ -23,6 +23,7 @@
 
 mod batch;
 mod error;
+pub mod linalg;
 mod manifold;
 pub mod numeric;
 pub mod product;
@@ -39,48 +40,56 @@ pub use error::{Arg, Constraint, ManifoldError};
 pub use manifold::{Manifold, ManifoldExt};
 pub use product::{Product, Selection, SharedManifold};
 
-/// The nalgebra version the rotation helpers use (the one `k` 0.32 pins).
+/// The nalgebra of [`rotation::to_nalgebra`] (feature `nalgebra`).
+#[cfg(feature = "nalgebra")]
 pub use nalgebra;
 /// The rand version of [`Manifold::random_point`]'s generator.
 pub use rand;
 
-/// Evaluates `$body` with `$n` bound to the value of `$size`, as a literal when
-/// it is 1, 2, 3 or 4 and as the run-time value otherwise.
+/// Evaluates `$body` with the constant `$N` equal to the value of `$n` when it
+/// is one of the listed sizes (1 to 8 when no list is given: every manifold
+/// dimension of robotics data), and `$other` otherwise.
 ///
-/// `#[inline(always)]` kernels called from `$body` on slices re-cut to these
-/// lengths are then compiled for constant sizes: their loops unroll, their
-/// bounds checks fold away and fixed scratch buffers are known to suffice. The
-/// plugins use it for the small dimensions that dominate robotics data (S¹–S³,
-/// SPD(2)–SPD(4)).
+/// `#[inline(always)]` kernels called from `$body` with `$N` are then compiled
+/// for a constant size: their loops unroll, their bounds checks fold away and
+/// `[f64; N]` scratch arrays are possible. The plugins use the short list
+/// `[1 2 3 4]` for S¹–S³ and SPD(2)–SPD(4); the statistics kernels use 1–8.
+///
+/// The third form, `with_const_dim!(n, [1 2 3 4], k => body)`, evaluates the
+/// one `body` with `k` bound to a literal in the listed arms and to the
+/// run-time value otherwise.
 ///
 /// ```
 /// fn sum_of_squares(x: &[f64]) -> f64 {
-///     riepbd_manifold_core::with_small_size!(x.len(), n => x[..n].iter().map(|v| v * v).sum())
+///     fn kernel(x: &[f64], n: usize) -> f64 {
+///         x[..n].iter().map(|v| v * v).sum()
+///     }
+///     riepbd_manifold_core::with_const_dim!(x.len(), [1 2 3 4], N => kernel(x, N), _ => kernel(x, x.len()))
 /// }
 /// assert_eq!(sum_of_squares(&[3.0, 4.0]), 25.0);
 /// ```
 #[macro_export]
-macro_rules! with_small_size {
-    ($size:expr, $n:ident => $body:expr) => {
-        match $size {
-            1 => {
-                let $n = 1;
+macro_rules! with_const_dim {
+    ($n:expr, $N:ident => $body:expr, _ => $other:expr) => {
+        $crate::with_const_dim!($n, [1 2 3 4 5 6 7 8], $N => $body, _ => $other)
+    };
+    ($n:expr, [$($k:literal)*], $N:ident => $body:expr, _ => $other:expr) => {
+        match $n {
+            $($k => {
+                const $N: usize = $k;
                 $body
-            }
-            2 => {
-                let $n = 2;
+            })*
+            _ => $other,
+        }
+    };
+    ($n:expr, [$($k:literal)*], $m:ident => $body:expr) => {
+        match $n {
+            $($k => {
+                let $m = $k;
                 $body
-            }
-            3 => {
-                let $n = 3;
-                $body
-            }
-            4 => {
-                let $n = 4;
-                $body
-            }
+            })*
             other => {
-                let $n = other;
+                let $m = other;
                 $body
             }
         }

@@ -4,8 +4,9 @@
 //! This module is the one audited place where the quaternion order is fixed:
 //! every quaternion in riepbd is `[w, x, y, z]` with the Hamilton product
 //! (i² = j² = k² = ijk = −1), and a unit quaternion q acts on a vector v as
-//! q ∗ (0, v) ∗ q⁻¹. nalgebra stores `[x, y, z, w]` internally; convert with
-//! [`to_nalgebra`] and [`from_nalgebra`], nowhere else.
+//! q ∗ (0, v) ∗ q⁻¹. nalgebra stores `[x, y, z, w]` internally; with the
+//! `nalgebra` feature, convert with `to_nalgebra` and `from_nalgebra`, nowhere
+//! else.
 //!
 //! Rotation matrices are `[f64; 9]` in row-major order, `R[3 i + j] = Rᵢⱼ`, and
 //! map body-frame vectors to world-frame vectors.
@@ -14,7 +15,9 @@
 //! the quaternion tangent vectors β of the thesis by ω = 2β (eq. 2.24):
 //! [`quat_from_rotation_vector`]`(ω) = `[`quat_exp`]`(ω / 2)`.
 
-use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
+use nalgebra::Matrix3;
+#[cfg(any(test, feature = "nalgebra"))]
+use nalgebra::{Quaternion, UnitQuaternion};
 
 use crate::numeric::{atan2_upper, sinc_cos};
 use crate::{Arg, ManifoldError};
@@ -443,12 +446,14 @@ pub fn random_unit_quaternion(rng: &mut dyn rand::Rng) -> Quat {
 }
 
 /// Our `[w, x, y, z]` as a nalgebra unit quaternion (normalising it).
+#[cfg(any(test, feature = "nalgebra"))]
 #[must_use]
 pub fn to_nalgebra(q: &Quat) -> UnitQuaternion<f64> {
     UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]))
 }
 
 /// A nalgebra unit quaternion as our `[w, x, y, z]`.
+#[cfg(any(test, feature = "nalgebra"))]
 #[must_use]
 pub fn from_nalgebra(q: &UnitQuaternion<f64>) -> Quat {
     [q.w, q.i, q.j, q.k]

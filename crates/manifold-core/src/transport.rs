@@ -211,7 +211,7 @@ impl BlockTransport {
                     false
                 }
                 (false, false) => {
-                    crate::with_small_size!(n, k => matmul(ga, gb, out, k));
+                    crate::with_const_dim!(n, [1 2 3 4], k => crate::linalg::matmul_kernel(ga, gb, k, out));
                     false
                 }
             };
@@ -292,17 +292,6 @@ impl BlockTransport {
             arg,
             expected,
             got,
-        }
-    }
-}
-
-/// out = a b for n×n row-major matrices; unrolled where n is a constant.
-#[inline(always)]
-fn matmul(a: &[f64], b: &[f64], out: &mut [f64], n: usize) {
-    let (a, b, out) = (&a[..n * n], &b[..n * n], &mut out[..n * n]);
-    for i in 0..n {
-        for j in 0..n {
-            out[i * n + j] = (0..n).map(|l| a[i * n + l] * b[l * n + j]).sum();
         }
     }
 }

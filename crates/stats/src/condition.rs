@@ -23,6 +23,7 @@
 //! show what the transport buys: its conditional means for inputs on a line do
 //! not lie on one geodesic (thesis Fig. 2.17).
 
+use riepbd_manifold_core::linalg;
 use riepbd_manifold_core::transport::BlockTransport;
 use riepbd_manifold_core::{Manifold, ManifoldExt, Selection};
 use serde::{Deserialize, Serialize};
@@ -30,7 +31,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Result, StatsError};
 use crate::gauss_newton::{self, GaussNewton, GnReport};
 use crate::gaussian::Gaussian;
-use crate::la::{self, Cholesky};
+use crate::la::Cholesky;
 
 /// Options of [`Gaussian::condition`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -101,9 +102,9 @@ impl Conditioner {
         let (input, output) = split(g, input_parts, "conditioning")?;
         let d = g.dim();
         let (ii, oo) = (input.tangent_indices(), output.tangent_indices());
-        let s_ii = la::sub_matrix(g.cov(), d, ii, ii);
-        let s_oi = la::sub_matrix(g.cov(), d, oo, ii);
-        let s_oo = la::sub_matrix(g.cov(), d, oo, oo);
+        let s_ii = linalg::sub_matrix(g.cov(), d, ii, ii);
+        let s_oi = linalg::sub_matrix(g.cov(), d, oo, ii);
+        let s_oo = linalg::sub_matrix(g.cov(), d, oo, oo);
         let (di, dout) = (ii.len(), oo.len());
         let chol_ii = Cholesky::new(&s_ii, di, || "input block of the covariance".into())?;
         // K = Σ_OI Σ_II⁻¹: row k of K solves Σ_II kᵀ = (row k of Σ_OI)ᵀ.
@@ -118,7 +119,7 @@ impl Conditioner {
                 schur[a * dout + b] -= kb;
             }
         }
-        la::symmetrize(&mut schur, dout);
+        linalg::symmetrize(&mut schur, dout);
         let mut mean_in = vec![0.0; input.manifold().ambient_dim()];
         let mut mean_out = vec![0.0; output.manifold().ambient_dim()];
         input
@@ -284,8 +285,8 @@ impl Gaussian {
                         .congruence(&lambda, &mut lam_t)
                         .map_err(|e| StatsError::at("transport of the precision", e))?;
                 }
-                let l_oo = la::sub_matrix(&lam_t, d, oo, oo);
-                let l_oi = la::sub_matrix(&lam_t, d, oo, ii);
+                let l_oo = linalg::sub_matrix(&lam_t, d, oo, oo);
+                let l_oi = linalg::sub_matrix(&lam_t, d, oo, ii);
                 let chol = Cholesky::new(&l_oo, d_o, || "output block of the precision".into())?;
                 for (a, da) in delta.iter_mut().enumerate() {
                     *da = (0..ii.len())

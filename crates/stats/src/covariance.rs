@@ -7,10 +7,10 @@
 //!   lessens correlations between manifold dimensions.
 //! - The correlation matrix and the eigen-spectrum of a covariance (§3.4.1).
 
+use riepbd_manifold_core::linalg;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, StatsError};
-use crate::la;
 
 /// How an estimated covariance is regularised: first shrunk toward its
 /// diagonal by `shrinkage` (eq. B.1), then `diagonal` is added to every
@@ -116,7 +116,7 @@ pub fn correlation(cov: &[f64], n: usize) -> Result<Vec<f64>> {
 /// matrix), for synergy analysis (thesis §3.4.1).
 #[must_use]
 pub fn spectrum(cov: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
-    la::symmetric_eigen(cov, n)
+    linalg::symmetric_eigen(cov, n)
 }
 
 /// Copies the lower triangle of `acc` to the upper one and scales by `s`.

@@ -8,6 +8,7 @@
 //! conditioning ([`crate::condition`]); this module holds the type, its
 //! density, sampling, marginals and the task-parameter transformation.
 
+use riepbd_manifold_core::linalg;
 use std::fmt;
 
 use rand::{Rng, RngExt};
@@ -123,12 +124,12 @@ impl Gaussian {
     /// The precision Λ = Σ⁻¹.
     #[must_use]
     pub fn precision(&self) -> Vec<f64> {
-        la::inverse_from_whitening(&self.whiten, self.dim())
+        linalg::inverse_from_whitening(&self.whiten, self.dim())
     }
 
     /// [`precision`](Self::precision) into `out` (d × d).
     pub(crate) fn precision_into(&self, out: &mut [f64]) {
-        la::inverse_from_whitening_into(&self.whiten, self.dim(), out);
+        linalg::inverse_from_whitening_into(&self.whiten, self.dim(), out);
     }
 
     /// ln of the normalising constant, −½ (d ln 2π + ln |Σ|).
@@ -254,7 +255,7 @@ impl Gaussian {
         sel.gather_point(&self.mean, &mut mean)
             .map_err(|e| StatsError::at("marginal mean", e))?;
         let idx = sel.tangent_indices();
-        let cov = la::sub_matrix(&self.cov, self.dim(), idx, idx);
+        let cov = linalg::sub_matrix(&self.cov, self.dim(), idx, idx);
         Gaussian::from_parts(sel.manifold().clone(), mean, cov, &|| {
             "marginal covariance".into()
         })
@@ -292,14 +293,14 @@ impl Gaussian {
             .log(&e, &self.mean)
             .map_err(|err| StatsError::at("Log_e of the Gaussian mean", err))?;
         let mut au = vec![0.0; d];
-        la::mat_mul(a, &u, d, d, 1, &mut au);
+        linalg::mat_mul(a, &u, d, d, 1, &mut au);
         let mean = m
             .exp(b, &au)
             .map_err(|err| StatsError::at("Exp_b of the transformed mean", err))?;
         let cov_e = transport_covariance(m, &self.mean, &e, &self.cov)?;
         let mut scratch = vec![0.0; d * d];
         let mut cov_a = vec![0.0; d * d];
-        la::congruence(a, &cov_e, d, &mut scratch, &mut cov_a);
+        linalg::congruence(a, &cov_e, d, &mut scratch, &mut cov_a);
         let cov = transport_covariance(m, b, &mean, &cov_a)?;
         Gaussian::from_parts(self.manifold.clone(), mean, cov, &|| {
             "transformed covariance A Σ Aᵀ (is A singular?)".into()

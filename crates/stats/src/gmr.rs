@@ -15,6 +15,7 @@
 //!
 //! On R^n, moment matching is textbook GMR.
 
+use riepbd_manifold_core::linalg;
 use riepbd_manifold_core::transport::BlockTransport;
 use riepbd_manifold_core::{Batch, BatchMut, Manifold, ManifoldError, SharedManifold};
 use serde::{Deserialize, Serialize};
@@ -25,7 +26,6 @@ use crate::error::{Result, StatsError};
 use crate::gauss_newton::{self, GaussNewton, GnReport};
 use crate::gaussian::{Gaussian, data_batch};
 use crate::gmm::{Gmm, normalize_log_row};
-use crate::la;
 use crate::la::accumulate_outer;
 use crate::par;
 
@@ -357,7 +357,7 @@ impl Gmr {
             finish_lower(spread, d, 1.0);
             cov.iter_mut().zip(spread.iter()).for_each(|(s, x)| *s += x);
         }
-        la::symmetrize(cov, d);
+        linalg::symmetrize(cov, d);
         Ok(report)
     }
 }

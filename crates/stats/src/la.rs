@@ -1,40 +1,18 @@
-//! Dense linear algebra on the small row-major d×d matrices of tangent-space
-//! statistics (covariances, precisions, transport matrices).
-//!
-//! d is the manifold dimension (7 for R¹ × R³ × Quat, rarely above 30), so the
-//! hot paths — Cholesky, triangular solves, Mahalanobis distances, congruences
-//! Γ Σ Γᵀ — are written out here, without allocation inside loops. The
-//! symmetric eigen-decomposition of the spectrum helpers is nalgebra's.
+//! The statistical layer over [`riepbd_manifold_core::linalg`]: a Cholesky
+//! factor that reports which covariance failed, the checks of user-given
+//! matrices, and the kernels of the E- and M-steps (Mahalanobis distances by
+//! whitening, weighted moments).
 //!
 //! Matrices are `&[f64]` slices of n·n numbers in row-major order.
 
-use crate::error::{Result, StatsError};
+use riepbd_manifold_core::linalg::{self, cholesky};
+use riepbd_manifold_core::with_const_dim;
 
-/// Relative size below which a Cholesky pivot counts as zero: a covariance
-/// whose condition number exceeds ~1e14 is singular in double precision.
-pub const PIVOT_RATIO: f64 = 1e-14;
+use crate::error::{Result, StatsError};
 
 /// Relative asymmetry max|A − Aᵀ| / max|A| accepted (and removed) in given
 /// covariances.
 pub const SYMMETRY_TOL: f64 = 1e-9;
-
-/// Evaluates `$body` with the constant `$N` equal to `$n` when 1 ≤ n ≤ 8 (every
-/// manifold dimension of robotics data), so kernels written for `[f64; N]`
-/// sizes unroll and drop their bounds checks; otherwise evaluates `$other`.
-macro_rules! with_const_dim {
-    ($n:expr, $N:ident => $body:expr, _ => $other:expr) => {
-        with_const_dim!(@arms $n, $N, $body, $other, 1 2 3 4 5 6 7 8)
-    };
-    (@arms $n:expr, $N:ident, $body:expr, $other:expr, $($k:literal)*) => {
-        match $n {
-            $($k => {
-                const $N: usize = $k;
-                $body
-            })*
-            _ => $other,
-        }
-    };
-}
 
 /// The Cholesky factor L (lower triangular, row-major) of an SPD matrix A = L Lᵀ.
 #[derive(Debug, Clone, PartialEq)]
@@ -73,7 +51,7 @@ impl Cholesky {
                 got: a.len(),
             });
         }
-        factor_into(a, self.n, &mut self.l).map_err(|(pivot, value)| {
+        cholesky::factor_into(a, self.n, &mut self.l).map_err(|(pivot, value)| {
             StatsError::NotPositiveDefinite {
                 what: what(),
                 pivot,
@@ -97,32 +75,29 @@ impl Cholesky {
     /// ln det A = 2 Σ ln Lᵢᵢ.
     #[must_use]
     pub fn log_det(&self) -> f64 {
-        (0..self.n)
-            .map(|i| self.l[i * self.n + i].ln())
-            .sum::<f64>()
-            * 2.0
+        cholesky::log_det(&self.l, self.n)
     }
 
     /// Solves L y = b in place.
     pub fn solve_lower_in_place(&self, b: &mut [f64]) {
-        forward_substitute(&self.l, self.n, b);
+        cholesky::forward_substitute(&self.l, self.n, b);
     }
 
     /// Solves Lᵀ x = y in place.
     pub fn solve_upper_in_place(&self, b: &mut [f64]) {
-        back_substitute(&self.l, self.n, b);
+        cholesky::back_substitute(&self.l, self.n, b);
     }
 
     /// Solves A x = b in place.
     pub fn solve_in_place(&self, b: &mut [f64]) {
-        with_const_dim!(self.n, N => solve_dyn(&self.l, N, b), _ => solve_dyn(&self.l, self.n, b));
+        cholesky::solve_in_place(&self.l, self.n, b);
     }
 
     /// vᵀ A⁻¹ v = ‖L⁻¹ v‖², using `scratch` (n numbers).
     #[inline]
     pub fn mahalanobis_sq(&self, v: &[f64], scratch: &mut [f64]) -> f64 {
         scratch[..self.n].copy_from_slice(&v[..self.n]);
-        forward_substitute(&self.l, self.n, scratch);
+        cholesky::forward_substitute(&self.l, self.n, scratch);
         scratch[..self.n].iter().map(|y| y * y).sum()
     }
 
@@ -132,46 +107,13 @@ impl Cholesky {
     /// a triangular solve.
     #[must_use]
     pub fn inverse_lower(&self) -> Vec<f64> {
-        let n = self.n;
-        let l = &self.l;
-        let mut p = vec![0.0; n * n];
-        // Row i of P from L P = I: P_ii = 1/L_ii, P_ij = −(Σ_{j≤k<i} L_ik P_kj)/L_ii.
-        for i in 0..n {
-            let inv = 1.0 / l[i * n + i];
-            for j in 0..i {
-                let s: f64 = (j..i).map(|k| l[i * n + k] * p[k * n + j]).sum();
-                p[i * n + j] = -s * inv;
-            }
-            p[i * n + i] = inv;
-        }
-        p
+        cholesky::inverse_lower(&self.l, self.n)
     }
 
     /// A⁻¹ = L⁻ᵀ L⁻¹, row-major.
     #[must_use]
     pub fn inverse(&self) -> Vec<f64> {
-        inverse_from_whitening(&self.inverse_lower(), self.n)
-    }
-}
-
-/// A⁻¹ = Pᵀ P from the whitening map P = L⁻¹ (lower triangular, row-major),
-/// exactly symmetric.
-#[must_use]
-pub fn inverse_from_whitening(p: &[f64], n: usize) -> Vec<f64> {
-    let mut inv = vec![0.0; n * n];
-    inverse_from_whitening_into(p, n, &mut inv);
-    inv
-}
-
-/// [`inverse_from_whitening`] into `inv` (n × n).
-pub fn inverse_from_whitening_into(p: &[f64], n: usize, inv: &mut [f64]) {
-    for i in 0..n {
-        for j in 0..=i {
-            // (PᵀP)_ij = Σ_k P_ki P_kj, with P_ki = 0 for k < i.
-            let v: f64 = (i..n).map(|k| p[k * n + i] * p[k * n + j]).sum();
-            inv[i * n + j] = v;
-            inv[j * n + i] = v;
-        }
+        cholesky::inverse_from_whitening(&self.inverse_lower(), self.n)
     }
 }
 
@@ -278,200 +220,6 @@ fn outer(acc: &mut [f64], u: &[f64], w: f64, n: usize) {
     }
 }
 
-/// Writes the Cholesky factor of `a` into `l`; on failure returns the pivot
-/// index and its value (≤ [`PIVOT_RATIO`] × the largest diagonal entry, or NaN).
-///
-/// # Errors
-/// `(pivot, value)` of the first non-positive pivot.
-pub fn factor_into(a: &[f64], n: usize, l: &mut [f64]) -> Result<(), (usize, f64)> {
-    with_const_dim!(n, N => factor_dyn(a, N, l), _ => factor_dyn(a, n, l))
-}
-
-/// The kernel of [`factor_into`], inlined where n is a constant.
-#[inline(always)]
-fn factor_dyn(a: &[f64], n: usize, l: &mut [f64]) -> Result<(), (usize, f64)> {
-    let (a, l) = (&a[..n * n], &mut l[..n * n]);
-    let scale = (0..n).map(|i| a[i * n + i].abs()).fold(0.0, f64::max);
-    let floor = PIVOT_RATIO * scale;
-    // The reciprocals of the pivots: a multiplication per entry instead of a
-    // division (the pivots are bounded below by `floor`, so they are finite).
-    let (mut stack, mut heap) = ([0.0; 32], Vec::new());
-    let recip = riepbd_manifold_core::numeric::scratch(&mut stack, &mut heap, n);
-    for i in 0..n {
-        // Row i from the rows above it: the inner products run over slices.
-        let (above, rest) = l.split_at_mut(i * n);
-        let row = &mut rest[..n];
-        for j in 0..i {
-            let (done, lij) = row.split_at_mut(j);
-            let s = done
-                .iter()
-                .zip(&above[j * n..j * n + j])
-                .fold(a[i * n + j], |s, (x, y)| s - x * y);
-            lij[0] = s * recip[j];
-        }
-        let s = row[..i].iter().fold(a[i * n + i], |s, x| s - x * x);
-        if s.is_nan() || s <= floor {
-            return Err((i, s));
-        }
-        let p = s.sqrt();
-        row[i] = p;
-        recip[i] = 1.0 / p;
-        row[i + 1..].fill(0.0);
-    }
-    Ok(())
-}
-
-/// Solves L Lᵀ x = b in place: forward, then back substitution. Inlined where
-/// n is a constant.
-#[inline(always)]
-fn solve_dyn(l: &[f64], n: usize, b: &mut [f64]) {
-    let (l, b) = (&l[..n * n], &mut b[..n]);
-    forward_substitute(l, n, b);
-    back_substitute(l, n, b);
-}
-
-/// Solves Lᵀ x = y in place for lower-triangular row-major L.
-#[inline(always)]
-fn back_substitute(l: &[f64], n: usize, b: &mut [f64]) {
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..n {
-            s -= l[k * n + i] * b[k];
-        }
-        b[i] = s / l[i * n + i];
-    }
-}
-
-/// Solves L y = b in place for lower-triangular row-major L.
-#[inline(always)]
-fn forward_substitute(l: &[f64], n: usize, b: &mut [f64]) {
-    for i in 0..n {
-        let row = &l[i * n..i * n + i];
-        let s: f64 = row.iter().zip(&b[..i]).map(|(a, x)| a * x).sum();
-        b[i] = (b[i] - s) / l[i * n + i];
-    }
-}
-
-/// out = A B for A (m×k) and B (k×n), row-major. Zero entries of A are
-/// skipped, so block-diagonal and identity blocks (the transport matrices of
-/// product manifolds) cost only their non-zeros.
-pub fn mat_mul(a: &[f64], b: &[f64], m: usize, k: usize, n: usize, out: &mut [f64]) {
-    for i in 0..m {
-        let row = &mut out[i * n..(i + 1) * n];
-        row.iter_mut().for_each(|o| *o = 0.0);
-        for p in 0..k {
-            let aip = a[i * k + p];
-            if aip == 0.0 {
-                continue;
-            }
-            for (o, bpj) in row.iter_mut().zip(&b[p * n..(p + 1) * n]) {
-                *o += aip * bpj;
-            }
-        }
-    }
-}
-
-/// out = A B for n×n matrices, row-major. Sizes up to 8 (every manifold
-/// dimension of robotics data) run kernels compiled for their constant size.
-pub fn square_mul(a: &[f64], b: &[f64], n: usize, out: &mut [f64]) {
-    with_const_dim!(n, N => square_mul_n::<N>(a, b, out), _ => mat_mul(a, b, n, n, n, out))
-}
-
-#[inline(always)]
-fn square_mul_n<const N: usize>(a: &[f64], b: &[f64], out: &mut [f64]) {
-    let (a, b, out) = (&a[..N * N], &b[..N * N], &mut out[..N * N]);
-    for i in 0..N {
-        let mut row = [0.0; N];
-        for p in 0..N {
-            let aip = a[i * N + p];
-            for j in 0..N {
-                row[j] += aip * b[p * N + j];
-            }
-        }
-        out[i * N..(i + 1) * N].copy_from_slice(&row);
-    }
-}
-
-/// out = T S Tᵀ for n×n T and symmetric S (the covariance of T u when u has
-/// covariance S), using `scratch` (n·n numbers). The result is exactly
-/// symmetric.
-pub fn congruence(t: &[f64], s: &[f64], n: usize, scratch: &mut [f64], out: &mut [f64]) {
-    with_const_dim!(n, N => {
-        square_mul(t, s, n, scratch);
-        times_transpose_n::<N>(scratch, t, out);
-    }, _ => {
-        // Larger T are mostly block diagonal (the task-parameter matrices A
-        // of product manifolds; transports go through `BlockTransport`):
-        // both products visit only the non-zeros of T, listed once by row.
-        // Skipping exact zeros leaves every sum unchanged.
-        let mut nz: Vec<(usize, f64)> = Vec::with_capacity(n * n);
-        let mut start: Vec<usize> = Vec::with_capacity(n + 1);
-        for i in 0..n {
-            start.push(nz.len());
-            nz.extend((0..n).map(|k| (k, t[i * n + k])).filter(|&(_, v)| v != 0.0));
-        }
-        start.push(nz.len());
-        for i in 0..n {
-            let row = &mut scratch[i * n..(i + 1) * n];
-            row.iter_mut().for_each(|v| *v = 0.0);
-            for &(k, tik) in &nz[start[i]..start[i + 1]] {
-                for (r, &skj) in row.iter_mut().zip(&s[k * n..(k + 1) * n]) {
-                    *r += tik * skj;
-                }
-            }
-        }
-        for j in 0..n {
-            let tj = &nz[start[j]..start[j + 1]];
-            for i in j..n {
-                let row = &scratch[i * n..(i + 1) * n];
-                let v: f64 = tj.iter().map(|&(k, tjk)| row[k] * tjk).sum();
-                out[i * n + j] = v;
-                out[j * n + i] = v;
-            }
-        }
-    })
-}
-
-/// out = M Tᵀ where the result is known to be symmetric: the lower triangle
-/// is computed and mirrored.
-#[inline(always)]
-fn times_transpose_n<const N: usize>(m: &[f64], t: &[f64], out: &mut [f64]) {
-    let (m, t, out) = (&m[..N * N], &t[..N * N], &mut out[..N * N]);
-    for i in 0..N {
-        for j in 0..=i {
-            let mut v = 0.0;
-            for k in 0..N {
-                v += m[i * N + k] * t[j * N + k];
-            }
-            out[i * N + j] = v;
-            out[j * N + i] = v;
-        }
-    }
-}
-
-/// Replaces A by (A + Aᵀ)/2.
-pub fn symmetrize(a: &mut [f64], n: usize) {
-    for i in 0..n {
-        for j in 0..i {
-            let v = 0.5 * (a[i * n + j] + a[j * n + i]);
-            a[i * n + j] = v;
-            a[j * n + i] = v;
-        }
-    }
-}
-
-/// The sub-matrix A[rows, cols], row-major.
-#[must_use]
-pub fn sub_matrix(a: &[f64], n: usize, rows: &[usize], cols: &[usize]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(rows.len() * cols.len());
-    for &i in rows {
-        for &j in cols {
-            out.push(a[i * n + j]);
-        }
-    }
-    out
-}
-
 /// Checks that `a` is a finite n×n symmetric matrix (relative asymmetry at
 /// most [`SYMMETRY_TOL`]) and returns it exactly symmetrised.
 ///
@@ -506,7 +254,7 @@ pub fn checked_symmetric(a: &[f64], n: usize, what: &dyn Fn() -> String) -> Resu
         });
     }
     let mut s = a.to_vec();
-    symmetrize(&mut s, n);
+    linalg::symmetrize(&mut s, n);
     Ok(s)
 }
 
@@ -523,23 +271,6 @@ pub fn finite(v: &[f64], what: &dyn Fn() -> String) -> Result<()> {
             value: v[index],
         }),
     }
-}
-
-/// Eigen-decomposition of a symmetric matrix: eigenvalues in descending order
-/// and the matching unit eigenvectors as the rows of the second matrix.
-#[must_use]
-pub fn symmetric_eigen(a: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
-    use riepbd_manifold_core::nalgebra::DMatrix;
-    let m = DMatrix::from_row_slice(n, n, a);
-    let eig = m.symmetric_eigen();
-    let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&i, &j| eig.eigenvalues[j].total_cmp(&eig.eigenvalues[i]));
-    let values = order.iter().map(|&i| eig.eigenvalues[i]).collect();
-    let mut vectors = Vec::with_capacity(n * n);
-    for &i in &order {
-        vectors.extend(eig.eigenvectors.column(i).iter());
-    }
-    (values, vectors)
 }
 
 #[cfg(test)]
@@ -568,7 +299,7 @@ mod tests {
         assert!((c.log_det() - 44.6_f64.ln()).abs() < 1e-14);
         let inv = c.inverse();
         let mut prod = vec![0.0; 9];
-        mat_mul(&a, &inv, 3, 3, 3, &mut prod);
+        linalg::mat_mul(&a, &inv, 3, 3, 3, &mut prod);
         for i in 0..3 {
             for j in 0..3 {
                 let e = if i == j { 1.0 } else { 0.0 };
@@ -638,22 +369,6 @@ mod tests {
             let mut s = vec![0.0; n];
             let m = c.mahalanobis_sq(&u, &mut s);
             assert!((whitened_sq_norm(&c.inverse_lower(), &u) - m).abs() < 1e-12 * m.max(1.0));
-            // T S Tᵀ against explicit products.
-            let mut scratch = vec![0.0; n * n];
-            let mut out = vec![0.0; n * n];
-            congruence(&a, &spd, n, &mut scratch, &mut out);
-            for i in 0..n {
-                for j in 0..n {
-                    let v: f64 = (0..n)
-                        .map(|p| {
-                            (0..n)
-                                .map(|q| a[i * n + p] * spd[p * n + q] * a[j * n + q])
-                                .sum::<f64>()
-                        })
-                        .sum();
-                    assert!((out[i * n + j] - v).abs() < 1e-12, "n = {n}");
-                }
-            }
             // Moments of two rows.
             let rows: Vec<f64> = u.iter().chain(a[..n].iter()).copied().collect();
             let (mut s1, mut s2) = (vec![0.0; n], vec![0.0; n * n]);
@@ -686,72 +401,6 @@ mod tests {
         }
         let nan = [f64::NAN, 0.0, 0.0, 1.0];
         assert!(Cholesky::new(&nan, 2, || "nan".into()).is_err());
-    }
-
-    #[test]
-    fn congruence_matches_explicit_product() {
-        let t = [0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0];
-        let s = spd3();
-        let mut scratch = vec![0.0; 9];
-        let mut out = vec![0.0; 9];
-        congruence(&t, &s, 3, &mut scratch, &mut out);
-        // T swaps the first two axes (with a sign): (T S Tᵀ)_00 = S_11.
-        assert_eq!(out[0], 5.0);
-        assert_eq!(out[4], 4.0);
-        assert_eq!(out[1], -2.0);
-        assert_eq!(out[8], 3.0);
-    }
-
-    #[test]
-    fn block_diagonal_congruence_matches_explicit_product() {
-        // A 12 × 12 transport of R³ × Quat × R³ × Quat: 3 × 3 blocks.
-        let n = 12;
-        let mut t = vec![0.0; n * n];
-        for b in 0..4 {
-            for i in 0..3 {
-                for j in 0..3 {
-                    t[(3 * b + i) * n + 3 * b + j] = ((b * 9 + i * 3 + j) as f64 * 0.7).cos();
-                }
-            }
-        }
-        let s: Vec<f64> = (0..n * n)
-            .map(|k| {
-                let (i, j) = (k / n, k % n);
-                1.0 / (1.0 + (i as f64 - j as f64).abs()) + if i == j { 2.0 } else { 0.0 }
-            })
-            .collect();
-        let (mut scratch, mut out) = (vec![0.0; n * n], vec![0.0; n * n]);
-        congruence(&t, &s, n, &mut scratch, &mut out);
-        for i in 0..n {
-            for j in 0..n {
-                let v: f64 = (0..n)
-                    .flat_map(|p| (0..n).map(move |q| (p, q)))
-                    .map(|(p, q)| t[i * n + p] * s[p * n + q] * t[j * n + q])
-                    .sum();
-                assert!(
-                    (out[i * n + j] - v).abs() < 1e-13,
-                    "({i}, {j}): {} vs {v}",
-                    out[i * n + j]
-                );
-                assert_eq!(out[i * n + j], out[j * n + i]);
-            }
-        }
-    }
-
-    #[test]
-    fn eigen_is_sorted_and_reconstructs() {
-        let a = spd3();
-        let (vals, vecs) = symmetric_eigen(&a, 3);
-        assert!(vals[0] >= vals[1] && vals[1] >= vals[2]);
-        for i in 0..3 {
-            for j in 0..3 {
-                let r: f64 = (0..3)
-                    .map(|k| vecs[k * 3 + i] * vals[k] * vecs[k * 3 + j])
-                    .sum();
-                assert!((r - a[i * 3 + j]).abs() < 1e-13);
-            }
-        }
-        assert!((vals.iter().sum::<f64>() - 12.0).abs() < 1e-13);
     }
 
     #[test]

@@ -10,6 +10,7 @@
 //! of the same residuals, Σ = Σ h_n Log_μ(x_n) Log_μ(x_n)ᵀ / Σ h_n (Table 2.4).
 //! On R^n this is the sample mean and the (biased, 1/N) sample covariance.
 
+use riepbd_manifold_core::linalg;
 use riepbd_manifold_core::{Batch, BatchMut, Manifold, SharedManifold};
 use serde::{Deserialize, Serialize};
 
@@ -17,7 +18,6 @@ use crate::covariance::{Regularization, finish_lower};
 use crate::error::{Result, StatsError};
 use crate::gauss_newton::{self, GaussNewton, GnReport};
 use crate::gaussian::{Gaussian, data_batch};
-use crate::la;
 use crate::la::accumulate_outer;
 
 /// Options of [`fit`].
@@ -227,8 +227,10 @@ pub fn fit(
 /// Applies `reg` to `cov` and returns the smallest eigenvalue before it and
 /// whether it lies below the floor.
 pub(crate) fn regularize_reporting(cov: &mut [f64], d: usize, reg: &Regularization) -> (f64, bool) {
-    let (values, _) = la::symmetric_eigen(cov, d);
-    let min_variance = values.last().copied().unwrap_or(0.0);
+    let mut work = cov[..d * d].to_vec();
+    let mut values = vec![0.0; d];
+    linalg::eigenvalues_into(&mut work, d, &mut values);
+    let min_variance = values.first().copied().unwrap_or(0.0);
     reg.apply(cov, d);
     (min_variance, min_variance < reg.diagonal)
 }

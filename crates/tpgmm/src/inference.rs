@@ -1132,7 +1132,7 @@ fn polar_rotation_rate(s: &[f64; 9], e: &[f64; 9]) -> [f64; 3] {
             m[3 * i + j] = -s[3 * i + j] + if i == j { tr } else { 0.0 };
         }
     }
-    let inv = riepbd_manifold_core::nalgebra::Matrix3::from_row_slice(&m).try_inverse();
+    let inv = nalgebra::Matrix3::from_row_slice(&m).try_inverse();
     match inv {
         Some(mi) => std::array::from_fn(|i| (0..3).map(|j| mi[(i, j)] * w[j]).sum()),
         None => [0.0; 3],

@@ -14,6 +14,7 @@
 //!   It is stored as the same stacked mixture with every frame's full task
 //!   point and block-diagonal covariances, so inference treats both alike.
 
+use riepbd_manifold_core::linalg;
 use std::fmt;
 
 use riepbd_manifold_core::{Manifold, Product, SharedManifold};
@@ -385,7 +386,7 @@ impl TpGmm {
                         if idx.is_empty() {
                             return 0.0;
                         }
-                        let sub = la::sub_matrix(g.cov(), d, &idx, &idx);
+                        let sub = linalg::sub_matrix(g.cov(), d, &idx, &idx);
                         let chol = la::Cholesky::new(&sub, idx.len(), || "local covariance".into());
                         chol.map_or(0.0, |c| (c.log_det() / idx.len() as f64).exp())
                     })

@@ -8,7 +8,8 @@
 //! (Table 4.3, eqs. 4.7–4.8). Context inference moves a transform inside its
 //! group with [`Transform::retract`].
 
-use riepbd_manifold_core::nalgebra::DMatrix;
+use nalgebra::DMatrix;
+use riepbd_manifold_core::linalg;
 use riepbd_manifold_core::rotation::{self, Quat};
 use serde::{Deserialize, Serialize};
 
@@ -346,7 +347,7 @@ impl Transform {
             }
         };
         let mut linear = vec![0.0; n * n];
-        riepbd_stats::la::square_mul(&self.linear, &step, n, &mut linear);
+        linalg::square_mul(&self.linear, &step, n, &mut linear);
         let mut translation = self.translation.clone();
         if self.group.translates() {
             for (t, d) in translation.iter_mut().zip(&delta[nl..]) {

@@ -27,7 +27,7 @@
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use riepbd_manifold_core::{Arg, Batch, BatchMut, Manifold, ManifoldError};
-use riepbd_manifold_core::{validate, with_small_size};
+use riepbd_manifold_core::{validate, with_const_dim};
 use serde::{Deserialize, Serialize};
 
 /// R^n with the standard inner product.
@@ -112,13 +112,13 @@ impl Euclidean {
         out: &mut BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         // Widths up to 8 (poses, R⁷ feature vectors) are compiled for their
-        // constant size; `with_small_size!` covers 1–4.
+        // constant size; `with_const_dim!` covers 1–4.
         let finite = match self.n {
             5 => combine_rows_of_width(5, a, b, sign, out),
             6 => combine_rows_of_width(6, a, b, sign, out),
             7 => combine_rows_of_width(7, a, b, sign, out),
             8 => combine_rows_of_width(8, a, b, sign, out),
-            n => with_small_size!(n, k => combine_rows_of_width(k, a, b, sign, out)),
+            n => with_const_dim!(n, [1 2 3 4], k => combine_rows_of_width(k, a, b, sign, out)),
         };
         if !finite {
             let mut scratch = vec![0.0; self.n];
@@ -151,7 +151,7 @@ impl Euclidean {
 /// out = b + sign·a row by row for rows of `k` numbers; false if some result
 /// is not finite. The finiteness flag is an integer `or`, not a floating-point
 /// sum, so it adds no latency chain across the rows; inlined into
-/// [`with_small_size!`] the inner loop is unrolled for constant `k`.
+/// [`with_const_dim!`] the inner loop is unrolled for constant `k`.
 #[inline(always)]
 fn combine_rows_of_width(
     k: usize,

@@ -6,10 +6,10 @@
 use riepbd_manifold_core::{Arg, Batch, BatchMut, ManifoldError, validate};
 
 use crate::Spd;
-use crate::eigen::{self, Buf, SymEig, weighted_gram};
-use crate::linalg::matmul;
 use crate::mandel::from_mandel;
 use crate::validation::Factored;
+use riepbd_manifold_core::linalg::eigen::{self, Buf, SymEig, weighted_gram};
+use riepbd_manifold_core::linalg::products::matmul_kernel;
 
 /// ln 1e10: an Exp whose result provably has a condition number below 1e10
 /// (three orders of magnitude inside the 1e13 accepted by `check`) needs no
@@ -33,7 +33,7 @@ impl Spd {
         // the weights are at most 1, so only a result that is itself too large
         // overflows.
         let mut b = Buf::zeros(n * n);
-        matmul(half, &we.vectors, n, &mut b);
+        matmul_kernel(half, &we.vectors, n, &mut b);
         let g = (0.5 * hi).exp();
         for x in b.iter_mut() {
             *x *= g;

@@ -119,7 +119,6 @@
 //! ```
 #![warn(missing_docs)]
 
-mod eigen;
 mod exp;
 mod linalg;
 mod log_dist;
@@ -133,7 +132,7 @@ mod tests;
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use riepbd_manifold_core::tol::SPD_MIN_EIGENVALUE_RATIO;
-use riepbd_manifold_core::with_small_size;
+use riepbd_manifold_core::with_const_dim;
 use riepbd_manifold_core::{Arg, Batch, BatchMut, Manifold, ManifoldError, validate};
 use serde::{Deserialize, Serialize};
 
@@ -141,8 +140,8 @@ use serde::{Deserialize, Serialize};
 #[cfg(doc)]
 use riepbd_manifold_core::{Constraint, tol::POINT};
 
-use eigen::{Buf, SymEig};
 use linalg::{certainly_well_conditioned, symmetrize};
+use riepbd_manifold_core::linalg::{Buf, SymEig};
 
 /// SPD(n), the symmetric positive definite n×n matrices with the
 /// affine-invariant metric; see the [crate docs](crate) for the conventions.
@@ -228,7 +227,7 @@ impl Manifold for Spd {
     /// Length, finiteness, symmetry within [`POINT`] (relative) and
     /// λ_min > [`SPD_MIN_EIGENVALUE_RATIO`]·λ_max for the symmetric part.
     fn check(&self, x: &[f64]) -> Result<(), ManifoldError> {
-        with_small_size!(self.n, n => {
+        with_const_dim!(self.n, [1 2 3 4], n => {
             let mut a = Buf::zeros(n * n);
             self.validated(n, Arg::Point, x, &mut a)
         })
@@ -278,7 +277,7 @@ impl Manifold for Spd {
     /// Invalid inputs, or [`ManifoldError::Overflow`] when the result is not
     /// finite or too ill-conditioned to pass `check`.
     fn exp_into(&self, x: &[f64], v: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
-        with_small_size!(self.n, n => self.exp_impl(n, x, v, out))
+        with_const_dim!(self.n, [1 2 3 4], n => self.exp_impl(n, x, v, out))
     }
 
     /// Log_S(T) = Mandel(logm(S^-½ T S^-½)).
@@ -287,7 +286,7 @@ impl Manifold for Spd {
     /// Invalid points, or [`ManifoldError::Overflow`] when S^-½ T S^-½ is beyond
     /// double precision (a condition number of ~1e16).
     fn log_into(&self, x: &[f64], y: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
-        with_small_size!(self.n, n => self.log_impl(n, x, y, out))
+        with_const_dim!(self.n, [1 2 3 4], n => self.log_impl(n, x, y, out))
     }
 
     /// W ↦ M W Mᵀ with M = T^-½ S^½ P^½, P = S^-½ T S^-½ (the Levi-Civita
@@ -299,7 +298,7 @@ impl Manifold for Spd {
         v: &[f64],
         out: &mut [f64],
     ) -> Result<(), ManifoldError> {
-        with_small_size!(self.n, n => self.transport_impl(n, x, y, v, out))
+        with_const_dim!(self.n, [1 2 3 4], n => self.transport_impl(n, x, y, v, out))
     }
 
     /// The Mandel matrix of W ↦ M W Mᵀ, built directly from M: for coordinates
@@ -317,13 +316,13 @@ impl Manifold for Spd {
         y: &[f64],
         out: &mut [f64],
     ) -> Result<(), ManifoldError> {
-        with_small_size!(self.n, n => self.transport_matrix_impl(n, x, y, out))
+        with_const_dim!(self.n, [1 2 3 4], n => self.transport_matrix_impl(n, x, y, out))
     }
 
     /// √(Σᵢ ln² μᵢ) over the eigenvalues μ of S^-½ T S^-½ (no eigenvectors, no
     /// Mandel step).
     fn dist(&self, x: &[f64], y: &[f64]) -> Result<f64, ManifoldError> {
-        with_small_size!(self.n, n => self.dist_impl(n, x, y))
+        with_const_dim!(self.n, [1 2 3 4], n => self.dist_impl(n, x, y))
     }
 
     /// Exp_I(c) of a standard normal c ∈ R^d: S = expm(W) with W symmetric,
@@ -358,7 +357,7 @@ impl Manifold for Spd {
         out: BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         validate::batch_shapes(self, &x, Some(&v), None, &out, self.ambient_dim())?;
-        with_small_size!(self.n, n => self.exp_batch_impl(n, x, v, out))
+        with_const_dim!(self.n, [1 2 3 4], n => self.exp_batch_impl(n, x, v, out))
     }
 
     /// A broadcast base (stride 0: Log_μ(x_i) for one mean, the E-step of EM) is
@@ -372,7 +371,7 @@ impl Manifold for Spd {
         out: BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         validate::batch_shapes(self, &x, None, Some(&y), &out, self.dim())?;
-        with_small_size!(self.n, n => self.log_batch_impl(n, x, y, out))
+        with_const_dim!(self.n, [1 2 3 4], n => self.log_batch_impl(n, x, y, out))
     }
 
     /// A broadcast base is eigendecomposed once for the whole batch (each row
@@ -385,6 +384,6 @@ impl Manifold for Spd {
         out: BatchMut<'_>,
     ) -> Result<(), ManifoldError> {
         validate::batch_shapes(self, &x, Some(&v), Some(&y), &out, self.dim())?;
-        with_small_size!(self.n, n => self.transport_batch_impl(n, x, y, v, out))
+        with_const_dim!(self.n, [1 2 3 4], n => self.transport_batch_impl(n, x, y, v, out))
     }
 }

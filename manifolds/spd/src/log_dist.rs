@@ -7,11 +7,13 @@
 use riepbd_manifold_core::{Arg, Batch, BatchMut, Manifold, ManifoldError, validate};
 
 use crate::Spd;
-use crate::eigen::{self, Buf, SymEig};
-use crate::linalg::{
-    certainly_well_conditioned, cholesky, congruence_inverse, matmul, sandwich,
-    solve_upper_transposed,
+use riepbd_manifold_core::linalg::cholesky::{
+    congruence_by_inverse, factor_kernel, solve_upper_transposed_matrix,
 };
+use riepbd_manifold_core::linalg::eigen::{self, Buf, SymEig};
+use riepbd_manifold_core::linalg::products::{matmul_kernel, sandwich};
+
+use crate::linalg::certainly_well_conditioned;
 use crate::mandel::spectral_mandel;
 use crate::validation::Factored;
 
@@ -94,13 +96,13 @@ impl Spd {
         let mut s = Factored::zeros(n);
         self.symmetric_part(n, Arg::Base, x, &mut s.a)?;
         let mut l = Buf::zeros(n * n);
-        if !(certainly_well_conditioned(&s.a, n) && cholesky(&s.a, n, &mut l)) {
+        if !(certainly_well_conditioned(&s.a, n) && factor_kernel(&s.a, n, &mut l, 0.0).is_ok()) {
             return self.log_general(n, &mut s, y, out);
         }
         let mut t = Buf::zeros(n * n);
         self.validated(n, Arg::Target, y, &mut t)?;
         let mut c = Buf::zeros(n * n);
-        congruence_inverse(&l, &t, n, &mut c);
+        congruence_by_inverse(&l, &t, n, &mut c);
         self.finite(&c, "log")?;
         let mut ce = SymEig::zeros(n);
         let mut work = Buf::zeros(n * n);
@@ -109,9 +111,9 @@ impl Spd {
         self.resolved(&ce.values, "log")?;
         // B = S^½ (L⁻ᵀ Q): S^½ into s.a, L⁻ᵀ Q into c (free again).
         s.eig.apply_into(f64::sqrt, &mut s.a);
-        solve_upper_transposed(&l, &ce.vectors, n, &mut c);
+        solve_upper_transposed_matrix(&l, &ce.vectors, n, &mut c);
         let mut b = Buf::zeros(n * n);
-        matmul(&s.a, &c, n, &mut b);
+        matmul_kernel(&s.a, &c, n, &mut b);
         spectral_mandel(&b, &ce.values, n, f64::ln, out);
         Ok(())
     }
@@ -143,9 +145,9 @@ impl Spd {
         let mut l = Buf::zeros(n * n);
         let mut c = Buf::zeros(n * n);
         let mut t = Buf::zeros(n * n);
-        if certainly_well_conditioned(&a, n) && cholesky(&a, n, &mut l) {
+        if certainly_well_conditioned(&a, n) && factor_kernel(&a, n, &mut l, 0.0).is_ok() {
             self.validated(n, Arg::Target, y, &mut t)?;
-            congruence_inverse(&l, &t, n, &mut c);
+            congruence_by_inverse(&l, &t, n, &mut c);
         } else {
             let mut s = Factored::zeros(n);
             s.a.copy_from_slice(&a);

@@ -5,7 +5,7 @@
 
 use std::f64::consts::{FRAC_1_SQRT_2, SQRT_2};
 
-use crate::eigen::Buf;
+use riepbd_manifold_core::linalg::Buf;
 
 /// The index pairs (i, j) of the Mandel coordinates in order: (0,0), …,
 /// (n−1,n−1), then (i, j) for i < j row by row.

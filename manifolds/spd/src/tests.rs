@@ -6,10 +6,10 @@
 
 use std::f64::consts::{FRAC_1_SQRT_2, SQRT_2};
 
+use nalgebra::{DMatrix, SymmetricEigen};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
-use riepbd_manifold_core::nalgebra::{DMatrix, SymmetricEigen};
 use riepbd_manifold_core::numeric::max_abs_diff;
 use riepbd_manifold_core::tol::POINT;
 use riepbd_manifold_core::{
@@ -17,9 +17,9 @@ use riepbd_manifold_core::{
 };
 
 use crate::Spd;
-use crate::eigen::{SymEig, weighted_gram};
 use crate::linalg::{certainly_well_conditioned, symmetrize};
 use crate::mandel::{from_mandel, mandel_pairs};
+use riepbd_manifold_core::linalg::{SymEig, weighted_gram};
 
 fn identity(n: usize) -> Vec<f64> {
     Spd::new(n).unwrap().origin()
@@ -287,7 +287,7 @@ fn transport_frame_is_orthogonal_and_matches_the_ambient_transport() {
             let g = DMatrix::from_row_slice(d, d, &m.transport_matrix(&s, &t).unwrap());
             let err = (&g * g.transpose() - DMatrix::<f64>::identity(d, d)).norm();
             assert!(err < 1e-14, "n = {n}: |Γ Γᵀ − I| = {err:e}");
-            let gc = &g * riepbd_manifold_core::nalgebra::DVector::from_column_slice(&c);
+            let gc = &g * nalgebra::DVector::from_column_slice(&c);
             assert!(max_abs_diff(gc.as_slice(), &got) < 1e-12);
         }
     }

@@ -10,10 +10,10 @@ use riepbd_manifold_core::{
 };
 
 use crate::Spd;
-use crate::eigen::{self, Buf, SymEig};
-use crate::linalg::{matmul, newton_schulz, sandwich};
 use crate::mandel::{from_mandel, mandel_pairs, to_mandel};
 use crate::validation::Factored;
+use riepbd_manifold_core::linalg::eigen::{self, Buf, SymEig};
+use riepbd_manifold_core::linalg::products::{matmul_kernel, newton_schulz, sandwich};
 
 /// S^½ and S^-½ of a validated base point.
 pub(crate) struct Roots {
@@ -63,8 +63,8 @@ impl Spd {
         pe.apply_into(f64::sqrt, &mut p);
         t.eig.apply_into(|l| 1.0 / l.sqrt(), &mut t.a);
         let mut x = Buf::zeros(n * n);
-        matmul(&roots.half, &p, n, &mut x);
-        matmul(&t.a, &x, n, m);
+        matmul_kernel(&roots.half, &p, n, &mut x);
+        matmul_kernel(&t.a, &x, n, m);
         self.finite(m, "transport")?;
         newton_schulz(m, n);
         Ok(())
@@ -76,7 +76,7 @@ impl Spd {
         let mut w = Buf::zeros(n * n);
         from_mandel(v, n, &mut w);
         let mut mw = Buf::zeros(n * n);
-        matmul(m, &w, n, &mut mw);
+        matmul_kernel(m, &w, n, &mut mw);
         // (M W Mᵀ)ᵢⱼ = Σ_k (MW)ᵢₖ Mⱼₖ, upper triangle only.
         let entry = |i: usize, j: usize| -> f64 {
             let mut acc = 0.0;

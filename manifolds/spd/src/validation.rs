@@ -9,8 +9,8 @@ use riepbd_manifold_core::tol::{POINT, SPD_MIN_EIGENVALUE_RATIO};
 use riepbd_manifold_core::{Arg, Constraint, Manifold, ManifoldError, validate};
 
 use crate::Spd;
-use crate::eigen::{Buf, SymEig};
 use crate::linalg::{certainly_well_conditioned, symmetrize};
+use riepbd_manifold_core::linalg::{Buf, SymEig};
 
 /// A point being validated: its symmetric part A and the eigendecomposition of
 /// A. Created empty where it is used and filled in place.

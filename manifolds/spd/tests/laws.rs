@@ -1,10 +1,10 @@
 //! The manifold laws on SPD(n), on random cases and curated edge cases.
 
+use nalgebra::{DMatrix, SymmetricEigen};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
 use riepbd_manifold_core::laws::{Case, LawConfig, check_all};
-use riepbd_manifold_core::nalgebra::{DMatrix, SymmetricEigen};
 use riepbd_manifold_core::{Manifold, ManifoldExt};
 use riepbd_spd::Spd;
 

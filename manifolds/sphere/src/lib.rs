@@ -70,7 +70,7 @@ use std::f64::consts::PI;
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use riepbd_manifold_core::numeric::{atan2_upper, dot, norm, sinc};
-use riepbd_manifold_core::with_small_size;
+use riepbd_manifold_core::with_const_dim;
 use riepbd_manifold_core::{Arg, Manifold, ManifoldError, tol, validate};
 use serde::{Deserialize, Serialize};
 
@@ -598,7 +598,7 @@ impl Manifold for Sphere {
         validate::length(self, Arg::Base, n + 1, x.len())?;
         validate::length(self, Arg::Tangent, n, v.len())?;
         validate::length(self, Arg::Output, n + 1, out.len())?;
-        with_small_size!(n, k => self.exp_kernel(&x[..k + 1], &v[..k], &mut out[..k + 1]))
+        with_const_dim!(n, [1 2 3 4], k => self.exp_kernel(&x[..k + 1], &v[..k], &mut out[..k + 1]))
     }
 
     /// Log_x(y) = (θ/‖w‖) E(x)ᵀw, w = y − ⟨x, y⟩x, θ = atan2(‖w‖, ⟨x, y⟩)
@@ -612,7 +612,7 @@ impl Manifold for Sphere {
         validate::length(self, Arg::Base, n + 1, x.len())?;
         validate::length(self, Arg::Target, n + 1, y.len())?;
         validate::length(self, Arg::Output, n, out.len())?;
-        with_small_size!(n, k => self.log_kernel(&x[..k + 1], &y[..k + 1], &mut out[..k]))
+        with_const_dim!(n, [1 2 3 4], k => self.log_kernel(&x[..k + 1], &y[..k + 1], &mut out[..k]))
     }
 
     /// Levi-Civita transport along the minimising great circle, the parallel
@@ -638,7 +638,7 @@ impl Manifold for Sphere {
         validate::length(self, Arg::Target, n + 1, y.len())?;
         validate::length(self, Arg::Tangent, n, v.len())?;
         validate::length(self, Arg::Output, n, out.len())?;
-        with_small_size!(n, k => self.transport_kernel(&x[..k + 1], &y[..k + 1], &v[..k], &mut out[..k]))
+        with_const_dim!(n, [1 2 3 4], k => self.transport_kernel(&x[..k + 1], &y[..k + 1], &v[..k], &mut out[..k]))
     }
 
     /// Γ = I − x̄ αᵀ − β (ȳ − A α)ᵀ + ζ τᵀ built entry by entry in O(n²)
@@ -653,7 +653,7 @@ impl Manifold for Sphere {
         validate::length(self, Arg::Base, n + 1, x.len())?;
         validate::length(self, Arg::Target, n + 1, y.len())?;
         validate::length(self, Arg::Output, n * n, out.len())?;
-        with_small_size!(n, k => self.matrix_kernel(&x[..k + 1], &y[..k + 1], &mut out[..k * k]))
+        with_const_dim!(n, [1 2 3 4], k => self.matrix_kernel(&x[..k + 1], &y[..k + 1], &mut out[..k * k]))
     }
 
     /// θ = atan2(‖y − ⟨x, y⟩x‖, ⟨x, y⟩), with no frame; π at the antipode.
@@ -661,7 +661,7 @@ impl Manifold for Sphere {
         let n = self.n;
         validate::length(self, Arg::Base, n + 1, x.len())?;
         validate::length(self, Arg::Target, n + 1, y.len())?;
-        with_small_size!(n, k => self.dist_kernel(&x[..k + 1], &y[..k + 1]))
+        with_const_dim!(n, [1 2 3 4], k => self.dist_kernel(&x[..k + 1], &y[..k + 1]))
     }
 
     /// Uniform on S^n: a standard normal vector, normalised (redrawn in the

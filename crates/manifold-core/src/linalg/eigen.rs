@@ -1,5 +1,6 @@
-//! The symmetric eigendecomposition behind every SPD operation: a cyclic
-//! Jacobi solver, with scratch storage that stays on the stack for n ≤ 4.
+//! The symmetric eigendecomposition of small matrices (SPD operations,
+//! covariance spectra): a cyclic Jacobi solver, with scratch storage that
+//! stays on the stack for n ≤ 4.
 //!
 //! # The method
 //!
@@ -59,16 +60,19 @@ use std::ops::{Deref, DerefMut};
 
 /// Length up to which [`Buf`] keeps its numbers inline: a 4×4 matrix, or the
 /// 10 Mandel coordinates of SPD(4).
-pub(crate) const INLINE: usize = 16;
+pub const INLINE: usize = 16;
 
 /// Sweeps after which the solver stops even if some pair is still above the
 /// threshold (quadratic convergence needs well under 10 for n ≤ 10).
-pub(crate) const MAX_SWEEPS: usize = 64;
+pub const MAX_SWEEPS: usize = 64;
 
 /// Scratch storage of a fixed length: on the stack up to [`INLINE`] numbers, on
 /// the heap beyond, so the per-point path of SPD(n ≤ 4) never allocates.
 #[derive(Debug, Clone)]
-pub(crate) enum Buf {
+pub struct Buf(Repr);
+
+#[derive(Debug, Clone)]
+enum Repr {
     /// At most [`INLINE`] numbers; the first `len` are in use.
     Inline([f64; INLINE], usize),
     /// More than [`INLINE`] numbers.
@@ -78,20 +82,28 @@ pub(crate) enum Buf {
 impl Buf {
     /// `len` zeros.
     #[inline]
-    pub(crate) fn zeros(len: usize) -> Self {
+    #[must_use]
+    pub fn zeros(len: usize) -> Self {
         if len <= INLINE {
-            Buf::Inline([0.0; INLINE], len)
+            Buf(Repr::Inline([0.0; INLINE], len))
         } else {
-            Buf::Heap(vec![0.0; len])
+            Buf(Repr::Heap(vec![0.0; len]))
         }
     }
 
     /// A copy of `src`.
     #[inline]
-    pub(crate) fn from_slice(src: &[f64]) -> Self {
+    #[must_use]
+    pub fn from_slice(src: &[f64]) -> Self {
         let mut b = Buf::zeros(src.len());
         b.copy_from_slice(src);
         b
+    }
+
+    /// Whether the numbers are on the stack (at most [`INLINE`] of them).
+    #[must_use]
+    pub fn is_inline(&self) -> bool {
+        matches!(self.0, Repr::Inline(..))
     }
 }
 
@@ -99,9 +111,9 @@ impl Deref for Buf {
     type Target = [f64];
     #[inline]
     fn deref(&self) -> &[f64] {
-        match self {
-            Buf::Inline(a, len) => &a[..*len],
-            Buf::Heap(v) => v,
+        match &self.0 {
+            Repr::Inline(a, len) => &a[..*len],
+            Repr::Heap(v) => v,
         }
     }
 }
@@ -109,9 +121,9 @@ impl Deref for Buf {
 impl DerefMut for Buf {
     #[inline]
     fn deref_mut(&mut self) -> &mut [f64] {
-        match self {
-            Buf::Inline(a, len) => &mut a[..*len],
-            Buf::Heap(v) => v,
+        match &mut self.0 {
+            Repr::Inline(a, len) => &mut a[..*len],
+            Repr::Heap(v) => v,
         }
     }
 }
@@ -120,20 +132,20 @@ impl DerefMut for Buf {
 /// ascending. Built empty by [`zeros`](Self::zeros) where it is used and filled
 /// in place by [`compute`](Self::compute), so nothing is moved on the hot path.
 #[derive(Debug, Clone)]
-pub(crate) struct SymEig {
+pub struct SymEig {
     /// Order of the matrix.
-    pub(crate) n: usize,
+    pub n: usize,
     /// Eigenvalues λ₀ ≤ λ₁ ≤ … ≤ λ_{n−1}.
-    pub(crate) values: Buf,
+    pub values: Buf,
     /// Orthogonal V, row-major: column k (entries `vectors[i * n + k]`) is the
     /// unit eigenvector of λ_k.
-    pub(crate) vectors: Buf,
+    pub vectors: Buf,
 }
 
 impl SymEig {
     /// Storage for the decomposition of an n×n matrix.
     #[inline(always)]
-    pub(crate) fn zeros(n: usize) -> Self {
+    pub fn zeros(n: usize) -> Self {
         Self {
             n,
             values: Buf::zeros(n),
@@ -144,13 +156,13 @@ impl SymEig {
     /// Decomposes the symmetric n×n matrix `a` (row-major; its exact symmetry
     /// is assumed, not checked), which is used as workspace and destroyed.
     #[inline(always)]
-    pub(crate) fn compute(&mut self, a: &mut [f64]) {
+    pub fn compute(&mut self, a: &mut [f64]) {
         jacobi(a, self.n, &mut self.values, Some(&mut self.vectors));
     }
 
-    /// The decomposition of a copy of `a` (tests and cold paths).
-    #[cfg(test)]
-    pub(crate) fn new(a: &[f64], n: usize) -> Self {
+    /// The decomposition of a copy of `a` (cold paths: it allocates when n > 4).
+    #[must_use]
+    pub fn new(a: &[f64], n: usize) -> Self {
         let mut e = Self::zeros(n);
         e.compute(&mut a.to_vec());
         e
@@ -158,20 +170,20 @@ impl SymEig {
 
     /// Smallest eigenvalue.
     #[inline(always)]
-    pub(crate) fn min(&self) -> f64 {
+    pub fn min(&self) -> f64 {
         self.values[0]
     }
 
     /// Largest eigenvalue.
     #[inline(always)]
-    pub(crate) fn max(&self) -> f64 {
+    pub fn max(&self) -> f64 {
         self.values[self.n - 1]
     }
 
     /// Writes the spectral function V diag(f(λ)) Vᵀ into `out` (n×n, exactly
     /// symmetric: the upper triangle is computed and mirrored).
     #[inline(always)]
-    pub(crate) fn apply_into(&self, f: impl Fn(f64) -> f64, out: &mut [f64]) {
+    pub fn apply_into(&self, f: impl Fn(f64) -> f64, out: &mut [f64]) {
         let mut fv = Buf::zeros(self.n);
         for (o, &l) in fv.iter_mut().zip(self.values.iter()) {
             *o = f(l);
@@ -184,7 +196,7 @@ impl SymEig {
 /// triangle Σ_k w_k b_ik b_jk (i ≤ j) is computed and mirrored, so the result
 /// is exactly symmetric.
 #[inline(always)]
-pub(crate) fn weighted_gram(b: &[f64], w: &[f64], n: usize, out: &mut [f64]) {
+pub fn weighted_gram(b: &[f64], w: &[f64], n: usize, out: &mut [f64]) {
     for i in 0..n {
         let bi = &b[i * n..(i + 1) * n];
         for j in i..n {
@@ -202,8 +214,32 @@ pub(crate) fn weighted_gram(b: &[f64], w: &[f64], n: usize, out: &mut [f64]) {
 /// Writes the eigenvalues of the symmetric n×n matrix `a` (destroyed),
 /// ascending, into `values`, without computing eigenvectors.
 #[inline]
-pub(crate) fn eigenvalues_into(a: &mut [f64], n: usize, values: &mut [f64]) {
+pub fn eigenvalues_into(a: &mut [f64], n: usize, values: &mut [f64]) {
     jacobi(a, n, values, None);
+}
+
+/// The eigendecomposition of a symmetric n×n matrix (row-major; its lower
+/// triangle is mirrored, so a matrix symmetric up to rounding is accepted):
+/// the eigenvalues in descending order, and the matching unit eigenvectors as
+/// the rows of the second matrix. The order used by principal-component and
+/// synergy analysis; [`SymEig`] is the allocation-free ascending form.
+#[must_use]
+pub fn symmetric_eigen(a: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut work = a[..n * n].to_vec();
+    for i in 0..n {
+        for j in 0..i {
+            work[j * n + i] = work[i * n + j];
+        }
+    }
+    let mut values = vec![0.0; n];
+    let mut v = vec![0.0; n * n];
+    jacobi(&mut work, n, &mut values, Some(&mut v));
+    values.reverse();
+    let mut rows = Vec::with_capacity(n * n);
+    for k in (0..n).rev() {
+        rows.extend((0..n).map(|i| v[i * n + k]));
+    }
+    (values, rows)
 }
 
 /// 2^k for |k| ≤ 1000, exactly.
@@ -221,12 +257,7 @@ fn pow2(k: i32) -> f64 {
 /// `a` must be finite; a non-finite entry gives non-finite eigenvalues (the
 /// callers validate their inputs first), never a panic or an endless loop.
 #[inline]
-pub(crate) fn jacobi(
-    a: &mut [f64],
-    n: usize,
-    values: &mut [f64],
-    vectors: Option<&mut [f64]>,
-) -> usize {
+pub fn jacobi(a: &mut [f64], n: usize, values: &mut [f64], vectors: Option<&mut [f64]>) -> usize {
     // The same code for every n; the small sizes get it with n a constant, so
     // the loops unroll and the bounds checks fold away.
     match n {
@@ -242,7 +273,7 @@ pub(crate) fn jacobi(
 /// results, bit for bit, as two calls of [`SymEig::compute`] (see "Two at
 /// once" in the module docs).
 #[inline]
-pub(crate) fn jacobi_pair(a: &mut [f64], ea: &mut SymEig, b: &mut [f64], eb: &mut SymEig) {
+pub fn jacobi_pair(a: &mut [f64], ea: &mut SymEig, b: &mut [f64], eb: &mut SymEig) {
     debug_assert_eq!(ea.n, eb.n);
     match ea.n {
         2 => pair_core(a, b, 2, ea, eb),
@@ -725,9 +756,25 @@ mod tests {
     }
 
     #[test]
+    fn symmetric_eigen_is_descending_and_reconstructs() {
+        let a = [4.0, 2.0, 0.6, 2.0, 5.0, 1.0, 0.6, 1.0, 3.0];
+        let (vals, vecs) = symmetric_eigen(&a, 3);
+        assert!(vals[0] >= vals[1] && vals[1] >= vals[2]);
+        for i in 0..3 {
+            for j in 0..3 {
+                let r: f64 = (0..3)
+                    .map(|k| vecs[k * 3 + i] * vals[k] * vecs[k * 3 + j])
+                    .sum();
+                assert!((r - a[i * 3 + j]).abs() < 1e-13);
+            }
+        }
+        assert!((vals.iter().sum::<f64>() - 12.0).abs() < 1e-13);
+    }
+
+    #[test]
     fn buffers_stay_inline_up_to_sixteen() {
-        assert!(matches!(Buf::zeros(16), Buf::Inline(_, 16)));
-        assert!(matches!(Buf::zeros(17), Buf::Heap(_)));
+        assert!(Buf::zeros(16).is_inline() && Buf::zeros(16).len() == 16);
+        assert!(!Buf::zeros(17).is_inline() && Buf::zeros(17).len() == 17);
         assert_eq!(Buf::from_slice(&[1.0, 2.0]).len(), 2);
     }
 }

@@ -68,16 +68,6 @@ pub enum IoError {
         /// The manifold's reason (names the violated constraint and residual).
         source: Box<riepbd_manifold_core::ManifoldError>,
     },
-    /// A manifold specification that does not parse or names an unknown manifold.
-    #[error("manifold spec `{spec}`, at character {at}: {reason}")]
-    Spec {
-        /// The whole specification.
-        spec: String,
-        /// 1-based character position of the problem.
-        at: usize,
-        /// What is wrong there.
-        reason: String,
-    },
     /// A JSON file that does not parse.
     #[error("{path}: {source}")]
     Json {

@@ -4,8 +4,6 @@
 //! where it enters, so a bad file is reported by name, line and column before
 //! any algorithm sees it:
 //!
-//! - [`spec`]: manifold specifications such as `R1*(R3*Quat)*(R3*Quat)`,
-//!   built from the plugins registered in this build.
 //! - [`table`]: CSV files of demonstrations (a header row, an optional
 //!   demonstration column, point coordinates in ambient order), every point
 //!   checked against its manifold.
@@ -16,12 +14,10 @@
 
 mod error;
 pub mod frames;
-pub mod spec;
 pub mod table;
 pub mod write;
 
 pub use error::{IoError, Result};
 pub use frames::{ContextFile, FrameSpec, FramesFile};
-pub use spec::parse_spec;
 pub use table::{Demonstrations, Table};
 pub use write::{write_atomic, write_csv, write_json};

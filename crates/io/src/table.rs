@@ -368,8 +368,8 @@ impl Demonstrations {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::parse_spec;
     use riepbd_euclidean as _;
+    use riepbd_manifold_core::spec::parse as parse_spec;
     use riepbd_quaternion as _;
 
     fn table(text: &str) -> Table {

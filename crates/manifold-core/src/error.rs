@@ -289,3 +289,109 @@ impl ManifoldError {
         }
     }
 }
+
+/// Bad values handed to an algorithm — wrong sizes, NaN or infinities, a
+/// matrix that should be symmetric, a parameter out of its range: the error
+/// leaves that statistics, task-parameterized models, control and kinematics
+/// share. Each crate's error wraps them (`StatsError::Input`, …) with the
+/// same message.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum InputError {
+    /// A slice or matrix has the wrong size.
+    #[error("{what} has {got} numbers but {expected} are expected")]
+    Shape {
+        /// Which value.
+        what: String,
+        /// Expected length.
+        expected: usize,
+        /// Length received.
+        got: usize,
+    },
+    /// A value is NaN or infinite.
+    #[error("{what} holds the non-finite value {value} at index {index}")]
+    NonFinite {
+        /// Which value.
+        what: String,
+        /// Index of the first offending entry.
+        index: usize,
+        /// The offending entry.
+        value: f64,
+    },
+    /// A matrix that must be symmetric is not.
+    #[error(
+        "{what} is not symmetric: entries ({row}, {col}) and ({col}, {row}) differ by {difference:e}"
+    )]
+    NotSymmetric {
+        /// Which matrix.
+        what: String,
+        /// Row of the worst pair.
+        row: usize,
+        /// Column of the worst pair.
+        col: usize,
+        /// |A_ij − A_ji|.
+        difference: f64,
+    },
+    /// A parameter is out of its range.
+    #[error("{name} = {value} is invalid: {reason}")]
+    InvalidParameter {
+        /// The parameter's name.
+        name: &'static str,
+        /// Its value, printed.
+        value: String,
+        /// What it must satisfy.
+        reason: &'static str,
+    },
+}
+
+impl InputError {
+    /// Checks that `got` is `expected`, naming `what` (built only on the
+    /// error path).
+    ///
+    /// # Errors
+    /// [`InputError::Shape`].
+    #[inline]
+    pub fn check_len(
+        what: impl FnOnce() -> String,
+        expected: usize,
+        got: usize,
+    ) -> Result<(), InputError> {
+        if expected == got {
+            Ok(())
+        } else {
+            Err(InputError::Shape {
+                what: what(),
+                expected,
+                got,
+            })
+        }
+    }
+
+    /// Checks that every entry of `v` is finite, naming `what` and the first
+    /// bad entry (built only on the error path).
+    ///
+    /// # Errors
+    /// [`InputError::NonFinite`].
+    #[inline]
+    pub fn check_finite(v: &[f64], what: impl FnOnce() -> String) -> Result<(), InputError> {
+        match v.iter().position(|x| !x.is_finite()) {
+            None => Ok(()),
+            Some(index) => Err(InputError::NonFinite {
+                what: what(),
+                index,
+                value: v[index],
+            }),
+        }
+    }
+
+    /// An [`InputError::InvalidParameter`].
+    #[cold]
+    #[must_use]
+    pub fn invalid(name: &'static str, value: impl fmt::Display, reason: &'static str) -> Self {
+        InputError::InvalidParameter {
+            name,
+            value: value.to_string(),
+            reason,
+        }
+    }
+}

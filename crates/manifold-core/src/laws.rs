@@ -32,7 +32,8 @@
 //! | `project` | projecting a point of the manifold leaves it in place |
 //! | `bad_input` | NaN and wrongly sized inputs give structured errors, not panics |
 //! | `batch` | the batched forms equal the per-point forms, broadcast base included, and name the failing row |
-//! | `serde` | `Box<dyn Manifold>` round-trips through JSON unchanged |
+//! | `serde` | `Box<dyn Manifold>` round-trips through JSON unchanged and equal to the original |
+//! | `kind` | a claimed [`Kind`](crate::Kind) has its dimensions and origin; a Euclidean one is flat with Exp_x(v) = x + v |
 //!
 //! The ladder law is the one that pins down the Levi-Civita connection: on a Lie
 //! group in body coordinates, the identity map (the left-invariant connection)
@@ -191,6 +192,7 @@ pub struct LawReport {
 /// The first [`LawViolation`] found.
 pub fn check_all(m: &dyn Manifold, cfg: &LawConfig) -> Result<LawReport, LawViolation> {
     check_serde(m)?;
+    check_kind(m)?;
     let first = random_case(m, cfg, cfg.seed).map_err(|e| setup_failure(m, &e))?;
     check_bad_input(m, &first)?;
     for case in &cfg.edge_cases {
@@ -771,6 +773,11 @@ pub fn check_serde(m: &dyn Manifold) -> Result<(), LawViolation> {
     if back.dim() != m.dim() || back.ambient_dim() != m.ambient_dim() || back.label() != m.label() {
         return Err(fail(format!("{} came back as {}", m.label(), back.label())));
     }
+    if *back != *m {
+        return Err(fail(format!(
+            "{json} came back as a manifold that is not equal to it"
+        )));
+    }
     let mut rng = StdRng::seed_from_u64(17);
     let x = m.sample_point(&mut rng).map_err(|e| fail(e.to_string()))?;
     let v = m
@@ -781,6 +788,49 @@ pub fn check_serde(m: &dyn Manifold) -> Result<(), LawViolation> {
         return Err(fail(format!(
             "Exp differs after the round trip: {a:?} vs {b:?}"
         )));
+    }
+    Ok(())
+}
+
+/// The `kind` law: a manifold that claims a [`Kind`](crate::Kind) has that
+/// kind's dimensions and origin, and a Euclidean one is flat with
+/// Exp_x(v) = x + v.
+///
+/// # Errors
+/// A [`LawViolation`] naming the claim that does not hold.
+pub fn check_kind(m: &dyn Manifold) -> Result<(), LawViolation> {
+    let Some(kind) = m.kind() else {
+        return Ok(());
+    };
+    let fail = |detail: String| violation(m, "kind", detail, None);
+    if kind.dims() != (m.dim(), m.ambient_dim()) {
+        return Err(fail(format!(
+            "{kind:?} has (dim, ambient_dim) = {:?}, the manifold {:?}",
+            kind.dims(),
+            (m.dim(), m.ambient_dim())
+        )));
+    }
+    if m.origin() != kind.origin() {
+        return Err(fail(format!(
+            "{kind:?} has the origin {:?}, the manifold {:?}",
+            kind.origin(),
+            m.origin()
+        )));
+    }
+    if let crate::Kind::Euclidean(_) = kind {
+        if !m.is_flat() {
+            return Err(fail("a Euclidean space must say it is flat".into()));
+        }
+        let mut rng = StdRng::seed_from_u64(23);
+        let x = m.sample_point(&mut rng).map_err(|e| fail(e.to_string()))?;
+        let v = m
+            .sample_tangent(&x, &mut rng)
+            .map_err(|e| fail(e.to_string()))?;
+        let y = m.exp(&x, &v).map_err(|e| fail(e.to_string()))?;
+        let sum: Vec<f64> = x.iter().zip(&v).map(|(a, b)| a + b).collect();
+        if y != sum {
+            return Err(fail(format!("Exp_x(v) = {y:?} is not x + v = {sum:?}")));
+        }
     }
     Ok(())
 }

@@ -23,11 +23,13 @@
 
 mod batch;
 mod error;
+pub mod format;
 pub mod linalg;
 mod manifold;
 pub mod numeric;
 pub mod product;
 pub mod rotation;
+pub mod spec;
 pub mod tol;
 pub mod transport;
 pub mod validate;
@@ -36,10 +38,12 @@ pub mod validate;
 pub mod laws;
 
 pub use batch::{Batch, BatchMut, Rows, RowsMut, for_each_row, for_each_row3};
-pub use error::{Arg, Constraint, ManifoldError};
-pub use manifold::{Manifold, ManifoldExt};
+pub use error::{Arg, Constraint, InputError, ManifoldError};
+pub use manifold::{Kind, Manifold, ManifoldExt};
 pub use product::{Product, Selection, SharedManifold};
 
+#[doc(hidden)]
+pub use inventory as __inventory;
 /// The nalgebra of [`rotation::to_nalgebra`] (feature `nalgebra`).
 #[cfg(feature = "nalgebra")]
 pub use nalgebra;

@@ -244,6 +244,99 @@ pub trait Manifold: Send + Sync + fmt::Debug {
     fn as_product(&self) -> Option<&Product> {
         None
     }
+
+    /// The standard space this manifold is, in the standard coordinates of
+    /// [`Kind`], or `None` (the default) for any other manifold. Algorithms
+    /// that act on coordinates directly ask this instead of a label: a
+    /// task-parameterized model moves [`Kind::Euclidean`] parts by x ↦ Q x + v
+    /// and rotates [`Kind::UnitQuaternion`] parts by left multiplication. A
+    /// plugin claims a kind only if its points, tangent basis and transport
+    /// are exactly those documented there; the `kind` law checks the
+    /// dimensions and origin that follow from the claim.
+    fn kind(&self) -> Option<Kind> {
+        None
+    }
+}
+
+/// The standard spaces that algorithms recognise by type (see
+/// [`Manifold::kind`]), each with the coordinates they rely on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Kind {
+    /// Rⁿ: a point and a tangent vector are the same n Cartesian coordinates,
+    /// Exp_x(v) = x + v, transport is the identity, the origin is 0.
+    Euclidean(usize),
+    /// Sⁿ ⊂ Rⁿ⁺¹ as unit vectors, origin (0, …, 0, 1) (thesis Table 2.1).
+    Sphere(usize),
+    /// Unit quaternions (w, x, y, z) with the Hamilton product, q ≡ −q,
+    /// origin (1, 0, 0, 0); tangent vectors are half body-frame rotation
+    /// vectors, Exp_g(u) = g ∗ Exp_e(u) (thesis Table 2.1, eq. 2.24).
+    UnitQuaternion,
+    /// Rotation matrices SO(3), row-major, origin I; tangent vectors are
+    /// body-frame rotation vectors, Exp_R(ω) = R Exp(ω̃) (eqs. 2.15–2.16).
+    RotationMatrix,
+    /// n×n symmetric positive definite matrices, row-major, origin I, with
+    /// the affine-invariant metric.
+    Spd(usize),
+}
+
+impl Kind {
+    /// (intrinsic dimension, ambient dimension) of the space.
+    #[must_use]
+    pub fn dims(self) -> (usize, usize) {
+        match self {
+            Kind::Euclidean(n) => (n, n),
+            Kind::Sphere(n) => (n, n + 1),
+            Kind::UnitQuaternion => (3, 4),
+            Kind::RotationMatrix => (3, 9),
+            Kind::Spd(n) => (n * (n + 1) / 2, n * n),
+        }
+    }
+
+    /// The origin e of the space in its standard coordinates.
+    #[must_use]
+    pub fn origin(self) -> Vec<f64> {
+        match self {
+            Kind::Euclidean(n) => vec![0.0; n],
+            Kind::Sphere(n) => {
+                let mut e = vec![0.0; n + 1];
+                e[n] = 1.0;
+                e
+            }
+            Kind::UnitQuaternion => vec![1.0, 0.0, 0.0, 0.0],
+            Kind::RotationMatrix | Kind::Spd(_) => {
+                let n = if let Kind::Spd(n) = self { n } else { 3 };
+                (0..n * n)
+                    .map(|i| if i % (n + 1) == 0 { 1.0 } else { 0.0 })
+                    .collect()
+            }
+        }
+    }
+}
+
+/// Structural equality: two manifolds are equal when their registered wire
+/// forms (the JSON of [`Manifold`]'s serialisation, which names the plugin and
+/// every parameter) are equal. A product of one part equals that part, as
+/// [`Product::wrap`] is transparent everywhere else. Labels play no part:
+/// they are for messages.
+impl<'a, 'b> PartialEq<dyn Manifold + 'b> for dyn Manifold + 'a {
+    fn eq(&self, other: &(dyn Manifold + 'b)) -> bool {
+        if std::ptr::addr_eq(self, other) {
+            return true;
+        }
+        match (wire_form(self), wire_form(other)) {
+            (Some(a), Some(b)) => a == b,
+            _ => false,
+        }
+    }
+}
+
+/// The serialised form of `m`, with a one-part product replaced by its part.
+fn wire_form(m: &dyn Manifold) -> Option<serde_json::Value> {
+    match m.as_product() {
+        Some(p) if p.len() == 1 => wire_form(&*p.parts()[0]),
+        _ => serde_json::to_value(m).ok(),
+    }
 }
 
 /// Allocating forms of the [`Manifold`] operations, for code outside hot loops.

@@ -25,7 +25,7 @@
 
 use riepbd_manifold_core::linalg;
 use riepbd_manifold_core::transport::BlockTransport;
-use riepbd_manifold_core::{Manifold, ManifoldExt, Selection};
+use riepbd_manifold_core::{InputError, Manifold, ManifoldExt, Selection};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, StatsError};
@@ -65,11 +65,11 @@ pub(crate) fn split(
     })?;
     let output_parts = product.complement(input_parts);
     if output_parts.is_empty() {
-        return Err(StatsError::InvalidParameter {
+        return Err(StatsError::Input(InputError::InvalidParameter {
             name: "input parts",
             value: format!("{input_parts:?}"),
             reason: "every part is an input: nothing is left to predict",
-        });
+        }));
     }
     product
         .split(input_parts, &output_parts)

@@ -7,6 +7,7 @@
 //!   lessens correlations between manifold dimensions.
 //! - The correlation matrix and the eigen-spectrum of a covariance (§3.4.1).
 
+use riepbd_manifold_core::InputError;
 use riepbd_manifold_core::linalg;
 use serde::{Deserialize, Serialize};
 
@@ -50,18 +51,18 @@ impl Regularization {
     /// shrinkage outside [0, 1].
     pub fn validate(&self) -> Result<()> {
         if !(self.diagonal >= 0.0 && self.diagonal.is_finite()) {
-            return Err(StatsError::InvalidParameter {
+            return Err(StatsError::Input(InputError::InvalidParameter {
                 name: "Regularization::diagonal",
                 value: self.diagonal.to_string(),
                 reason: "must be finite and non-negative",
-            });
+            }));
         }
         if !(0.0..=1.0).contains(&self.shrinkage) {
-            return Err(StatsError::InvalidParameter {
+            return Err(StatsError::Input(InputError::InvalidParameter {
                 name: "Regularization::shrinkage",
                 value: self.shrinkage.to_string(),
                 reason: "must lie in [0, 1]",
-            });
+            }));
         }
         Ok(())
     }
@@ -92,11 +93,11 @@ impl Regularization {
 pub fn correlation(cov: &[f64], n: usize) -> Result<Vec<f64>> {
     let sd: Vec<f64> = (0..n).map(|i| cov[i * n + i].sqrt()).collect();
     if let Some(i) = sd.iter().position(|s| s.is_nan() || *s <= 0.0) {
-        return Err(StatsError::InvalidParameter {
+        return Err(StatsError::Input(InputError::InvalidParameter {
             name: "covariance diagonal",
             value: format!("Σ[{i}][{i}] = {}", cov[i * n + i]),
             reason: "a correlation needs positive variances",
-        });
+        }));
     }
     let mut r = vec![0.0; n * n];
     for i in 0..n {

@@ -10,6 +10,7 @@
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
+use riepbd_manifold_core::InputError;
 
 use crate::error::{Result, StatsError};
 use crate::par;
@@ -33,11 +34,11 @@ pub struct Split {
 /// k < 2 or k > n.
 pub fn k_fold(n: usize, k: usize, shuffle: Option<u64>) -> Result<Vec<Split>> {
     if k < 2 || k > n {
-        return Err(StatsError::InvalidParameter {
+        return Err(StatsError::Input(InputError::InvalidParameter {
             name: "k-fold k",
             value: format!("{k} (with {n} demonstrations)"),
             reason: "needs 2 <= k <= number of demonstrations",
-        });
+        }));
     }
     let mut order: Vec<usize> = (0..n).collect();
     if let Some(seed) = shuffle {
@@ -60,19 +61,19 @@ pub fn k_fold(n: usize, k: usize, shuffle: Option<u64>) -> Result<Vec<Split>> {
 /// m = 0, m ≥ n, or more than [`MAX_SPLITS`] combinations.
 pub fn combinations(n: usize, m: usize) -> Result<Vec<Split>> {
     if m == 0 || m >= n {
-        return Err(StatsError::InvalidParameter {
+        return Err(StatsError::Input(InputError::InvalidParameter {
             name: "training demonstrations m",
             value: format!("{m} of {n}"),
             reason: "needs 1 <= m < n so both sides are non-empty",
-        });
+        }));
     }
     let count = binomial(n, m);
     if count > MAX_SPLITS as u128 {
-        return Err(StatsError::InvalidParameter {
+        return Err(StatsError::Input(InputError::InvalidParameter {
             name: "training demonstrations m",
             value: format!("{m} of {n} ({count} combinations)"),
             reason: "too many splits to enumerate; use k-fold",
-        });
+        }));
     }
     let mut out = Vec::with_capacity(count as usize);
     let mut idx: Vec<usize> = (0..m).collect();
@@ -113,11 +114,11 @@ pub fn rows_of(
     demos: &[usize],
 ) -> Result<Vec<f64>> {
     if width == 0 || data.len() != demo_of_row.len() * width {
-        return Err(StatsError::Shape {
+        return Err(StatsError::Input(InputError::Shape {
             what: "demonstration index (one per data row)".into(),
             expected: data.len() / width.max(1),
             got: demo_of_row.len(),
-        });
+        }));
     }
     let mut out = Vec::new();
     for (row, d) in data.chunks_exact(width).zip(demo_of_row) {

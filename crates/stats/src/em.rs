@@ -20,7 +20,7 @@
 //! memory is the N × K responsibilities and one chunk of residuals per worker;
 //! nothing is allocated per point.
 
-use riepbd_manifold_core::{Batch, Manifold};
+use riepbd_manifold_core::{Batch, InputError, Manifold};
 use serde::{Deserialize, Serialize};
 
 use crate::covariance::{Regularization, finish_lower};
@@ -79,18 +79,18 @@ impl EmOptions {
     /// [`StatsError::InvalidParameter`].
     pub fn validate(&self) -> Result<()> {
         if !(self.tol >= 0.0 && self.tol.is_finite()) {
-            return Err(StatsError::InvalidParameter {
+            return Err(StatsError::Input(InputError::InvalidParameter {
                 name: "EmOptions::tol",
                 value: self.tol.to_string(),
                 reason: "must be finite and non-negative",
-            });
+            }));
         }
         if self.max_iter == 0 {
-            return Err(StatsError::InvalidParameter {
+            return Err(StatsError::Input(InputError::InvalidParameter {
                 name: "EmOptions::max_iter",
                 value: "0".into(),
                 reason: "at least one iteration is needed",
-            });
+            }));
         }
         self.regularization.validate()?;
         self.mean.validate()
@@ -455,14 +455,14 @@ fn e_step(
             for (r, row) in g.chunks_exact_mut(k).enumerate() {
                 let lse = normalize_log_row(row);
                 if !lse.is_finite() {
-                    return Err(StatsError::NonFinite {
+                    return Err(StatsError::Input(InputError::NonFinite {
                         what: format!(
                             "mixture density of data row {} (the point is improbable under every component)",
                             first + r
                         ),
                         index: first + r,
                         value: lse,
-                    });
+                    }));
                 }
                 s.ll += lse;
                 for (j, &w) in row.iter().enumerate() {

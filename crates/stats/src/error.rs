@@ -4,12 +4,16 @@
 //! point 12", "covariance of component 3", "weights"), so a message printed by
 //! the command line tells the user which input to fix.
 
-use riepbd_manifold_core::ManifoldError;
+use riepbd_manifold_core::{InputError, ManifoldError};
 
 /// Everything that can go wrong in `riepbd-stats`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum StatsError {
+    /// A value given to the operation is wrongly sized, not finite, not
+    /// symmetric, or a parameter is out of range.
+    #[error(transparent)]
+    Input(#[from] InputError),
     /// A manifold operation failed; `context` says on which value.
     #[error("{context}: {source}")]
     Manifold {
@@ -18,40 +22,6 @@ pub enum StatsError {
         /// The manifold's own error.
         #[source]
         source: ManifoldError,
-    },
-    /// A slice or matrix has the wrong size.
-    #[error("{what} has {got} numbers but {expected} are expected")]
-    Shape {
-        /// Which value.
-        what: String,
-        /// Expected length.
-        expected: usize,
-        /// Length received.
-        got: usize,
-    },
-    /// A value is NaN or infinite.
-    #[error("{what} holds the non-finite value {value} at index {index}")]
-    NonFinite {
-        /// Which value.
-        what: String,
-        /// Index of the first offending entry.
-        index: usize,
-        /// The offending entry.
-        value: f64,
-    },
-    /// A matrix that must be symmetric is not.
-    #[error(
-        "{what} is not symmetric: entries ({row}, {col}) and ({col}, {row}) differ by {difference:e}"
-    )]
-    NotSymmetric {
-        /// Which matrix.
-        what: String,
-        /// Row of the worst pair.
-        row: usize,
-        /// Column of the worst pair.
-        col: usize,
-        /// |A_ij − A_ji|.
-        difference: f64,
     },
     /// A matrix that must be positive definite is not (its Cholesky
     /// factorisation met a non-positive pivot).
@@ -91,16 +61,6 @@ pub enum StatsError {
         last_step: f64,
         /// The tolerance it had to reach.
         tol: f64,
-    },
-    /// A parameter is out of its range.
-    #[error("{name} = {value} is invalid: {reason}")]
-    InvalidParameter {
-        /// The parameter's name.
-        name: &'static str,
-        /// Its value, printed.
-        value: String,
-        /// What it must satisfy.
-        reason: &'static str,
     },
     /// A weight is negative or all weights are zero.
     #[error("{what}: {reason} (entry {index} is {value})")]
@@ -142,17 +102,6 @@ pub enum StatsError {
         component: usize,
         /// Its total responsibility.
         weight: f64,
-    },
-    /// A model file has a format this version cannot read.
-    #[error(
-        "model file format_version {found} is not supported (this build reads {supported}); \
-         refit the model or use a matching riepbd version"
-    )]
-    FormatVersion {
-        /// Version in the file.
-        found: u32,
-        /// Version this build reads.
-        supported: u32,
     },
 }
 

@@ -8,6 +8,7 @@
 //! and the estimate moves along the geodesic, μ ← Exp_μ(Δ) (2.45). The loop
 //! here owns that move and the stopping rule; the caller supplies Δ.
 
+use riepbd_manifold_core::InputError;
 use riepbd_manifold_core::Manifold;
 use riepbd_manifold_core::numeric::scratch;
 use serde::{Deserialize, Serialize};
@@ -44,18 +45,18 @@ impl GaussNewton {
     /// [`StatsError::InvalidParameter`] for a non-positive tolerance or a zero cap.
     pub fn validate(&self) -> Result<()> {
         if !(self.tol > 0.0 && self.tol.is_finite()) {
-            return Err(StatsError::InvalidParameter {
+            return Err(StatsError::Input(InputError::InvalidParameter {
                 name: "GaussNewton::tol",
                 value: self.tol.to_string(),
                 reason: "must be positive and finite",
-            });
+            }));
         }
         if self.max_iter == 0 {
-            return Err(StatsError::InvalidParameter {
+            return Err(StatsError::Input(InputError::InvalidParameter {
                 name: "GaussNewton::max_iter",
                 value: "0".into(),
                 reason: "at least one iteration is needed",
-            });
+            }));
         }
         Ok(())
     }
@@ -124,11 +125,11 @@ fn iterate_with(
         let spread = step(mean, delta)?;
         last_step = riepbd_manifold_core::numeric::norm(delta);
         if !last_step.is_finite() {
-            return Err(StatsError::NonFinite {
+            return Err(StatsError::Input(InputError::NonFinite {
                 what: format!("Gauss-Newton update of the {}", what()),
                 index: delta.iter().position(|v| !v.is_finite()).unwrap_or(0),
                 value: last_step,
-            });
+            }));
         }
         if last_step <= opts.tol * (1.0 + spread) {
             return Ok(GnReport {

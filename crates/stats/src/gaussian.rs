@@ -13,8 +13,9 @@ use std::fmt;
 
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
+use riepbd_manifold_core::format::{FormatVersion, Versioned};
 use riepbd_manifold_core::transport::BlockTransport;
-use riepbd_manifold_core::{Batch, BatchMut, Manifold, ManifoldExt, SharedManifold};
+use riepbd_manifold_core::{Batch, BatchMut, InputError, Manifold, ManifoldExt, SharedManifold};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, StatsError};
@@ -193,11 +194,11 @@ impl Gaussian {
         let (d, n) = (self.dim(), out.len());
         let pts = data_batch(&*self.manifold, points, "points")?;
         if pts.len() != n {
-            return Err(StatsError::Shape {
+            return Err(StatsError::Input(InputError::Shape {
                 what: "log-density output".into(),
                 expected: pts.len(),
                 got: n,
-            });
+            }));
         }
         let mut u = vec![0.0; n * d];
         let base = Batch::broadcast(&self.mean, n).map_err(|e| StatsError::at("mean", e))?;
@@ -279,11 +280,11 @@ impl Gaussian {
         let m = &*self.manifold;
         let d = m.dim();
         if a.len() != d * d {
-            return Err(StatsError::Shape {
+            return Err(StatsError::Input(InputError::Shape {
                 what: "task-parameter matrix A".into(),
                 expected: d * d,
                 got: a.len(),
-            });
+            }));
         }
         la::finite(a, &|| "task-parameter matrix A".into())?;
         m.check(b)
@@ -329,7 +330,7 @@ pub(crate) fn transport_covariance(
 pub(crate) fn data_batch<'a>(m: &dyn Manifold, data: &'a [f64], what: &str) -> Result<Batch<'a>> {
     let amb = m.ambient_dim();
     if amb == 0 || !data.len().is_multiple_of(amb) {
-        return Err(StatsError::Shape {
+        return Err(StatsError::Input(InputError::Shape {
             what: format!(
                 "{what} ({} numbers, not a whole number of {}-number points of {})",
                 data.len(),
@@ -338,7 +339,7 @@ pub(crate) fn data_batch<'a>(m: &dyn Manifold, data: &'a [f64], what: &str) -> R
             ),
             expected: (data.len() / amb.max(1) + 1) * amb,
             got: data.len(),
-        });
+        }));
     }
     Batch::new(data, amb).map_err(|e| StatsError::at(what.to_string(), e))
 }
@@ -346,7 +347,7 @@ pub(crate) fn data_batch<'a>(m: &dyn Manifold, data: &'a [f64], what: &str) -> R
 /// The serialised form of a [`Gaussian`].
 #[derive(Serialize, Deserialize)]
 struct GaussianFile {
-    format_version: u32,
+    format_version: FormatVersion<Gaussian>,
     manifold: SharedManifold,
     mean: Vec<f64>,
     /// Rows of Σ.
@@ -357,7 +358,7 @@ impl From<Gaussian> for GaussianFile {
     fn from(g: Gaussian) -> Self {
         let d = g.dim();
         GaussianFile {
-            format_version: FORMAT_VERSION,
+            format_version: FormatVersion::new(),
             covariance: g.cov.chunks(d.max(1)).map(<[f64]>::to_vec).collect(),
             manifold: g.manifold,
             mean: g.mean,
@@ -368,20 +369,12 @@ impl From<Gaussian> for GaussianFile {
 impl TryFrom<GaussianFile> for Gaussian {
     type Error = StatsError;
     fn try_from(f: GaussianFile) -> Result<Self> {
-        check_format_version(f.format_version)?;
         let cov: Vec<f64> = f.covariance.into_iter().flatten().collect();
         Gaussian::new(f.manifold, f.mean, cov)
     }
 }
 
-/// Refuses files written by another format version.
-pub(crate) fn check_format_version(found: u32) -> Result<()> {
-    if found == FORMAT_VERSION {
-        Ok(())
-    } else {
-        Err(StatsError::FormatVersion {
-            found,
-            supported: FORMAT_VERSION,
-        })
-    }
+impl Versioned for Gaussian {
+    const FORMAT_VERSION: u32 = FORMAT_VERSION;
+    const FORMAT_NAME: &'static str = "Gaussian";
 }

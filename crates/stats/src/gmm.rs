@@ -6,11 +6,12 @@
 use std::fmt;
 
 use rand::{Rng, RngExt};
-use riepbd_manifold_core::{Batch, BatchMut, Manifold, SharedManifold};
+use riepbd_manifold_core::format::{FormatVersion, Versioned};
+use riepbd_manifold_core::{Batch, BatchMut, InputError, Manifold, SharedManifold};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, StatsError};
-use crate::gaussian::{FORMAT_VERSION, Gaussian, check_format_version, data_batch};
+use crate::gaussian::{FORMAT_VERSION, Gaussian, data_batch};
 use crate::par;
 use crate::product::same_manifold;
 
@@ -52,20 +53,20 @@ impl Gmm {
             });
         }
         if priors.len() != components.len() {
-            return Err(StatsError::Shape {
+            return Err(StatsError::Input(InputError::Shape {
                 what: "mixture priors".into(),
                 expected: components.len(),
                 got: priors.len(),
-            });
+            }));
         }
         crate::mle::checked_weights(&priors, priors.len(), "mixture priors")?;
         let sum: f64 = priors.iter().sum();
         if (sum - 1.0).abs() > PRIOR_SUM_TOL {
-            return Err(StatsError::InvalidParameter {
+            return Err(StatsError::Input(InputError::InvalidParameter {
                 name: "mixture priors",
                 value: format!("sum {sum}"),
                 reason: "priors must sum to 1",
-            });
+            }));
         }
         let refs: Vec<&Gaussian> = components.iter().collect();
         same_manifold("mixture components", &refs)?;
@@ -285,10 +286,15 @@ pub(crate) fn normalize_log_row(row: &mut [f64]) -> f64 {
     max + sum.ln()
 }
 
+impl Versioned for Gmm {
+    const FORMAT_VERSION: u32 = FORMAT_VERSION;
+    const FORMAT_NAME: &'static str = "GMM";
+}
+
 /// The serialised form of a [`Gmm`]: the manifold once, then the parameters.
 #[derive(Serialize, Deserialize)]
 struct GmmFile {
-    format_version: u32,
+    format_version: FormatVersion<Gmm>,
     manifold: SharedManifold,
     priors: Vec<f64>,
     means: Vec<Vec<f64>>,
@@ -300,7 +306,7 @@ impl From<Gmm> for GmmFile {
     fn from(g: Gmm) -> Self {
         let d = g.manifold.dim().max(1);
         GmmFile {
-            format_version: FORMAT_VERSION,
+            format_version: FormatVersion::new(),
             means: g.components.iter().map(|c| c.mean().to_vec()).collect(),
             covariances: g
                 .components
@@ -316,13 +322,12 @@ impl From<Gmm> for GmmFile {
 impl TryFrom<GmmFile> for Gmm {
     type Error = StatsError;
     fn try_from(f: GmmFile) -> Result<Self> {
-        check_format_version(f.format_version)?;
         if f.means.len() != f.covariances.len() {
-            return Err(StatsError::Shape {
+            return Err(StatsError::Input(InputError::Shape {
                 what: "covariances in the model file".into(),
                 expected: f.means.len(),
                 got: f.covariances.len(),
-            });
+            }));
         }
         let mut comps = Vec::with_capacity(f.means.len());
         for (k, (mean, cov)) in f.means.into_iter().zip(f.covariances).enumerate() {
@@ -342,11 +347,11 @@ impl TryFrom<GmmFile> for Gmm {
 /// Checks the mixture and data sizes EM and K-means need.
 pub(crate) fn check_k(k: usize, n: usize, what: &str) -> Result<()> {
     if k == 0 {
-        return Err(StatsError::InvalidParameter {
+        return Err(StatsError::Input(InputError::InvalidParameter {
             name: "K",
             value: "0".into(),
             reason: "at least one component is needed",
-        });
+        }));
     }
     if n < k {
         return Err(StatsError::TooFewPoints {

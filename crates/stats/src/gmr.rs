@@ -17,7 +17,7 @@
 
 use riepbd_manifold_core::linalg;
 use riepbd_manifold_core::transport::BlockTransport;
-use riepbd_manifold_core::{Batch, BatchMut, Manifold, ManifoldError, SharedManifold};
+use riepbd_manifold_core::{Batch, BatchMut, InputError, Manifold, ManifoldError, SharedManifold};
 use serde::{Deserialize, Serialize};
 
 use crate::condition::Conditioner;
@@ -205,11 +205,11 @@ impl Gmr {
             ("GMR output covariances", n * d * d, covs.len()),
         ] {
             if expected != got {
-                return Err(StatsError::Shape {
+                return Err(StatsError::Input(InputError::Shape {
                     what: format!("{what} for {n} inputs"),
                     expected,
                     got,
-                });
+                }));
             }
         }
         let results = par::map_chunks2_mut(
@@ -272,11 +272,11 @@ impl Gmr {
         }
         let lse = normalize_log_row(h);
         if !lse.is_finite() {
-            return Err(StatsError::NonFinite {
+            return Err(StatsError::Input(InputError::NonFinite {
                 what: "GMR responsibilities (the input is improbable under every component)".into(),
                 index: 0,
                 value: lse,
-            });
+            }));
         }
         active.clear();
         active.extend((0..h.len()).filter(|&i| h[i] >= NEGLIGIBLE_RESPONSIBILITY));

@@ -4,7 +4,7 @@
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
-use riepbd_manifold_core::{Batch, Manifold, SharedManifold};
+use riepbd_manifold_core::{Batch, InputError, Manifold, SharedManifold};
 use serde::{Deserialize, Serialize};
 
 use crate::covariance::Regularization;
@@ -81,11 +81,11 @@ pub fn kmeans(
     opts.regularization.validate()?;
     opts.mean.validate()?;
     if opts.restarts == 0 || opts.max_iter == 0 {
-        return Err(StatsError::InvalidParameter {
+        return Err(StatsError::Input(InputError::InvalidParameter {
             name: "KMeansOptions::restarts / max_iter",
             value: format!("{} / {}", opts.restarts, opts.max_iter),
             reason: "both must be at least 1",
-        });
+        }));
     }
     let m: &dyn Manifold = &*manifold;
     let points = data_batch(m, data, "data")?;
@@ -311,11 +311,11 @@ pub fn kbins(
     let n = points.len();
     check_k(k, n, "K-bins")?;
     if labels.len() != n {
-        return Err(StatsError::Shape {
+        return Err(StatsError::Input(InputError::Shape {
             what: "K-bins labels (one per data row)".into(),
             expected: n,
             got: labels.len(),
-        });
+        }));
     }
     crate::la::finite(labels, &|| "K-bins labels".into())?;
     let lo = labels.iter().copied().fold(f64::INFINITY, f64::min);
@@ -389,11 +389,11 @@ pub fn fit(
         Init::KBins(labels) => kbins(manifold, data, labels, k, &opts.mean, &opts.regularization)?,
         Init::Given(g) => {
             if g.len() != k {
-                return Err(StatsError::InvalidParameter {
+                return Err(StatsError::Input(InputError::InvalidParameter {
                     name: "K",
                     value: k.to_string(),
                     reason: "the given initial mixture has a different number of components",
-                });
+                }));
             }
             if g.manifold().label() != manifold.label() {
                 return Err(StatsError::ManifoldMismatch {

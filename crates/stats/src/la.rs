@@ -5,6 +5,7 @@
 //!
 //! Matrices are `&[f64]` slices of n·n numbers in row-major order.
 
+use riepbd_manifold_core::InputError;
 use riepbd_manifold_core::linalg::{self, cholesky};
 use riepbd_manifold_core::with_const_dim;
 
@@ -45,11 +46,11 @@ impl Cholesky {
     /// As [`new`](Self::new).
     pub fn refactor(&mut self, a: &[f64], what: impl FnOnce() -> String) -> Result<()> {
         if a.len() != self.n * self.n {
-            return Err(StatsError::Shape {
+            return Err(StatsError::Input(InputError::Shape {
                 what: format!("{} (a {n}×{n} matrix)", what(), n = self.n),
                 expected: self.n * self.n,
                 got: a.len(),
-            });
+            }));
         }
         cholesky::factor_into(a, self.n, &mut self.l).map_err(|(pivot, value)| {
             StatsError::NotPositiveDefinite {
@@ -228,11 +229,11 @@ fn outer(acc: &mut [f64], u: &[f64], w: f64, n: usize) {
 /// naming `what`.
 pub fn checked_symmetric(a: &[f64], n: usize, what: &dyn Fn() -> String) -> Result<Vec<f64>> {
     if a.len() != n * n {
-        return Err(StatsError::Shape {
+        return Err(StatsError::Input(InputError::Shape {
             what: what(),
             expected: n * n,
             got: a.len(),
-        });
+        }));
     }
     finite(a, what)?;
     let scale = a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
@@ -246,12 +247,12 @@ pub fn checked_symmetric(a: &[f64], n: usize, what: &dyn Fn() -> String) -> Resu
         }
     }
     if worst.2 > SYMMETRY_TOL * scale {
-        return Err(StatsError::NotSymmetric {
+        return Err(StatsError::Input(InputError::NotSymmetric {
             what: what(),
             row: worst.0,
             col: worst.1,
             difference: worst.2,
-        });
+        }));
     }
     let mut s = a.to_vec();
     linalg::symmetrize(&mut s, n);
@@ -265,11 +266,11 @@ pub fn checked_symmetric(a: &[f64], n: usize, what: &dyn Fn() -> String) -> Resu
 pub fn finite(v: &[f64], what: &dyn Fn() -> String) -> Result<()> {
     match v.iter().position(|x| !x.is_finite()) {
         None => Ok(()),
-        Some(index) => Err(StatsError::NonFinite {
+        Some(index) => Err(StatsError::Input(InputError::NonFinite {
             what: what(),
             index,
             value: v[index],
-        }),
+        })),
     }
 }
 
@@ -409,7 +410,7 @@ mod tests {
         let err = checked_symmetric(&a, 2, &|| "cov".into()).unwrap_err();
         assert!(matches!(
             err,
-            StatsError::NotSymmetric { row: 1, col: 0, .. }
+            StatsError::Input(InputError::NotSymmetric { row: 1, col: 0, .. })
         ));
         let ok = checked_symmetric(&[1.0, 0.5, 0.5 + 1e-12, 1.0], 2, &|| "cov".into()).unwrap();
         assert_eq!(ok[1], ok[2]);

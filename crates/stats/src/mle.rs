@@ -11,7 +11,7 @@
 //! On R^n this is the sample mean and the (biased, 1/N) sample covariance.
 
 use riepbd_manifold_core::linalg;
-use riepbd_manifold_core::{Batch, BatchMut, Manifold, SharedManifold};
+use riepbd_manifold_core::{Batch, BatchMut, InputError, Manifold, SharedManifold};
 use serde::{Deserialize, Serialize};
 
 use crate::covariance::{Regularization, finish_lower};
@@ -48,11 +48,11 @@ pub struct MleReport {
 /// Checks weights (finite, non-negative, not all zero) and returns their sum.
 pub(crate) fn checked_weights(weights: &[f64], n: usize, what: &str) -> Result<f64> {
     if weights.len() != n {
-        return Err(StatsError::Shape {
+        return Err(StatsError::Input(InputError::Shape {
             what: what.to_string(),
             expected: n,
             got: weights.len(),
-        });
+        }));
     }
     if let Some(i) = weights.iter().position(|w| !(w.is_finite() && *w >= 0.0)) {
         return Err(StatsError::InvalidWeights {

@@ -5,6 +5,7 @@
 //! free parameters ([`Gmm::parameter_count`]): BIC = −2L + p ln N and
 //! AIC = −2L + 2p; smaller is better.
 
+use riepbd_manifold_core::InputError;
 use riepbd_manifold_core::SharedManifold;
 
 use crate::em::{EmOptions, EmReport};
@@ -44,11 +45,11 @@ pub fn select_k(
     em: &EmOptions,
 ) -> Result<Vec<ModelScore>> {
     if ks.is_empty() {
-        return Err(StatsError::InvalidParameter {
+        return Err(StatsError::Input(InputError::InvalidParameter {
             name: "ks",
             value: "[]".into(),
             reason: "give at least one number of components",
-        });
+        }));
     }
     let n = data.len() / manifold.ambient_dim().max(1);
     let fits = par::map_indices(ks.len(), |i| {

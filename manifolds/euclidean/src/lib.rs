@@ -26,7 +26,7 @@
 
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
-use riepbd_manifold_core::{Arg, Batch, BatchMut, Manifold, ManifoldError};
+use riepbd_manifold_core::{Arg, Batch, BatchMut, Kind, Manifold, ManifoldError};
 use riepbd_manifold_core::{validate, with_const_dim};
 use serde::{Deserialize, Serialize};
 
@@ -189,6 +189,16 @@ fn combine_rows_of_width(
     !bad
 }
 
+/// Rⁿ for the spec token `Rn`.
+fn spec_euclidean(n: usize) -> Result<riepbd_manifold_core::SharedManifold, ManifoldError> {
+    Ok(std::sync::Arc::new(Euclidean::new(n)?))
+}
+riepbd_manifold_core::register_spec_token!(riepbd_manifold_core::spec::SpecToken::sized(
+    "R",
+    "Euclidean space R^n (n numbers)",
+    spec_euclidean
+));
+
 #[typetag::serde(name = "euclidean")]
 impl Manifold for Euclidean {
     fn dim(&self) -> usize {
@@ -205,6 +215,10 @@ impl Manifold for Euclidean {
 
     fn origin(&self) -> Vec<f64> {
         vec![0.0; self.n]
+    }
+
+    fn kind(&self) -> Option<Kind> {
+        Some(Kind::Euclidean(self.n))
     }
 
     fn injectivity_radius(&self) -> f64 {

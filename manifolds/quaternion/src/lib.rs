@@ -47,7 +47,7 @@ use riepbd_manifold_core::rotation::{
     quat_to_matrix, random_unit_quaternion,
 };
 use riepbd_manifold_core::{
-    Arg, Batch, BatchMut, Manifold, ManifoldError, for_each_row, for_each_row3, tol, validate,
+    Arg, Batch, BatchMut, Kind, Manifold, ManifoldError, for_each_row, for_each_row3, tol, validate,
 };
 use serde::{Deserialize, Serialize};
 
@@ -418,6 +418,16 @@ impl Quaternion {
     }
 }
 
+/// The unit quaternions for the spec token `Quat`.
+fn spec_quaternion() -> riepbd_manifold_core::SharedManifold {
+    std::sync::Arc::new(Quaternion)
+}
+riepbd_manifold_core::register_spec_token!(riepbd_manifold_core::spec::SpecToken::fixed(
+    "Quat",
+    "unit quaternions (w, x, y, z), q and -q one orientation",
+    spec_quaternion
+));
+
 #[typetag::serde(name = "quaternion")]
 impl Manifold for Quaternion {
     fn dim(&self) -> usize {
@@ -434,6 +444,10 @@ impl Manifold for Quaternion {
 
     fn origin(&self) -> Vec<f64> {
         QUAT_IDENTITY.to_vec()
+    }
+
+    fn kind(&self) -> Option<Kind> {
+        Some(Kind::UnitQuaternion)
     }
 
     fn injectivity_radius(&self) -> f64 {

@@ -47,7 +47,7 @@ use riepbd_manifold_core::rotation::{
     quat_from_matrix_unnormalised, quat_rotate, quat_to_matrix, random_unit_quaternion,
     rotation_matrix_log_angle,
 };
-use riepbd_manifold_core::{Arg, Constraint, Manifold, ManifoldError, tol, validate};
+use riepbd_manifold_core::{Arg, Constraint, Kind, Manifold, ManifoldError, tol, validate};
 use serde::{Deserialize, Serialize};
 
 pub use riepbd_manifold_core::rotation::{hat, rotation_matrix_exp, rotation_matrix_log};
@@ -179,6 +179,16 @@ impl So3 {
     }
 }
 
+/// SO(3) for the spec token `SO3`.
+fn spec_so3() -> riepbd_manifold_core::SharedManifold {
+    std::sync::Arc::new(So3)
+}
+riepbd_manifold_core::register_spec_token!(riepbd_manifold_core::spec::SpecToken::fixed(
+    "SO3",
+    "rotation matrices (9 numbers, row-major)",
+    spec_so3
+));
+
 #[typetag::serde(name = "so3")]
 impl Manifold for So3 {
     fn dim(&self) -> usize {
@@ -195,6 +205,10 @@ impl Manifold for So3 {
 
     fn origin(&self) -> Vec<f64> {
         MAT3_IDENTITY.to_vec()
+    }
+
+    fn kind(&self) -> Option<Kind> {
+        Some(Kind::RotationMatrix)
     }
 
     fn injectivity_radius(&self) -> f64 {

@@ -133,7 +133,7 @@ use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use riepbd_manifold_core::tol::SPD_MIN_EIGENVALUE_RATIO;
 use riepbd_manifold_core::with_const_dim;
-use riepbd_manifold_core::{Arg, Batch, BatchMut, Manifold, ManifoldError, validate};
+use riepbd_manifold_core::{Arg, Batch, BatchMut, Kind, Manifold, ManifoldError, validate};
 use serde::{Deserialize, Serialize};
 
 // Named only by intra-doc links (the crate docs and `check`).
@@ -194,6 +194,16 @@ impl Spd {
     }
 }
 
+/// SPD(n) for the spec token `SPDn`.
+fn spec_spd(n: usize) -> Result<riepbd_manifold_core::SharedManifold, ManifoldError> {
+    Ok(std::sync::Arc::new(Spd::new(n)?))
+}
+riepbd_manifold_core::register_spec_token!(riepbd_manifold_core::spec::SpecToken::sized(
+    "SPD",
+    "SPD(n) matrices, affine-invariant metric (n*n numbers, row-major)",
+    spec_spd
+));
+
 #[typetag::serde(name = "spd")]
 impl Manifold for Spd {
     /// n(n+1)/2.
@@ -220,6 +230,11 @@ impl Manifold for Spd {
     }
 
     /// ∞: Exp_S is a diffeomorphism of the tangent space onto SPD(n).
+
+    fn kind(&self) -> Option<Kind> {
+        Some(Kind::Spd(self.n))
+    }
+
     fn injectivity_radius(&self) -> f64 {
         f64::INFINITY
     }

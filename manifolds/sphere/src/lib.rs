@@ -71,7 +71,7 @@ use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use riepbd_manifold_core::numeric::{atan2_upper, dot, norm, sinc};
 use riepbd_manifold_core::with_const_dim;
-use riepbd_manifold_core::{Arg, Manifold, ManifoldError, tol, validate};
+use riepbd_manifold_core::{Arg, Kind, Manifold, ManifoldError, tol, validate};
 use serde::{Deserialize, Serialize};
 
 /// `|‖x‖² − 1|` bound equivalent to `|‖x‖ − 1| ≤ tol::POINT`.
@@ -529,6 +529,16 @@ impl Sphere {
     }
 }
 
+/// Sⁿ for the spec token `Sn`.
+fn spec_sphere(n: usize) -> Result<riepbd_manifold_core::SharedManifold, ManifoldError> {
+    Ok(std::sync::Arc::new(Sphere::new(n)?))
+}
+riepbd_manifold_core::register_spec_token!(riepbd_manifold_core::spec::SpecToken::sized(
+    "S",
+    "unit sphere S^n in R^(n+1) (n + 1 numbers)",
+    spec_sphere
+));
+
 #[typetag::serde(name = "sphere")]
 impl Manifold for Sphere {
     fn dim(&self) -> usize {
@@ -548,6 +558,10 @@ impl Manifold for Sphere {
         let mut e = vec![0.0; self.n + 1];
         e[self.n] = 1.0;
         e
+    }
+
+    fn kind(&self) -> Option<Kind> {
+        Some(Kind::Sphere(self.n))
     }
 
     fn injectivity_radius(&self) -> f64 {

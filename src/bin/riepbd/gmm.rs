@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use riepbd::io::{Demonstrations, Table, parse_spec, write_csv};
+use riepbd::io::{Demonstrations, Table, write_csv};
 use riepbd::manifold::{Manifold, Product, SharedManifold};
 use riepbd::stats::{self, EmOptions, Gmr, GmrOptions, Init, KMeansOptions, Regularization};
 
@@ -57,7 +57,7 @@ pub(crate) struct DataArgs {
 
 impl DataArgs {
     pub(crate) fn manifold(&self) -> Result<SharedManifold> {
-        Ok(parse_spec(&self.spec)?)
+        Ok(riepbd::manifold::spec::parse(&self.spec)?)
     }
 
     pub(crate) fn demonstrations(&self, m: &dyn Manifold) -> Result<Demonstrations> {

@@ -4,7 +4,7 @@
 
 use crate::common::*;
 use rand::RngExt;
-use riepbd_manifold_core::{ManifoldExt, SharedManifold, rotation};
+use riepbd_manifold_core::{InputError, ManifoldExt, SharedManifold, rotation};
 use riepbd_stats::{
     EmOptions, EmReport, EmWorkspace, Gaussian, Gmm, Init, KMeansOptions, Regularization,
     StatsError, em, em_with_progress, fit, kbins, kmeans,
@@ -405,7 +405,10 @@ fn bad_data_is_named() {
     let err = em(&data[..16], &truth, &EmOptions::default()).unwrap_err();
     assert!(matches!(err, StatsError::TooFewPoints { .. }), "{err}");
     let err = em(&data[..13], &truth, &EmOptions::default()).unwrap_err();
-    assert!(matches!(err, StatsError::Shape { .. }), "{err}");
+    assert!(
+        matches!(err, StatsError::Input(InputError::Shape { .. })),
+        "{err}"
+    );
 }
 
 #[test]

@@ -1,17 +1,22 @@
 //! A manifold defined outside the workspace: the hyperbolic plane H².
 //!
 //! This is the whole plugin story in one file. It implements [`Manifold`] for a
-//! new space, registers it under a wire name with typetag, runs the complete
-//! law suite on it in one call, and saves a model that holds it (inside a
-//! product with time) to JSON and loads it back. `docs/adding-a-manifold.md` is
-//! the checklist this example follows.
+//! new space, registers it under a wire name with typetag and under the spec
+//! token `H2`, runs the complete law suite on it in one call, saves a model
+//! that holds it (inside a product with time) to JSON and loads it back, and
+//! runs the `riepbd` command line on demonstrations in R¹ × H², naming the
+//! new manifold in `--manifold R1*H2`. `docs/adding-a-manifold.md` is the
+//! checklist this example follows.
 //!
-//! Run with `cargo run --example custom_manifold`.
+//! Run with `cargo run --example custom_manifold`; `cargo test --example
+//! custom_manifold` runs its tests.
 
 use std::sync::Arc;
 
+use riepbd::manifold::format::{FormatVersion, Versioned};
 use riepbd::manifold::laws::{LawConfig, check_all};
 use riepbd::manifold::rand::{Rng, RngExt};
+use riepbd::manifold::spec::SpecToken;
 use riepbd::manifold::{
     Arg, Constraint, Manifold, ManifoldError, ManifoldExt, Product, SharedManifold, tol, validate,
 };
@@ -157,16 +162,122 @@ impl Manifold for HyperbolicPlane {
     }
 }
 
+/// H² for the spec token `H2`: with this line, `R1*H2` is a manifold on the
+/// command line and in every other place that parses a specification.
+fn spec_hyperbolic_plane() -> SharedManifold {
+    HyperbolicPlane.shared()
+}
+riepbd::manifold::register_spec_token!(SpecToken::fixed(
+    "H2",
+    "the hyperbolic plane, hyperboloid model (3 numbers)",
+    spec_hyperbolic_plane
+));
+
 /// A minimal model holding a manifold: a timed path of waypoints, saved with a
 /// format version like every riepbd model.
 #[derive(Debug, Serialize, Deserialize)]
 struct TimedPath {
-    format_version: u32,
+    format_version: FormatVersion<TimedPath>,
     manifold: SharedManifold,
     waypoints: Vec<Vec<f64>>,
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+impl Versioned for TimedPath {
+    const FORMAT_VERSION: u32 = 1;
+    const FORMAT_NAME: &'static str = "timed path";
+}
+
+type Error = Box<dyn std::error::Error>;
+
+/// Three demonstrations of a motion in R¹ × H² (time, then a point of the
+/// hyperboloid) as the CSV the command line reads, and the query times.
+fn demonstrations(space: &dyn Manifold) -> Result<(String, String), Error> {
+    let mut csv = String::from("demo,t,h0,h1,h2\n");
+    let start = [0.0, 1.0, 0.0, 0.0];
+    for demo in 0..3 {
+        for i in 0..40 {
+            let t = f64::from(i) / 39.0;
+            let wobble = 0.03 * (7.0 * t + f64::from(demo)).sin();
+            let p = space.exp(
+                &start,
+                &[t, 1.5 * t + wobble, (3.0 * t).sin() * 0.5 - wobble],
+            )?;
+            csv.push_str(&format!("{demo},{},{},{},{}\n", p[0], p[1], p[2], p[3]));
+        }
+    }
+    let queries = "t\n0.1\n0.5\n0.9\n".to_string();
+    Ok((csv, queries))
+}
+
+/// `riepbd fit --manifold R1*H2` and `riepbd regress` on the demonstrations,
+/// in `dir`; returns the regressed means, one H² point per query.
+fn command_line_on_h2(dir: &std::path::Path) -> Result<Vec<[f64; 3]>, Error> {
+    let space = riepbd::manifold::spec::parse("R1*H2")?;
+    let (csv, queries) = demonstrations(&*space)?;
+    std::fs::create_dir_all(dir)?;
+    let (data, query, model, out) = (
+        dir.join("demos.csv"),
+        dir.join("queries.csv"),
+        dir.join("model.json"),
+        dir.join("regressed.csv"),
+    );
+    std::fs::write(&data, csv)?;
+    std::fs::write(&query, queries)?;
+    let (data, query, model, out) = (
+        data.as_os_str(),
+        query.as_os_str(),
+        model.as_os_str(),
+        out.as_os_str(),
+    );
+    let fit: [&std::ffi::OsStr; 10] = [
+        "riepbd".as_ref(),
+        "fit".as_ref(),
+        "--data".as_ref(),
+        data,
+        "--manifold".as_ref(),
+        "R1*H2".as_ref(),
+        "--components".as_ref(),
+        "3".as_ref(),
+        "--out".as_ref(),
+        model,
+    ];
+    if riepbd_cli::run(fit) != std::process::ExitCode::SUCCESS {
+        return Err("riepbd fit failed".into());
+    }
+    let regress = [
+        "riepbd".as_ref(),
+        "regress".as_ref(),
+        "--model".as_ref(),
+        model,
+        "--in".as_ref(),
+        "0".as_ref(),
+        "--data".as_ref(),
+        query,
+        "--out".as_ref(),
+        out,
+    ];
+    if riepbd_cli::run(regress) != std::process::ExitCode::SUCCESS {
+        return Err("riepbd regress failed".into());
+    }
+    let text = std::fs::read_to_string(&out)?;
+    let header: Vec<&str> = text.lines().next().unwrap_or_default().split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or(format!("no {name}"))
+    };
+    let (c0, c1, c2) = (col("mean_0")?, col("mean_1")?, col("mean_2")?);
+    text.lines()
+        .skip(1)
+        .map(|line| {
+            let v: Vec<f64> = line.split(',').map(str::parse).collect::<Result<_, _>>()?;
+            Ok([v[c0], v[c1], v[c2]])
+        })
+        .collect()
+}
+
+fn main() -> Result<(), Error> {
     let h2 = HyperbolicPlane;
 
     // 1. The whole law suite, in one call.
@@ -189,7 +300,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         })
         .collect::<Result<Vec<_>, _>>()?;
     let model = TimedPath {
-        format_version: 1,
+        format_version: FormatVersion::new(),
         manifold: space,
         waypoints,
     };
@@ -211,5 +322,60 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (d - (1.0f64 + 4.0 + 1.0).sqrt()).abs() < 1e-12,
         "a geodesic from the start has length |v|"
     );
+
+    // 4. The command line, with the new manifold named in the spec.
+    let dir = std::env::temp_dir().join(format!("riepbd-custom-manifold-{}", std::process::id()));
+    let means = command_line_on_h2(&dir)?;
+    for m in &means {
+        h2.check(m)?;
+    }
+    println!(
+        "riepbd fit/regress on R1*H2: {} regressed points of H^2",
+        means.len()
+    );
+    std::fs::remove_dir_all(&dir)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_laws_hold() {
+        check_all(&HyperbolicPlane, &LawConfig::default()).unwrap();
+    }
+
+    /// The command line fits a GMM on R¹ × H² by the token `H2` and its
+    /// regression follows the demonstrated motion: at t = 0.5 the mean is
+    /// within the demonstrations' spread of Exp(0.5 · (1.5, sin 1.5 / 2))
+    /// from the origin of H².
+    #[test]
+    fn the_command_line_names_the_plugin_in_a_spec() {
+        let dir = std::env::temp_dir().join(format!(
+            "riepbd-custom-manifold-test-{}",
+            std::process::id()
+        ));
+        let means = command_line_on_h2(&dir).unwrap();
+        assert_eq!(means.len(), 3);
+        let h2 = HyperbolicPlane;
+        for m in &means {
+            h2.check(m).unwrap();
+        }
+        let want = h2
+            .exp(&[1.0, 0.0, 0.0], &[0.75, 1.5_f64.sin() * 0.5])
+            .unwrap();
+        let d = h2.dist(&means[1], &want).unwrap();
+        assert!(
+            d < 0.05,
+            "regressed mean {:?} is {d} from {want:?}",
+            means[1]
+        );
+        // A spec with an unknown token is refused with the registered ones.
+        let err = riepbd::manifold::spec::parse("R1*H3")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("H2") && err.contains("Quat"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

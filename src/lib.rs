@@ -20,11 +20,14 @@
 //! | `tpgmm` | [`tpgmm`] | task-parameterized GMM: frames, synthesis, context inference, recognition |
 //! | `kinematics` | [`kinematics`] | URDF robots (Baxter, WAM, LWA4P): FK, Jacobians on R³ × Quat, gravity and task-space torques, IK |
 //! | `control` | [`control`] | Riccati solvers, tangent-space LQR, trajectory tracking, shared control |
-//! | (always) | [`io`] | manifold specs (`R1*R3*Quat`), demonstration CSV, frames JSON, atomic writes |
-//! | `plot` | [`experiments`] | the thesis experiments with their figures and reports (`riepbd demo`) |
+//! | `io` | `io` | demonstration CSV, frames and context JSON (with `tpgmm`), atomic writes |
 //!
-//! Naming a plugin crate here is also what links it, so every binary, test and
-//! example that uses this facade knows the wire names of the enabled plugins.
+//! Manifold specifications such as `R1*R3*Quat` are parsed by
+//! [`manifold::spec`], from the tokens the enabled plugins register. Naming a
+//! plugin crate here is also what links it, so every binary, test and example
+//! that uses this facade knows the wire names and spec tokens of the enabled
+//! plugins. The command line is the `riepbd-cli` crate and the thesis
+//! experiments the `riepbd-experiments` crate: front ends built on this one.
 //!
 //! ```
 //! # #[cfg(all(feature = "euclidean", feature = "quaternion"))] {
@@ -40,6 +43,7 @@
 //! ```
 #![warn(missing_docs)]
 
+#[cfg(feature = "io")]
 pub use riepbd_io as io;
 pub use riepbd_manifold_core as manifold;
 pub use riepbd_stats as stats;
@@ -48,8 +52,6 @@ pub use riepbd_tpgmm as tpgmm;
 
 #[cfg(feature = "control")]
 pub use riepbd_control as control;
-#[cfg(feature = "plot")]
-pub use riepbd_experiments as experiments;
 
 #[cfg(feature = "euclidean")]
 pub use riepbd_euclidean as euclidean;
@@ -75,45 +77,6 @@ pub mod guide {}
 #[cfg(all(doctest, feature = "euclidean", feature = "quaternion"))]
 #[doc = include_str!("../README.md")]
 pub struct ReadmeDoctests;
-
-/// The wire names of the manifolds this build registers, each with an example
-/// of its serialised form (the product example is built from the enabled plugins).
-#[must_use]
-pub fn builtin_manifolds() -> Vec<(&'static str, String)> {
-    let plugins: Vec<(&'static str, &'static str)> = [
-        (
-            cfg!(feature = "euclidean"),
-            "euclidean",
-            r#"{"manifold":"euclidean","n":3}"#,
-        ),
-        (
-            cfg!(feature = "sphere"),
-            "sphere",
-            r#"{"manifold":"sphere","n":2}"#,
-        ),
-        (
-            cfg!(feature = "quaternion"),
-            "quaternion",
-            r#"{"manifold":"quaternion"}"#,
-        ),
-        (cfg!(feature = "so3"), "so3", r#"{"manifold":"so3"}"#),
-        (cfg!(feature = "spd"), "spd", r#"{"manifold":"spd","n":3}"#),
-    ]
-    .into_iter()
-    .filter(|(enabled, ..)| *enabled)
-    .map(|(_, name, json)| (name, json))
-    .collect();
-    let parts: Vec<&str> = plugins.iter().take(2).map(|(_, json)| *json).collect();
-    let product = format!(r#"{{"manifold":"product","parts":[{}]}}"#, parts.join(","));
-    let mut all: Vec<(&'static str, String)> = plugins
-        .into_iter()
-        .map(|(name, json)| (name, json.to_string()))
-        .collect();
-    if !parts.is_empty() {
-        all.push(("product", product));
-    }
-    all
-}
 
 /// The types most programs use.
 pub mod prelude {

@@ -1,4 +1,4 @@
 //! Thesis §2.6 (Figs. 2.15–2.16): bimanual pouring with one Riemannian Gaussian and its cross-validation.
 fn main() -> std::process::ExitCode {
-    riepbd::experiments::example_main("bimanual-pouring")
+    riepbd_experiments::example_main("bimanual-pouring")
 }

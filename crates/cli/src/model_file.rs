@@ -33,11 +33,12 @@ pub(crate) struct FitSummary {
 }
 
 impl ModelFile {
-    /// A model file for `model` fitted by EM (`report`) on the
-    /// demonstrations of `args`, with `samples` rows and `parameters` free
-    /// parameters (for the BIC).
+    /// A model file for `model` on the manifold `spec`, fitted by EM
+    /// (`report`) on the demonstrations `demos` read from `data`, with
+    /// `samples` rows and `parameters` free parameters (for the BIC).
     pub(crate) fn fitted(
-        args: &crate::gmm::DataArgs,
+        spec: &str,
+        data: &Path,
         demos: &riepbd::io::Demonstrations,
         samples: usize,
         parameters: usize,
@@ -48,10 +49,10 @@ impl ModelFile {
         let n = samples as f64;
         ModelFile {
             format_version: FORMAT_VERSION,
-            spec: args.spec.clone(),
+            spec: spec.to_string(),
             columns: demos.columns.clone(),
             fit: FitSummary {
-                data: args.data.display().to_string(),
+                data: data.display().to_string(),
                 demonstrations: demos.demos.len(),
                 samples,
                 iterations: report.iterations,

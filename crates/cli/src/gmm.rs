@@ -138,7 +138,15 @@ pub(crate) fn fit(args: &FitArgs) -> Result<()> {
     let (gmm, report) = stats::fit(m.clone(), &data, a.k, init, &a.em()?)
         .with_context(|| format!("fitting {} components to {}", a.k, a.data.display()))?;
     let params = gmm.parameter_count();
-    let file = ModelFile::fitted(a, &demos, samples, params, &report, Model::Gmm(gmm));
+    let file = ModelFile::fitted(
+        &a.spec,
+        &a.data,
+        &demos,
+        samples,
+        params,
+        &report,
+        Model::Gmm(gmm),
+    );
     let (ll, bic) = (file.fit.log_likelihood, file.fit.bic);
     file.write(&args.out)?;
     println!(

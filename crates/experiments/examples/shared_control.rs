@@ -1,4 +1,4 @@
 //! Shared control (thesis ch. 5): SSC and HSC of the collimator-cap task in a simulated teleoperation.
 fn main() -> std::process::ExitCode {
-    riepbd::experiments::example_main("shared-control")
+    riepbd_experiments::example_main("shared-control")
 }

@@ -160,7 +160,8 @@ fn fit(args: &FitArgs) -> Result<()> {
     let frames = model.frame_count();
     let params = model.stacked().parameter_count();
     let file = ModelFile::fitted(
-        a,
+        &a.spec,
+        &a.data,
         &demos,
         report.samples,
         params,

@@ -1,4 +1,4 @@
 //! The two-frame peg-in-hole experiment of thesis §4.4.2 (synthesis and inference at 1, 2, 3σ).
 fn main() -> std::process::ExitCode {
-    riepbd::experiments::example_main("peg-in-hole")
+    riepbd_experiments::example_main("peg-in-hole")
 }

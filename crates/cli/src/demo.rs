@@ -1,10 +1,10 @@
 //! `riepbd demo <name>|all`: the thesis experiments of
-//! [`riepbd::experiments`].
+//! [`riepbd_experiments`].
 
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use riepbd::experiments::{self, DEMOS, Options};
+use riepbd_experiments::{self as experiments, DEMOS, Options};
 
 #[derive(Debug, clap::Args)]
 pub(crate) struct Args {

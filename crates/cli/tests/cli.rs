@@ -18,8 +18,20 @@ fn riepbd(args: &[&str]) -> (bool, String, String) {
 fn the_binary_registers_every_enabled_manifold() {
     let (ok, stdout, stderr) = riepbd(&["manifolds"]);
     assert!(ok, "{stderr}");
-    for (name, json) in riepbd::builtin_manifolds() {
-        assert!(stdout.contains(&json), "`{name}` missing from:\n{stdout}");
+    // The binary links every plugin of the workspace, each with its token
+    // and wire form.
+    for (token, json) in [
+        ("Rn", r#"{"manifold":"euclidean","n":3}"#),
+        ("Sn", r#"{"manifold":"sphere","n":3}"#),
+        ("Quat", r#"{"manifold":"quaternion"}"#),
+        ("SO3", r#"{"manifold":"so3"}"#),
+        ("SPDn", r#"{"manifold":"spd","n":3}"#),
+    ] {
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with(&format!("{token} ")))
+            .unwrap_or_else(|| panic!("`{token}` missing from:\n{stdout}"));
+        assert!(line.contains(json), "{line}");
     }
 }
 

@@ -1,4 +1,15 @@
-//! The `riepbd` command line.
+//! The `riepbd` command line as a library: [`run`] takes the arguments of one
+//! invocation, so that a program linking a plugin manifold of its own gets the
+//! whole command line with that manifold nameable in `--manifold` (its spec
+//! token is registered by the plugin, see
+//! `riepbd::manifold::spec::register_spec_token!`):
+//!
+//! ```no_run
+//! // use my_plugin as _; // links the plugin, so its token and wire name are known
+//! fn main() -> std::process::ExitCode {
+//!     riepbd_cli::run(std::env::args_os())
+//! }
+//! ```
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -36,8 +47,25 @@ enum Command {
     Manifolds,
 }
 
-fn main() -> std::process::ExitCode {
-    let result = match Cli::parse().command {
+/// Runs one invocation of the command line: `args` as from
+/// [`std::env::args_os`], the program name first. Prints the outputs and any
+/// error (with its causes) and returns the exit code: 0 on success, 2 for a
+/// usage error, 1 for any other error.
+pub fn run<I, T>(args: I) -> std::process::ExitCode
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            // Help and version go to stdout with exit code 0, usage errors to
+            // stderr with exit code 2.
+            let _ = e.print();
+            return std::process::ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+        }
+    };
+    let result = match cli.command {
         Command::Demo(args) => demo::run(&args),
         Command::Fit(args) => gmm::fit(&args),
         Command::Regress(args) => gmm::regress(&args),

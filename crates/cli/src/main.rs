@@ -1,0 +1,5 @@
+//! The `riepbd` command line.
+
+fn main() -> std::process::ExitCode {
+    riepbd_cli::run(std::env::args_os())
+}

@@ -70,21 +70,17 @@ impl DataArgs {
     }
 
     pub(crate) fn em(&self) -> Result<EmOptions> {
-        let opts = EmOptions {
-            regularization: Regularization::floor(self.reg),
-            max_iter: self.max_iter,
-            ..EmOptions::default()
-        };
+        let opts = EmOptions::new()
+            .regularization(Regularization::floor(self.reg))
+            .max_iter(self.max_iter);
         opts.validate().context("--reg / --max-iter")?;
         Ok(opts)
     }
 
     pub(crate) fn kmeans(&self) -> KMeansOptions {
-        KMeansOptions {
-            seed: self.seed,
-            regularization: Regularization::floor(self.reg),
-            ..KMeansOptions::default()
-        }
+        KMeansOptions::new()
+            .seed(self.seed)
+            .regularization(Regularization::floor(self.reg))
     }
 }
 

@@ -59,10 +59,7 @@ pub(crate) fn run(run: &mut Run) -> Result<()> {
     let demos = skill_demos(&mut rng, &arms, run.size(100, 50))?;
     let timed = timed_manifold()?;
     let times: Vec<f64> = demos.chunks_exact(WIDTH + 1).map(|r| r[0]).collect();
-    let opts = EmOptions {
-        regularization: Regularization::floor(1e-5),
-        ..EmOptions::default()
-    };
+    let opts = EmOptions::new().regularization(Regularization::floor(1e-5));
     let (gmm, em) = riepbd_stats::fit(timed, &demos, COMPONENTS, Init::KBins(&times), &opts)?;
     run.detail("em_iterations", em.iterations);
     let gmr = Gmr::new(&gmm, &[0], GmrOptions::default())?;

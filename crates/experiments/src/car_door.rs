@@ -133,14 +133,8 @@ struct Selection {
 }
 
 fn select(manifold: &SharedManifold, data: &[f64], ks: Vec<usize>, seed: u64) -> Result<Selection> {
-    let kmeans = KMeansOptions {
-        seed,
-        ..KMeansOptions::default()
-    };
-    let em = EmOptions {
-        max_iter: 100,
-        ..EmOptions::default()
-    };
+    let kmeans = KMeansOptions::new().seed(seed);
+    let em = EmOptions::new().max_iter(100);
     let scores = select_k(manifold.clone(), data, &ks, &kmeans, &em)?;
     let best = best_bic(&scores)
         .ok_or_else(|| ExperimentError::Data("no candidate number of Gaussians".into()))?;

@@ -177,10 +177,7 @@ fn significant(spectrum: &[f64]) -> usize {
 
 /// The MLE with the 10⁻³ I prior of §3.4.
 fn fit(manifold: &SharedManifold, rows: &[f64]) -> Result<Gaussian> {
-    let opts = MleOptions {
-        regularization: Regularization::floor(1e-3),
-        ..Default::default()
-    };
+    let opts = MleOptions::new().regularization(Regularization::floor(1e-3));
     Ok(mle::fit(manifold.clone(), rows, None, &opts)?.0)
 }
 

@@ -316,26 +316,31 @@ impl Kind {
 
 /// Structural equality: two manifolds are equal when their registered wire
 /// forms (the JSON of [`Manifold`]'s serialisation, which names the plugin and
-/// every parameter) are equal. A product of one part equals that part, as
-/// [`Product::wrap`] is transparent everywhere else. Labels play no part:
-/// they are for messages.
+/// every parameter) are equal. Products compare part by part, and a product
+/// of one part equals that part, as [`Product::wrap`] is transparent
+/// everywhere else. Labels play no part: they are for messages.
+///
+/// The same instance, and products whose parts are the same instances (the
+/// selections of one product), compare without serialising anything.
 impl<'a, 'b> PartialEq<dyn Manifold + 'b> for dyn Manifold + 'a {
     fn eq(&self, other: &(dyn Manifold + 'b)) -> bool {
         if std::ptr::addr_eq(self, other) {
             return true;
         }
-        match (wire_form(self), wire_form(other)) {
-            (Some(a), Some(b)) => a == b,
-            _ => false,
+        if self.dim() != other.dim() || self.ambient_dim() != other.ambient_dim() {
+            return false;
         }
-    }
-}
-
-/// The serialised form of `m`, with a one-part product replaced by its part.
-fn wire_form(m: &dyn Manifold) -> Option<serde_json::Value> {
-    match m.as_product() {
-        Some(p) if p.len() == 1 => wire_form(&*p.parts()[0]),
-        _ => serde_json::to_value(m).ok(),
+        match (self.as_product(), other.as_product()) {
+            (Some(p), Some(q)) => {
+                p.len() == q.len() && p.parts().iter().zip(q.parts()).all(|(a, b)| **a == **b)
+            }
+            (Some(p), None) if p.len() == 1 => *p.parts()[0] == *other,
+            (None, Some(q)) if q.len() == 1 => *self == *q.parts()[0],
+            _ => match (serde_json::to_value(self), serde_json::to_value(other)) {
+                (Ok(a), Ok(b)) => a == b,
+                _ => false,
+            },
+        }
     }
 }
 

@@ -90,11 +90,7 @@ fn em_iteration(c: &mut Criterion) {
     // Five full iterations inside `em` (residuals cached between passes as in
     // a real fit), plus the sixth E-step that checks convergence: the figure
     // per iteration is the time divided by 5, slightly pessimistic.
-    let opts = EmOptions {
-        tol: 0.0,
-        max_iter: 6,
-        ..EmOptions::default()
-    };
+    let opts = EmOptions::new().tol(0.0).max_iter(6);
     let mut group = c.benchmark_group("em_5_iterations_pose_d7_k10");
     group.sample_size(10).warm_up_time(Duration::from_secs(1));
     for n in [10_000usize, 100_000, 1_000_000] {

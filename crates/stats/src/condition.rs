@@ -33,24 +33,45 @@ use crate::gauss_newton::{self, GaussNewton, GnReport};
 use crate::gaussian::Gaussian;
 use crate::la::Cholesky;
 
-/// Options of [`Gaussian::condition`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// Options of [`Gaussian::condition`] and
+/// [`Gaussian::condition_without_transport`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct ConditionOptions {
     /// Stopping rule of the output mean.
     pub gauss_newton: GaussNewton,
-    /// Parallel-transport the precision to the estimate (eq. 2.52). Turning it
-    /// off gives the uncorrected conditioning of thesis Fig. 2.17, for
-    /// demonstration only.
-    pub transport: bool,
 }
 
-impl Default for ConditionOptions {
-    fn default() -> Self {
-        ConditionOptions {
-            gauss_newton: GaussNewton::default(),
-            transport: true,
-        }
+impl ConditionOptions {
+    /// The default options (the same as [`Default::default`]).
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
     }
+
+    /// Sets [`gauss_newton`](Self::gauss_newton).
+    #[must_use]
+    pub fn gauss_newton(mut self, gauss_newton: GaussNewton) -> Self {
+        self.gauss_newton = gauss_newton;
+        self
+    }
+
+    /// The checked form of these options.
+    ///
+    /// # Errors
+    /// An invalid Gauss–Newton stopping rule.
+    pub fn check(self) -> Result<Self> {
+        self.gauss_newton.validate()?;
+        Ok(self)
+    }
+}
+
+/// Whether the precision is parallel-transported to the estimate (eq. 2.52)
+/// or read at the estimate as it is (thesis Fig. 2.17).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Precision {
+    Transported,
+    Untransported,
 }
 
 /// The split of a product manifold into input and output parts.
@@ -243,6 +264,33 @@ impl Gaussian {
         x_in: &[f64],
         opts: &ConditionOptions,
     ) -> Result<(Gaussian, GnReport)> {
+        self.condition_by(input_parts, x_in, opts, Precision::Transported)
+    }
+
+    /// The conditioning of thesis Fig. 2.17, which leaves the precision
+    /// where it is instead of parallel-transporting it to the estimate: the
+    /// conditional mean then leaves the geodesic the conditioning should
+    /// follow. For demonstration and comparison only; use
+    /// [`condition`](Self::condition).
+    ///
+    /// # Errors
+    /// As [`condition`](Self::condition).
+    pub fn condition_without_transport(
+        &self,
+        input_parts: &[usize],
+        x_in: &[f64],
+        opts: &ConditionOptions,
+    ) -> Result<(Gaussian, GnReport)> {
+        self.condition_by(input_parts, x_in, opts, Precision::Untransported)
+    }
+
+    fn condition_by(
+        &self,
+        input_parts: &[usize],
+        x_in: &[f64],
+        opts: &ConditionOptions,
+        precision: Precision,
+    ) -> Result<(Gaussian, GnReport)> {
         let c = Conditioner::new(self, input_parts)?;
         let (input, output) = (&c.input, &c.output);
         input
@@ -255,7 +303,7 @@ impl Gaussian {
         let (ii, oo) = (input.tangent_indices(), output.tangent_indices());
         let lambda = self.precision();
 
-        let mut x_out = if opts.transport {
+        let mut x_out = if precision == Precision::Transported {
             c.condition(x_in)?.mean().to_vec()
         } else {
             c.mean_out.clone()
@@ -277,7 +325,7 @@ impl Gaussian {
                 m.log_into(&joint, self.mean(), &mut eps).map_err(|e| {
                     StatsError::at("Log of the mean at the conditional estimate", e)
                 })?;
-                if opts.transport {
+                if precision == Precision::Transported {
                     gamma
                         .set(m, self.mean(), &joint)
                         .map_err(|e| StatsError::at("transport of the precision", e))?;

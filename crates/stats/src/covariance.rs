@@ -17,6 +17,7 @@ use crate::error::{Result, StatsError};
 /// diagonal by `shrinkage` (eq. B.1), then `diagonal` is added to every
 /// variance.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct Regularization {
     /// Added to every diagonal entry (a variance floor, in squared tangent units).
     pub diagonal: f64,
@@ -31,6 +32,28 @@ impl Default for Regularization {
             diagonal: 0.0,
             shrinkage: 0.0,
         }
+    }
+}
+
+impl Regularization {
+    /// The default options (the same as [`Default::default`]).
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sets [`diagonal`](Self::diagonal).
+    #[must_use]
+    pub fn diagonal(mut self, diagonal: f64) -> Self {
+        self.diagonal = diagonal;
+        self
+    }
+
+    /// Sets [`shrinkage`](Self::shrinkage).
+    #[must_use]
+    pub fn shrinkage(mut self, shrinkage: f64) -> Self {
+        self.shrinkage = shrinkage;
+        self
     }
 }
 
@@ -65,6 +88,18 @@ impl Regularization {
             }));
         }
         Ok(())
+    }
+
+    /// The checked form of these options: `self` if
+    /// [`validate`](Self::validate) accepts it, so that
+    /// `Options::new().field(value).check()?` fails early, where the options
+    /// are written.
+    ///
+    /// # Errors
+    /// As [`validate`](Self::validate).
+    pub fn check(self) -> Result<Self> {
+        self.validate()?;
+        Ok(self)
     }
 
     /// Applies the regularisation to the n×n covariance `cov` in place.

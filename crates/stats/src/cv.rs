@@ -13,7 +13,7 @@ use rand::seq::SliceRandom;
 use riepbd_manifold_core::InputError;
 
 use crate::error::{Result, StatsError};
-use crate::par;
+use crate::par::{self, Par};
 
 /// Most splits [`combinations`] will enumerate.
 pub const MAX_SPLITS: usize = 1_000_000;
@@ -134,12 +134,12 @@ pub fn rows_of(
 ///
 /// # Errors
 /// The first failing split's error (in split order).
-pub fn cross_validate<T, F>(splits: &[Split], metric: F) -> Result<Vec<T>>
+pub fn cross_validate<T, F>(splits: &[Split], par: Par, metric: F) -> Result<Vec<T>>
 where
     T: Send,
     F: Fn(usize, &Split) -> Result<T> + Sync + Send,
 {
-    par::map_indices(splits.len(), |i| metric(i, &splits[i]))
+    par::map_indices(par, splits.len(), |i| metric(i, &splits[i]))
         .into_iter()
         .collect()
 }
@@ -190,7 +190,7 @@ mod tests {
         );
         assert!(rows_of(&data, 2, &[0, 1], &[0]).is_err());
         let splits = combinations(5, 2).unwrap();
-        let m = cross_validate(&splits, |i, s| Ok((i, s.train[0]))).unwrap();
+        let m = cross_validate(&splits, Par::Seq, |i, s| Ok((i, s.train[0]))).unwrap();
         assert!(m.iter().enumerate().all(|(i, v)| v.0 == i));
     }
 }

@@ -30,11 +30,12 @@ use crate::gaussian::{Gaussian, data_batch};
 use crate::gmm::{Gmm, check_k, log_map_rows, normalize_log_row};
 use crate::la;
 use crate::mle::regularize_reporting;
-use crate::par::{self, CHUNK_ROWS};
+use crate::par::{self, CHUNK_ROWS, Par};
 
 /// Options of [`em`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[non_exhaustive]
 pub struct EmOptions {
     /// Stop when the average log-likelihood per point changes by less than
     /// this between iterations (thesis: 1e-5).
@@ -55,6 +56,9 @@ pub struct EmOptions {
     /// log map per point and component per iteration. Larger problems
     /// recompute them; 0 always recomputes. Default 256 MiB.
     pub residual_cache_bytes: usize,
+    /// Where the passes over the data run (not saved with the options).
+    #[serde(skip)]
+    pub par: Par,
 }
 
 impl Default for EmOptions {
@@ -68,7 +72,58 @@ impl Default for EmOptions {
                 max_iter: 30,
             },
             residual_cache_bytes: 256 << 20,
+            par: Par::default(),
         }
+    }
+}
+
+impl EmOptions {
+    /// The default options (the same as [`Default::default`]).
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sets [`tol`](Self::tol).
+    #[must_use]
+    pub fn tol(mut self, tol: f64) -> Self {
+        self.tol = tol;
+        self
+    }
+
+    /// Sets [`max_iter`](Self::max_iter).
+    #[must_use]
+    pub fn max_iter(mut self, max_iter: usize) -> Self {
+        self.max_iter = max_iter;
+        self
+    }
+
+    /// Sets [`regularization`](Self::regularization).
+    #[must_use]
+    pub fn regularization(mut self, regularization: Regularization) -> Self {
+        self.regularization = regularization;
+        self
+    }
+
+    /// Sets [`mean`](Self::mean).
+    #[must_use]
+    pub fn mean(mut self, mean: GaussNewton) -> Self {
+        self.mean = mean;
+        self
+    }
+
+    /// Sets [`residual_cache_bytes`](Self::residual_cache_bytes).
+    #[must_use]
+    pub fn residual_cache_bytes(mut self, residual_cache_bytes: usize) -> Self {
+        self.residual_cache_bytes = residual_cache_bytes;
+        self
+    }
+
+    /// Sets [`par`](Self::par).
+    #[must_use]
+    pub fn par(mut self, par: Par) -> Self {
+        self.par = par;
+        self
     }
 }
 
@@ -94,6 +149,18 @@ impl EmOptions {
         }
         self.regularization.validate()?;
         self.mean.validate()
+    }
+
+    /// The checked form of these options: `self` if
+    /// [`validate`](Self::validate) accepts it, so that
+    /// `Options::new().field(value).check()?` fails early, where the options
+    /// are written.
+    ///
+    /// # Errors
+    /// As [`validate`](Self::validate).
+    pub fn check(self) -> Result<Self> {
+        self.validate()?;
+        Ok(self)
     }
 }
 
@@ -168,7 +235,7 @@ pub fn em_with_progress(
         ..EmReport::default()
     };
     for iteration in 1..=opts.max_iter {
-        let stats = e_step(&gmm, points, &mut gamma, cache.as_mut())?;
+        let stats = e_step(opts.par, &gmm, points, &mut gamma, cache.as_mut())?;
         let ll = stats.ll / n as f64;
         let change = match report.log_likelihood.last() {
             Some(prev) => ll - prev,
@@ -238,7 +305,7 @@ impl EmWorkspace {
         let (n, k) = (points.len(), gmm.len());
         check_k(k, n, "EM")?;
         self.gamma.resize(n * k, 0.0);
-        let stats = e_step(gmm, points, &mut self.gamma, None)?;
+        let stats = e_step(opts.par, gmm, points, &mut self.gamma, None)?;
         let next = m_step(
             gmm,
             &stats,
@@ -310,7 +377,15 @@ fn m_step(
             });
         }
         report.mean_passes += 1;
-        let acc = residual_pass(gmm, &means, &active, points, gamma, cache.as_deref_mut())?;
+        let acc = residual_pass(
+            opts.par,
+            gmm,
+            &means,
+            &active,
+            points,
+            gamma,
+            cache.as_deref_mut(),
+        )?;
         let mut still = Vec::new();
         for (a, &j) in active.iter().enumerate() {
             let nk = stats.nk[j];
@@ -381,6 +456,7 @@ impl ResidualCache {
 /// residual region being the chunk's slice of the cache or a per-worker
 /// scratch buffer. Results in chunk order.
 fn over_chunks<T, F>(
+    par: Par,
     gamma: &mut [f64],
     cache: Option<&mut ResidualCache>,
     k: usize,
@@ -393,6 +469,7 @@ where
 {
     match cache {
         Some(c) => par::map_chunks2_mut(
+            par,
             gamma,
             CHUNK_ROWS * k,
             &mut c.logs,
@@ -401,6 +478,7 @@ where
             |(), ci, g, logs| f(ci, g, logs),
         ),
         None => par::map_chunks_mut(
+            par,
             gamma,
             CHUNK_ROWS * k,
             || vec![0.0; CHUNK_ROWS * k * d],
@@ -423,6 +501,7 @@ struct EStats {
 /// taken from `cache` where it holds them at the current means, and left in it
 /// for the M-step's first step.
 fn e_step(
+    par: Par,
     gmm: &Gmm,
     points: Batch<'_>,
     gamma: &mut [f64],
@@ -436,6 +515,7 @@ fn e_step(
         .map(|(j, c)| cache.as_ref().is_some_and(|c_| c_.holds(j, c.mean())))
         .collect();
     let parts = over_chunks(
+        par,
         gamma,
         cache.as_deref_mut(),
         k,
@@ -504,6 +584,7 @@ struct Residuals {
 }
 
 fn residual_pass(
+    par: Par,
     gmm: &Gmm,
     means: &[Vec<f64>],
     active: &[usize],
@@ -519,6 +600,7 @@ fn residual_pass(
         sq: vec![0.0; na],
     };
     let parts = over_chunks(
+        par,
         gamma,
         cache.as_deref_mut(),
         k,

@@ -22,6 +22,7 @@ use crate::error::{Result, StatsError};
 /// relative for widely spread data and absolute for concentrated data. It fails
 /// with [`StatsError::NotConverged`] after `max_iter` evaluations of Δ.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct GaussNewton {
     /// Tolerance on the update length.
     pub tol: f64,
@@ -35,6 +36,28 @@ impl Default for GaussNewton {
             tol: 1e-10,
             max_iter: 100,
         }
+    }
+}
+
+impl GaussNewton {
+    /// The default options (the same as [`Default::default`]).
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sets [`tol`](Self::tol).
+    #[must_use]
+    pub fn tol(mut self, tol: f64) -> Self {
+        self.tol = tol;
+        self
+    }
+
+    /// Sets [`max_iter`](Self::max_iter).
+    #[must_use]
+    pub fn max_iter(mut self, max_iter: usize) -> Self {
+        self.max_iter = max_iter;
+        self
     }
 }
 
@@ -59,6 +82,18 @@ impl GaussNewton {
             }));
         }
         Ok(())
+    }
+
+    /// The checked form of these options: `self` if
+    /// [`validate`](Self::validate) accepts it, so that
+    /// `Options::new().field(value).check()?` fails early, where the options
+    /// are written.
+    ///
+    /// # Errors
+    /// As [`validate`](Self::validate).
+    pub fn check(self) -> Result<Self> {
+        self.validate()?;
+        Ok(self)
     }
 }
 

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, StatsError};
 use crate::gaussian::{FORMAT_VERSION, Gaussian, data_batch};
-use crate::par;
+use crate::par::{self, Par};
 use crate::product::same_manifold;
 
 /// Tolerance on |Σ π_k − 1| for given priors.
@@ -128,16 +128,17 @@ impl Gmm {
     }
 
     /// ln π_k + ln N(x_n | μ_k, Σ_k) for the rows of `data` (N × ambient_dim),
-    /// row-major N × K, computed chunk by chunk in parallel.
+    /// row-major N × K, computed chunk by chunk where `par` says.
     ///
     /// # Errors
     /// Invalid data, named by row.
-    pub fn joint_log_densities(&self, data: &[f64]) -> Result<Vec<f64>> {
+    pub fn joint_log_densities(&self, data: &[f64], par: Par) -> Result<Vec<f64>> {
         let points = data_batch(&*self.manifold, data, "data")?;
         let (n, k) = (points.len(), self.len());
         let mut out = vec![0.0; n * k];
         let no_reuse = vec![false; k];
         let parts = par::map_chunks_mut(
+            par,
             &mut out,
             par::CHUNK_ROWS * k,
             || vec![0.0; par::CHUNK_ROWS * k * self.manifold.dim()],
@@ -182,8 +183,8 @@ impl Gmm {
     ///
     /// # Errors
     /// As [`joint_log_densities`](Self::joint_log_densities).
-    pub fn responsibilities(&self, data: &[f64]) -> Result<Vec<f64>> {
-        let mut lp = self.joint_log_densities(data)?;
+    pub fn responsibilities(&self, data: &[f64], par: Par) -> Result<Vec<f64>> {
+        let mut lp = self.joint_log_densities(data, par)?;
         for row in lp.chunks_exact_mut(self.len()) {
             normalize_log_row(row);
         }
@@ -194,8 +195,8 @@ impl Gmm {
     ///
     /// # Errors
     /// As [`joint_log_densities`](Self::joint_log_densities).
-    pub fn log_likelihood(&self, data: &[f64]) -> Result<f64> {
-        let lp = self.joint_log_densities(data)?;
+    pub fn log_likelihood(&self, data: &[f64], par: Par) -> Result<f64> {
+        let lp = self.joint_log_densities(data, par)?;
         Ok(lp.chunks_exact(self.len()).map(log_sum_exp).sum())
     }
 

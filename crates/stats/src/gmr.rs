@@ -27,7 +27,7 @@ use crate::gauss_newton::{self, GaussNewton, GnReport};
 use crate::gaussian::{Gaussian, data_batch};
 use crate::gmm::{Gmm, normalize_log_row};
 use crate::la::accumulate_outer;
-use crate::par;
+use crate::par::{self, Par};
 
 fn rows(data: &[f64], width: usize) -> Result<Batch<'_>> {
     Batch::new(data, width).map_err(|e| StatsError::at("GMR scratch", e))
@@ -63,11 +63,15 @@ pub enum GmrCovariance {
 
 /// Options of [`Gmr`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct GmrOptions {
     /// The covariance rule.
     pub covariance: GmrCovariance,
     /// Stopping rule of the output mean.
     pub mean: GaussNewton,
+    /// Where batches of queries run (not saved with the options).
+    #[serde(skip)]
+    pub par: Par,
 }
 
 impl Default for GmrOptions {
@@ -75,7 +79,37 @@ impl Default for GmrOptions {
         GmrOptions {
             covariance: GmrCovariance::MomentMatching,
             mean: GaussNewton::default(),
+            par: Par::default(),
         }
+    }
+}
+
+impl GmrOptions {
+    /// The default options (the same as [`Default::default`]).
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sets [`covariance`](Self::covariance).
+    #[must_use]
+    pub fn covariance(mut self, covariance: GmrCovariance) -> Self {
+        self.covariance = covariance;
+        self
+    }
+
+    /// Sets [`mean`](Self::mean).
+    #[must_use]
+    pub fn mean(mut self, mean: GaussNewton) -> Self {
+        self.mean = mean;
+        self
+    }
+
+    /// Sets [`par`](Self::par).
+    #[must_use]
+    pub fn par(mut self, par: Par) -> Self {
+        self.par = par;
+        self
     }
 }
 
@@ -213,6 +247,7 @@ impl Gmr {
             }
         }
         let results = par::map_chunks2_mut(
+            self.opts.par,
             means,
             QUERIES_PER_CHUNK * amb,
             covs,

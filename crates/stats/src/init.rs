@@ -14,10 +14,11 @@ use crate::gauss_newton::GaussNewton;
 use crate::gaussian::{Gaussian, data_batch};
 use crate::gmm::{Gmm, check_k, log_map_rows};
 use crate::mle::{self, MleOptions};
-use crate::par::{self, CHUNK_ROWS};
+use crate::par::{self, CHUNK_ROWS, Par};
 
 /// Options of [`kmeans`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct KMeansOptions {
     /// Independent runs from different random centres; the one with the
     /// smallest total squared distance is kept.
@@ -30,6 +31,9 @@ pub struct KMeansOptions {
     pub mean: GaussNewton,
     /// Regularisation of the covariances of the resulting mixture.
     pub regularization: Regularization,
+    /// Where the assignment passes run (not saved with the options).
+    #[serde(skip)]
+    pub par: Par,
 }
 
 impl Default for KMeansOptions {
@@ -43,7 +47,58 @@ impl Default for KMeansOptions {
                 max_iter: 50,
             },
             regularization: Regularization::floor(1e-6),
+            par: Par::default(),
         }
+    }
+}
+
+impl KMeansOptions {
+    /// The default options (the same as [`Default::default`]).
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sets [`restarts`](Self::restarts).
+    #[must_use]
+    pub fn restarts(mut self, restarts: usize) -> Self {
+        self.restarts = restarts;
+        self
+    }
+
+    /// Sets [`max_iter`](Self::max_iter).
+    #[must_use]
+    pub fn max_iter(mut self, max_iter: usize) -> Self {
+        self.max_iter = max_iter;
+        self
+    }
+
+    /// Sets [`seed`](Self::seed).
+    #[must_use]
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// Sets [`mean`](Self::mean).
+    #[must_use]
+    pub fn mean(mut self, mean: GaussNewton) -> Self {
+        self.mean = mean;
+        self
+    }
+
+    /// Sets [`regularization`](Self::regularization).
+    #[must_use]
+    pub fn regularization(mut self, regularization: Regularization) -> Self {
+        self.regularization = regularization;
+        self
+    }
+
+    /// Sets [`par`](Self::par).
+    #[must_use]
+    pub fn par(mut self, par: Par) -> Self {
+        self.par = par;
+        self
     }
 }
 
@@ -99,7 +154,7 @@ pub fn kmeans(
     for r in 0..opts.restarts {
         let mut rng = StdRng::seed_from_u64(opts.seed.wrapping_add(r as u64));
         let mut centres = distinct_points(points, k, &mut rng)?;
-        let (mut labels, mut d2) = assign(m, &centres, points)?;
+        let (mut labels, mut d2) = assign(opts.par, m, &centres, points)?;
         let (mut iterations, mut converged, mut repaired) = (0, false, 0);
         while iterations < opts.max_iter {
             iterations += 1;
@@ -110,7 +165,7 @@ pub fn kmeans(
                     .map_err(|e| in_cluster(e, j))?;
                 *c = mean;
             }
-            let (new_labels, new_d2) = assign(m, &centres, points)?;
+            let (new_labels, new_d2) = assign(opts.par, m, &centres, points)?;
             d2 = new_d2;
             if new_labels == labels {
                 converged = true;
@@ -219,6 +274,7 @@ fn distinct_points(points: Batch<'_>, k: usize, rng: &mut StdRng) -> Result<Vec<
 
 /// Nearest centre of every point and its squared distance, in parallel chunks.
 fn assign(
+    par: Par,
     m: &dyn Manifold,
     centres: &[Vec<f64>],
     points: Batch<'_>,
@@ -226,6 +282,7 @@ fn assign(
     let (n, d) = (points.len(), m.dim());
     let mut d2 = vec![f64::INFINITY; n];
     let parts = par::map_chunks_mut(
+        par,
         &mut d2,
         CHUNK_ROWS,
         || vec![0.0; CHUNK_ROWS * d],
@@ -395,7 +452,7 @@ pub fn fit(
                     reason: "the given initial mixture has a different number of components",
                 }));
             }
-            if g.manifold().label() != manifold.label() {
+            if **g.manifold() != *manifold {
                 return Err(StatsError::ManifoldMismatch {
                     what: "initial mixture and data".into(),
                     left: g.manifold().label(),

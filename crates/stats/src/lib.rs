@@ -51,6 +51,6 @@ pub use gaussian::{FORMAT_VERSION, Gaussian};
 pub use gmm::{Gmm, log_sum_exp};
 pub use gmr::{Gmr, GmrCovariance, GmrOptions};
 pub use init::{Init, KMeans, KMeansOptions, fit, kbins, kmeans};
-pub use par::{CHUNK_ROWS, sequential};
+pub use par::{CHUNK_ROWS, Par};
 pub use product::ProductOptions;
 pub use selection::{ModelScore, best_aic, best_bic, select_k};

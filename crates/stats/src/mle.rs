@@ -22,6 +22,7 @@ use crate::la::accumulate_outer;
 
 /// Options of [`fit`].
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct MleOptions {
     /// Stopping rule of the mean.
     pub gauss_newton: GaussNewton,
@@ -30,6 +31,35 @@ pub struct MleOptions {
     pub regularization: Regularization,
     /// Starting point of the mean; by default the data point of largest weight.
     pub init: Option<Vec<f64>>,
+}
+
+impl MleOptions {
+    /// The default options (the same as [`Default::default`]).
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sets [`gauss_newton`](Self::gauss_newton).
+    #[must_use]
+    pub fn gauss_newton(mut self, gauss_newton: GaussNewton) -> Self {
+        self.gauss_newton = gauss_newton;
+        self
+    }
+
+    /// Sets [`regularization`](Self::regularization).
+    #[must_use]
+    pub fn regularization(mut self, regularization: Regularization) -> Self {
+        self.regularization = regularization;
+        self
+    }
+
+    /// Sets [`init`](Self::init).
+    #[must_use]
+    pub fn init(mut self, init: Option<Vec<f64>>) -> Self {
+        self.init = init;
+        self
+    }
 }
 
 /// What [`fit`] did.

@@ -22,7 +22,7 @@ use crate::gaussian::Gaussian;
 use crate::la::Cholesky;
 
 /// Checks that all Gaussians live on the same manifold (the same shared
-/// instance, or the same label and sizes).
+/// instance, or structurally equal: see `PartialEq for dyn Manifold`).
 pub(crate) fn same_manifold(what: &str, gaussians: &[&Gaussian]) -> Result<()> {
     let first = gaussians[0].manifold();
     for g in &gaussians[1..] {
@@ -30,10 +30,7 @@ pub(crate) fn same_manifold(what: &str, gaussians: &[&Gaussian]) -> Result<()> {
         if std::sync::Arc::ptr_eq(m, first) {
             continue;
         }
-        if m.dim() != first.dim()
-            || m.ambient_dim() != first.ambient_dim()
-            || m.label() != first.label()
-        {
+        if **m != **first {
             return Err(StatsError::ManifoldMismatch {
                 what: what.to_string(),
                 left: first.label(),
@@ -44,25 +41,44 @@ pub(crate) fn same_manifold(what: &str, gaussians: &[&Gaussian]) -> Result<()> {
     Ok(())
 }
 
-/// Options of [`product_with`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// Options of [`product_with`] and [`product_without_transport`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct ProductOptions {
     /// Stopping rule of the mean.
     pub gauss_newton: GaussNewton,
-    /// Parallel-transport each factor's precision to the estimate (eqs.
-    /// 2.48–2.49). Turning it off reads every Σ_p in the coordinates of the
-    /// estimate's tangent space as it is — the uncorrected product of thesis
-    /// Fig. 2.11, for demonstration only.
-    pub transport: bool,
 }
 
-impl Default for ProductOptions {
-    fn default() -> Self {
-        ProductOptions {
-            gauss_newton: GaussNewton::default(),
-            transport: true,
-        }
+impl ProductOptions {
+    /// The default options (the same as [`Default::default`]).
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
     }
+
+    /// Sets [`gauss_newton`](Self::gauss_newton).
+    #[must_use]
+    pub fn gauss_newton(mut self, gauss_newton: GaussNewton) -> Self {
+        self.gauss_newton = gauss_newton;
+        self
+    }
+
+    /// The checked form of these options.
+    ///
+    /// # Errors
+    /// An invalid Gauss–Newton stopping rule.
+    pub fn check(self) -> Result<Self> {
+        self.gauss_newton.validate()?;
+        Ok(self)
+    }
+}
+
+/// Whether each factor's precision is parallel-transported to the estimate
+/// (eqs. 2.48–2.49) or read there as it is (thesis Fig. 2.11).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Precisions {
+    Transported,
+    Untransported,
 }
 
 /// The Gaussian approximating the product of `gaussians` (eqs. 2.46–2.49),
@@ -73,22 +89,38 @@ impl Default for ProductOptions {
 /// An empty list, factors on different manifolds, a factor's mean on the cut
 /// locus of the estimate, or no convergence within `gn`.
 pub fn product(gaussians: &[&Gaussian], gn: &GaussNewton) -> Result<(Gaussian, GnReport)> {
-    product_with(
-        gaussians,
-        &ProductOptions {
-            gauss_newton: *gn,
-            transport: true,
-        },
-    )
+    product_with(gaussians, &ProductOptions::new().gauss_newton(*gn))
 }
 
-/// [`product`] with its options, e.g. without transport.
+/// [`product`] with its options.
 ///
 /// # Errors
 /// As [`product`].
 pub fn product_with(
     gaussians: &[&Gaussian],
     opts: &ProductOptions,
+) -> Result<(Gaussian, GnReport)> {
+    product_by(gaussians, opts, Precisions::Transported)
+}
+
+/// The product of thesis Fig. 2.11, which reads every factor's Σ_p in the
+/// coordinates of the estimate's tangent space as it is instead of
+/// parallel-transporting it there: its mean is not the maximiser of the
+/// product. For demonstration and comparison only; use [`product`].
+///
+/// # Errors
+/// As [`product`].
+pub fn product_without_transport(
+    gaussians: &[&Gaussian],
+    opts: &ProductOptions,
+) -> Result<(Gaussian, GnReport)> {
+    product_by(gaussians, opts, Precisions::Untransported)
+}
+
+fn product_by(
+    gaussians: &[&Gaussian],
+    opts: &ProductOptions,
+    precisions_at: Precisions,
 ) -> Result<(Gaussian, GnReport)> {
     let gn = &opts.gauss_newton;
     if gaussians.is_empty() {
@@ -142,7 +174,7 @@ pub fn product_with(
             {
                 m.log_into(mu, g.mean(), u)
                     .map_err(|e| StatsError::at(format!("mean of factor {p} of the product"), e))?;
-                if opts.transport {
+                if precisions_at == Precisions::Transported {
                     // Σ_∥⁻¹ = Γ Σ⁻¹ Γᵀ because Γ is orthogonal.
                     transport
                         .set(m, g.mean(), mu)

@@ -52,7 +52,7 @@ pub fn select_k(
         }));
     }
     let n = data.len() / manifold.ambient_dim().max(1);
-    let fits = par::map_indices(ks.len(), |i| {
+    let fits = par::map_indices(em.par, ks.len(), |i| {
         let k = ks[i];
         let (model, report) = fit(manifold.clone(), data, k, Init::KMeans(*kmeans), em)?;
         let ll = report.log_likelihood.last().copied().unwrap_or(f64::NAN) * n as f64;

@@ -722,7 +722,7 @@ impl<'a> Problem<'a> {
         let gamma = match (regularised, inflated) {
             (true, Some(g)) => {
                 let mut gamma = g
-                    .joint_log_densities(&c.ev.y)
+                    .joint_log_densities(&c.ev.y, riepbd_stats::Par::default())
                     .map_err(|e| TpGmmError::stats("regularised E-step", e))?;
                 self.posteriors(&mut gamma);
                 gamma

@@ -238,7 +238,7 @@ impl TpGmm {
             ModelKind::Classic => classic_em(task, &layout, frames, &data, opts.k, init, &opts.em)?,
         };
         let resp = stacked
-            .responsibilities(&data)
+            .responsibilities(&data, opts.em.par)
             .map_err(|e| TpGmmError::stats("responsibilities for the state order", e))?;
         let order = StateOrder::estimate(&resp, stacked.len(), &lengths)?;
         let model =
@@ -670,10 +670,10 @@ fn classic_em(
     let mut last = f64::NEG_INFINITY;
     for it in 0..opts.max_iter {
         let resp = gmm
-            .responsibilities(data)
+            .responsibilities(data, opts.par)
             .map_err(|e| TpGmmError::stats("E-step of the classic TP-GMM", e))?;
         let ll = gmm
-            .log_likelihood(data)
+            .log_likelihood(data, opts.par)
             .map_err(|e| TpGmmError::stats("log-likelihood of the classic TP-GMM", e))?
             / n as f64;
         report.log_likelihood.push(ll);
@@ -709,11 +709,10 @@ fn classic_em(
             .map(|p| {
                 let comps = (0..k)
                     .map(|c| {
-                        let mo = MleOptions {
-                            gauss_newton: opts.mean,
-                            regularization: opts.regularization,
-                            init: Some(frame_models[p].components()[c].mean().to_vec()),
-                        };
+                        let mo = MleOptions::new()
+                            .gauss_newton(opts.mean)
+                            .regularization(opts.regularization)
+                            .init(Some(frame_models[p].components()[c].mean().to_vec()));
                         mle::fit(task_m.clone(), &views[p], Some(&weights[c]), &mo)
                             .map(|(g, _)| g)
                             .map_err(|e| {

@@ -145,10 +145,7 @@ impl ContextDistribution {
                 })?,
             );
         }
-        let opts = MleOptions {
-            regularization: Regularization::floor(floor),
-            ..MleOptions::default()
-        };
+        let opts = MleOptions::new().regularization(Regularization::floor(floor));
         let (gaussian, _) = mle::fit(manifold, &points, None, &opts)
             .map_err(|e| TpGmmError::stats("Gaussian over the contexts", e))?;
         Ok(ContextDistribution {

@@ -190,10 +190,7 @@ impl TpGmm {
                 ),
             });
         }
-        let shrink = Regularization {
-            diagonal: 0.0,
-            shrinkage: opts.shrinkage,
-        };
+        let shrink = Regularization::new().shrinkage(opts.shrinkage);
         shrink
             .validate()
             .map_err(|e| TpGmmError::stats("synthesis shrinkage", e))?;

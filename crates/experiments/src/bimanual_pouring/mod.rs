@@ -119,10 +119,7 @@ pub(crate) fn run(run: &mut Run) -> Result<()> {
 
 /// The Riemannian MLE of `rows` on `manifold` with the variance floor.
 fn fit(manifold: &SharedManifold, rows: &[f64]) -> Result<Gaussian> {
-    let opts = MleOptions {
-        regularization: Regularization::floor(FLOOR),
-        ..Default::default()
-    };
+    let opts = MleOptions::new().regularization(Regularization::floor(FLOOR));
     Ok(mle::fit(manifold.clone(), rows, None, &opts)?.0)
 }
 

@@ -261,11 +261,12 @@ fn product_with_and_without_transport(run: &mut Run, rng: &mut StdRng) -> Result
 
     let truth = maximise_product_likelihood(&*s2, &factors)?;
     let solve = |transport: bool| -> Result<ProductResult> {
-        let opts = ProductOptions {
-            transport,
-            ..ProductOptions::default()
+        let opts = ProductOptions::default();
+        let (g, report) = if transport {
+            product::product_with(&factors, &opts)?
+        } else {
+            product::product_without_transport(&factors, &opts)?
         };
-        let (g, report) = product::product_with(&factors, &opts)?;
         Ok(ProductResult {
             error: s2.dist(g.mean(), &truth)?,
             mean: g.mean().to_vec(),
@@ -432,16 +433,16 @@ fn conditioning_with_and_without_transport(run: &mut Run, rng: &mut StdRng) -> R
         .collect();
     let condition_all = |transport: bool| -> Result<Vec<Gaussian>> {
         // Without transport the iteration only converges linearly.
-        let opts = ConditionOptions {
-            transport,
-            gauss_newton: GaussNewton {
-                max_iter: 2000,
-                ..GaussNewton::default()
-            },
-        };
+        let opts = ConditionOptions::new().gauss_newton(GaussNewton::new().max_iter(2000));
         inputs
             .iter()
-            .map(|t| Ok(gauss.condition(&[0], &[*t], &opts)?.0))
+            .map(|t| {
+                Ok(if transport {
+                    gauss.condition(&[0], &[*t], &opts)?.0
+                } else {
+                    gauss.condition_without_transport(&[0], &[*t], &opts)?.0
+                })
+            })
             .collect()
     };
     let with = condition_all(true)?;

@@ -260,11 +260,7 @@ fn product_on_s2_moves_toward_the_tighter_factor() {
 
     // Without transport the product is stationary for the untransported
     // precisions, Σ Σ_p⁻¹ Log_μ(μ_p) = 0 (Fig. 2.11b).
-    let opts = ProductOptions {
-        transport: false,
-        ..ProductOptions::default()
-    };
-    let (q, _) = product::product_with(&[&ga, &gb], &opts).unwrap();
+    let (q, _) = product::product_without_transport(&[&ga, &gb], &ProductOptions::new()).unwrap();
     let mut grad = [0.0; 2];
     for f in [&ga, &gb] {
         let u = m.log(q.mean(), f.mean()).unwrap();
@@ -291,11 +287,7 @@ fn the_untransported_product_is_the_product_on_flat_spaces() {
     )
     .unwrap();
     let (p, _) = product::product(&[&ga, &gb], &GaussNewton::default()).unwrap();
-    let opts = ProductOptions {
-        transport: false,
-        ..ProductOptions::default()
-    };
-    let (q, _) = product::product_with(&[&ga, &gb], &opts).unwrap();
+    let (q, _) = product::product_without_transport(&[&ga, &gb], &ProductOptions::new()).unwrap();
     assert_close(p.mean(), q.mean(), 1e-12, "mean");
     assert_close(p.cov(), q.cov(), 1e-12, "covariance");
 }
@@ -312,14 +304,17 @@ fn conditioned_means_lie_on_one_geodesic_only_with_transport() {
     let s2 = sphere(2);
     let inputs = [-1.2, -0.6, 0.0, 0.6, 1.2, 1.8];
     let run = |transport: bool| -> Vec<Vec<f64>> {
-        let opts = ConditionOptions {
-            transport,
-            ..Default::default()
-        };
+        let opts = ConditionOptions::new();
         inputs
             .iter()
             .map(|t| {
-                let (c, report) = gauss.condition(&[0], &[*t], &opts).unwrap();
+                let (c, report) = if transport {
+                    gauss.condition(&[0], &[*t], &opts).unwrap()
+                } else {
+                    gauss
+                        .condition_without_transport(&[0], &[*t], &opts)
+                        .unwrap()
+                };
                 if transport {
                     assert_eq!(
                         report.iterations, 1,
@@ -411,10 +406,7 @@ fn bad_input_gets_structured_errors() {
         matches!(err, StatsError::NotPositiveDefinite { .. }),
         "{err}"
     );
-    let opts = mle::MleOptions {
-        regularization: Regularization::floor(1e-6),
-        ..Default::default()
-    };
+    let opts = mle::MleOptions::new().regularization(Regularization::floor(1e-6));
     let (gauss, report) = mle::fit(r(2), &dup, None, &opts).unwrap();
     assert!(report.floored && report.min_variance.abs() < 1e-12);
     assert_close(
@@ -428,10 +420,7 @@ fn bad_input_gets_structured_errors() {
         .iter()
         .flat_map(|a: &f64| [a.cos(), a.sin(), 0.0])
         .collect();
-    let gn = GaussNewton {
-        tol: 1e-12,
-        max_iter: 1,
-    };
+    let gn = GaussNewton::new().tol(1e-12).max_iter(1);
     let err = mle::weighted_mean(&*sphere(2), &pts, None, None, &gn).unwrap_err();
     assert!(
         matches!(err, StatsError::NotConverged { iterations: 1, .. }),

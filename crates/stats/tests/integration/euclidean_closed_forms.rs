@@ -133,11 +133,9 @@ fn conditioning_is_the_schur_complement() {
         "the closed-form start is the fixed point"
     );
     // The uncorrected iteration is the same on R^n.
-    let opts = ConditionOptions {
-        transport: false,
-        ..Default::default()
-    };
-    let (c2, _) = gauss.condition(&[0], &x_in, &opts).unwrap();
+    let (c2, _) = gauss
+        .condition_without_transport(&[0], &x_in, &ConditionOptions::new())
+        .unwrap();
     assert_close(c2.mean(), &mu, 1e-10, "conditional mean without transport");
     // Marginal: the sub-blocks.
     let marg = gauss.marginal(&[1]).unwrap();

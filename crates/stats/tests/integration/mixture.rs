@@ -6,7 +6,7 @@ use crate::common::*;
 use rand::RngExt;
 use riepbd_manifold_core::{InputError, ManifoldExt, SharedManifold, rotation};
 use riepbd_stats::{
-    EmOptions, EmReport, EmWorkspace, Gaussian, Gmm, Init, KMeansOptions, Regularization,
+    EmOptions, EmReport, EmWorkspace, Gaussian, Gmm, Init, KMeansOptions, Par, Regularization,
     StatsError, em, em_with_progress, fit, kbins, kmeans,
 };
 
@@ -146,11 +146,9 @@ fn euclidean_em_iteration_is_textbook_em() {
             .collect(),
     )
     .unwrap();
-    let opts = EmOptions {
-        max_iter: 2,
-        regularization: Regularization::default(),
-        ..Default::default()
-    };
+    let opts = EmOptions::new()
+        .max_iter(2)
+        .regularization(Regularization::default());
     let (model, report) = em(&data, &init, &opts).unwrap();
     assert_eq!(report.iterations, 2);
     assert_eq!(
@@ -164,7 +162,7 @@ fn euclidean_em_iteration_is_textbook_em() {
         assert_close(model.components()[j].cov(), &s[j], 1e-10, "covariances");
     }
     // The history's first entry is the average log-likelihood of the initial model.
-    let ll0 = init.log_likelihood(&data).unwrap() / 2500.0;
+    let ll0 = init.log_likelihood(&data, Par::Rayon).unwrap() / 2500.0;
     assert!((report.log_likelihood[0] - ll0).abs() < 1e-12);
     // Driving the loop by hand gives the same iteration.
     let mut ws = EmWorkspace::new();
@@ -183,37 +181,29 @@ fn same_seed_gives_a_bit_identical_model_with_one_or_two_threads_or_none() {
     let truth = pose_truth();
     let data = truth.sample(&mut rng(24), 5000).unwrap();
     let m = truth.manifold().clone();
-    let fit_json = || {
+    let fit_json = |par: Par| {
         let (model, _) = fit(
             m.clone(),
             &data,
             3,
-            Init::KMeans(KMeansOptions {
-                seed: 7,
-                ..Default::default()
-            }),
-            &EmOptions::default(),
+            Init::KMeans(KMeansOptions::new().seed(7).par(par)),
+            &EmOptions::new().par(par),
         )
         .unwrap();
         serde_json::to_string(&model).unwrap()
     };
-    let on_pool = |threads: usize| -> String {
+    let on_pool = |threads: usize, par: Par| -> String {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(fit_json)
+            .install(|| fit_json(par))
     };
-    let two = on_pool(2);
-    assert_eq!(on_pool(1), two);
+    let two = on_pool(2, Par::Rayon);
+    assert_eq!(on_pool(1, Par::Rayon), two);
     // The chunk-by-chunk loop a build without `parallel` runs, from a
     // two-thread pool so that rayon would otherwise be used.
-    let alone = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap()
-        .install(|| riepbd_stats::sequential(fit_json));
-    assert_eq!(alone, two);
+    assert_eq!(on_pool(2, Par::Seq), two);
 }
 
 #[test]
@@ -234,12 +224,10 @@ fn the_residual_cache_changes_nothing() {
     )
     .unwrap();
     let run = |bytes: usize| {
-        let opts = EmOptions {
-            residual_cache_bytes: bytes,
-            tol: 1e-12,
-            max_iter: 8,
-            ..Default::default()
-        };
+        let opts = EmOptions::new()
+            .residual_cache_bytes(bytes)
+            .tol(1e-12)
+            .max_iter(8);
         let (model, report) = em(&data, &init, &opts).unwrap();
         (serde_json::to_string(&model).unwrap(), report)
     };
@@ -271,7 +259,7 @@ fn progress_is_reported_every_iteration() {
         seen.last().unwrap().1,
         *report.log_likelihood.last().unwrap()
     );
-    let resp = init.gmm.responsibilities(&data).unwrap();
+    let resp = init.gmm.responsibilities(&data, Par::Rayon).unwrap();
     for row in resp.chunks(3) {
         assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-12);
     }
@@ -390,7 +378,7 @@ fn collapse_is_prevented_by_the_floor_and_reported() {
         1e-12,
         "floored covariance",
     );
-    assert!(model.log_likelihood(&data).unwrap().is_finite());
+    assert!(model.log_likelihood(&data, Par::Rayon).unwrap().is_finite());
 }
 
 #[test]

@@ -6,7 +6,7 @@ use rand::RngExt;
 use riepbd_manifold_core::{ManifoldExt, rotation};
 use riepbd_stats::{
     Conditioner, EmOptions, Gaussian, Gmm, Gmr, GmrCovariance, GmrOptions, Init, KMeansOptions,
-    best_bic, combinations, cross_validate, cv, fit, select_k,
+    Par, best_bic, combinations, cross_validate, cv, fit, select_k,
 };
 
 fn euclidean_gmm() -> Gmm {
@@ -29,15 +29,7 @@ fn euclidean_gmm() -> Gmm {
 fn gmr_on_rn_is_textbook_gmr() {
     let gmm = euclidean_gmm();
     for rule in [GmrCovariance::MomentMatching, GmrCovariance::Transported] {
-        let gmr = Gmr::new(
-            &gmm,
-            &[0],
-            GmrOptions {
-                covariance: rule,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let gmr = Gmr::new(&gmm, &[0], GmrOptions::new().covariance(rule)).unwrap();
         for x in [-0.5, 0.3, 1.1, 2.7] {
             let out = gmr.predict(&[x]).unwrap();
             // Textbook: h_i ∝ π_i N(x | μ_t, σ_tt); m_i = μ_o + Σ_ot/σ_tt (x − μ_t).
@@ -263,8 +255,8 @@ fn cross_validation_by_demonstration_returns_a_metric_per_split() {
         let rows = (test.len() / 2) as f64;
         Ok(((err / rows).sqrt(), (oracle / rows).sqrt()))
     };
-    let a = cross_validate(&splits, metric).unwrap();
-    let b = cross_validate(&splits, metric).unwrap();
+    let a = cross_validate(&splits, Par::Rayon, metric).unwrap();
+    let b = cross_validate(&splits, Par::Seq, metric).unwrap();
     assert_eq!(a, b);
     assert!(a.iter().all(|(e, oracle)| *e < oracle + 0.02), "{a:?}");
 }

@@ -1,6 +1,54 @@
-//! The inverse of a general square matrix by Gauss–Jordan elimination with
-//! partial pivoting, for the dense iterations of the Riccati solvers (matrix
-//! sign function) and small affine maps.
+//! General (not necessarily symmetric) square matrices: the inverse by
+//! Gauss–Jordan elimination with partial pivoting, for the dense iterations of
+//! the Riccati solvers (matrix sign function) and small affine maps, and the
+//! determinant.
+
+/// The determinant of the n×n row-major matrix `a`: by cofactors for n ≤ 3
+/// (det [[a, b], [c, d]] = ad − cb; the 3×3 expansion along the first row),
+/// by LU factorisation with partial pivoting beyond (the product of the
+/// pivots, with the sign of the row exchanges). 1 for n = 0.
+#[must_use]
+pub fn determinant(a: &[f64], n: usize) -> f64 {
+    let a = &a[..n * n];
+    match n {
+        0 => 1.0,
+        1 => a[0],
+        2 => a[0] * a[3] - a[2] * a[1],
+        3 => {
+            let minor_12_23 = a[4] * a[8] - a[7] * a[5];
+            let minor_11_23 = a[3] * a[8] - a[6] * a[5];
+            let minor_11_22 = a[3] * a[7] - a[6] * a[4];
+            a[0] * minor_12_23 - a[1] * minor_11_23 + a[2] * minor_11_22
+        }
+        _ => {
+            let mut lu = a.to_vec();
+            let mut det = 1.0;
+            for k in 0..n {
+                let p = (k..n)
+                    .max_by(|&i, &j| lu[i * n + k].abs().total_cmp(&lu[j * n + k].abs()))
+                    .unwrap_or(k);
+                if lu[p * n + k] == 0.0 {
+                    return 0.0;
+                }
+                if p != k {
+                    for j in 0..n {
+                        lu.swap(k * n + j, p * n + j);
+                    }
+                    det = -det;
+                }
+                let pivot = lu[k * n + k];
+                det *= pivot;
+                for i in k + 1..n {
+                    let f = lu[i * n + k] / pivot;
+                    for j in k + 1..n {
+                        lu[i * n + j] -= f * lu[k * n + j];
+                    }
+                }
+            }
+            det
+        }
+    }
+}
 
 /// Inverts the n×n row-major matrix `a` in place by Gauss–Jordan elimination
 /// with partial pivoting and returns ln|det a|; `None` (with `a` spoiled) for
@@ -112,5 +160,37 @@ mod tests {
         assert!(invert_in_place(&mut singular, 2, &mut perm).is_none());
         assert!(invert_in_place(&mut [1.0, 2.0], 2, &mut perm).is_none());
         assert!(invert_in_place(&mut [f64::NAN], 1, &mut perm).is_none());
+    }
+
+    #[test]
+    fn determinants_by_cofactors_and_by_lu_agree_with_closed_forms() {
+        assert_eq!(determinant(&[], 0), 1.0);
+        assert_eq!(determinant(&[-2.5], 1), -2.5);
+        assert_eq!(determinant(&[1.0, 2.0, 3.0, 4.0], 2), -2.0);
+        let a = [0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0];
+        assert_eq!(determinant(&a, 3), -5.0);
+        // A 4×4 block-triangular matrix: det = det(A) det(B).
+        let m = [
+            0.0, 2.0, 7.0, -1.0, //
+            1.0, 1.0, 3.0, 5.0, //
+            0.0, 0.0, 2.0, 1.0, //
+            0.0, 0.0, 4.0, 3.0,
+        ];
+        assert!((determinant(&m, 4) - (-2.0 * 2.0)).abs() < 1e-14);
+        // A row exchange flips the sign; a repeated row gives 0.
+        let swapped = [
+            1.0, 1.0, 3.0, 5.0, //
+            0.0, 2.0, 7.0, -1.0, //
+            0.0, 0.0, 2.0, 1.0, //
+            0.0, 0.0, 4.0, 3.0,
+        ];
+        assert!((determinant(&swapped, 4) - 4.0).abs() < 1e-14);
+        let singular = [
+            1.0, 2.0, 3.0, 4.0, //
+            1.0, 2.0, 3.0, 4.0, //
+            0.0, 1.0, 0.0, 1.0, //
+            2.0, 0.0, 1.0, 0.0,
+        ];
+        assert_eq!(determinant(&singular, 4), 0.0);
     }
 }

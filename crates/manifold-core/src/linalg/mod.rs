@@ -15,7 +15,7 @@
 //! | Cholesky A = L Lᵀ, triangular solves, L⁻¹, A⁻¹ = L⁻ᵀL⁻¹, ln det | [`cholesky`] |
 //! | A B, T S Tᵀ, R T R, (A + Aᵀ)/2, sub-matrices, Newton–Schulz | [`products`] |
 //! | symmetric eigendecomposition (cyclic Jacobi) | [`eigen`] |
-//! | general inverse (Gauss–Jordan with partial pivoting) | [`inverse`] |
+//! | general inverse (Gauss–Jordan with partial pivoting), determinant | [`inverse`] |
 //!
 //! Larger dense problems (the Riccati equations' Schur-free solvers beyond
 //! inversion, eigenvalues of non-symmetric matrices) use faer in the crates
@@ -31,7 +31,7 @@ pub use cholesky::{
     inverse_from_whitening, inverse_from_whitening_into, inverse_lower, log_det, solve_in_place,
 };
 pub use eigen::{Buf, SymEig, eigenvalues_into, jacobi_pair, symmetric_eigen, weighted_gram};
-pub use inverse::invert_in_place;
+pub use inverse::{determinant, invert_in_place};
 pub use products::{
     congruence, mat_mul, matmul_kernel, sandwich, square_mul, sub_matrix, symmetrize,
 };

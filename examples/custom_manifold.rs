@@ -259,7 +259,7 @@ fn command_line_on_h2(dir: &std::path::Path) -> Result<Vec<[f64; 3]>, Error> {
     if riepbd_cli::run(regress) != std::process::ExitCode::SUCCESS {
         return Err("riepbd regress failed".into());
     }
-    let text = std::fs::read_to_string(&out)?;
+    let text = std::fs::read_to_string(out)?;
     let header: Vec<&str> = text.lines().next().unwrap_or_default().split(',').collect();
     let col = |name: &str| {
         header

@@ -37,7 +37,7 @@ pub mod gmr;
 pub mod init;
 pub mod la;
 pub mod mle;
-mod par;
+pub mod par;
 pub mod product;
 pub mod selection;
 

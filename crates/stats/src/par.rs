@@ -67,9 +67,10 @@ where
         .collect()
 }
 
-/// Maps `f` over `0..n` (in parallel with the `parallel` feature), results in
-/// index order.
-pub(crate) fn map_indices<T, F>(par: Par, n: usize, f: F) -> Vec<T>
+/// Maps `f` over `0..n` where `par` says, results in index order: the loop
+/// over independent tasks (restarts, models, folds, candidate K) of this
+/// crate and of the crates built on it.
+pub fn map_indices<T, F>(par: Par, n: usize, f: F) -> Vec<T>
 where
     T: Send,
     F: Fn(usize) -> T + Sync + Send,
@@ -80,6 +81,22 @@ where
         return (0..n).into_par_iter().map(f).collect();
     }
     (0..n).map(f).collect()
+}
+
+/// Runs `f` on every item of `items` where `par` says (each item on one
+/// thread; the items are independent).
+pub fn for_each_mut<T, F>(par: Par, items: &mut [T], f: F)
+where
+    T: Send,
+    F: Fn(&mut T) + Sync + Send,
+{
+    #[cfg(feature = "parallel")]
+    if par.is_parallel() {
+        use rayon::prelude::*;
+        items.par_iter_mut().for_each(f);
+        return;
+    }
+    items.iter_mut().for_each(f);
 }
 
 /// Like [`map_chunks_mut`] over two buffers cut into the same number of
@@ -137,6 +154,20 @@ mod tests {
             });
             (std::thread::current().id(), ids)
         })
+    }
+
+    #[test]
+    fn for_each_mut_visits_every_item_once_either_way() {
+        for par in [Par::Seq, Par::Rayon] {
+            let mut items: Vec<u64> = (0..100).collect();
+            for_each_mut(par, &mut items, |x| *x = *x * *x + 1);
+            assert!(
+                items
+                    .iter()
+                    .enumerate()
+                    .all(|(i, &x)| x == (i * i + 1) as u64)
+            );
+        }
     }
 
     #[test]

@@ -229,12 +229,11 @@ impl Manifold for Spd {
         e
     }
 
-    /// ∞: Exp_S is a diffeomorphism of the tangent space onto SPD(n).
-
     fn kind(&self) -> Option<Kind> {
         Some(Kind::Spd(self.n))
     }
 
+    /// ∞: Exp_S is a diffeomorphism of the tangent space onto SPD(n).
     fn injectivity_radius(&self) -> f64 {
         f64::INFINITY
     }

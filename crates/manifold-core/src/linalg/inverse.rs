@@ -91,7 +91,7 @@ fn invert_kernel<const FUSED: bool>(a: &mut [f64], n: usize, perm: &mut [usize])
                 (p, best) = (i, v);
             }
         }
-        if !(best > 0.0) || !best.is_finite() {
+        if !best.is_finite() || best <= 0.0 {
             return None;
         }
         perm[k] = p;

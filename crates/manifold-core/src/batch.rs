@@ -518,6 +518,53 @@ impl<'a> Iterator for RowsMut<'a> {
 
 impl ExactSizeIterator for RowsMut<'_> {}
 
+/// Data that can be viewed as a [`Batch`] of rows of a given width without
+/// copying: a row-major slice or `Vec` of N·width numbers, a `Batch`, and
+/// (feature `ndarray`) a two-dimensional ndarray array or view. Functions
+/// that take data sets (`riepbd_stats::em`, `Gmr::predict_batch`, …) accept
+/// any of them.
+pub trait AsRows {
+    /// The rows as a batch of `width`-number rows.
+    ///
+    /// # Errors
+    /// [`ManifoldError::BatchShape`] if a slice is not whole rows of `width`
+    /// numbers, [`ManifoldError::RowWidth`] for a batch or an array of
+    /// another width, [`ManifoldError::BatchLayout`] for an array in a layout a
+    /// batch cannot view.
+    fn as_rows(&self, width: usize) -> Result<Batch<'_>, ManifoldError>;
+}
+
+impl AsRows for [f64] {
+    fn as_rows(&self, width: usize) -> Result<Batch<'_>, ManifoldError> {
+        Batch::new(self, width)
+    }
+}
+
+impl AsRows for Vec<f64> {
+    fn as_rows(&self, width: usize) -> Result<Batch<'_>, ManifoldError> {
+        Batch::new(self, width)
+    }
+}
+
+impl<const N: usize> AsRows for [f64; N] {
+    fn as_rows(&self, width: usize) -> Result<Batch<'_>, ManifoldError> {
+        Batch::new(self, width)
+    }
+}
+
+impl AsRows for Batch<'_> {
+    fn as_rows(&self, width: usize) -> Result<Batch<'_>, ManifoldError> {
+        if self.width() == width {
+            Ok(*self)
+        } else {
+            Err(ManifoldError::RowWidth {
+                expected: width,
+                got: self.width(),
+            })
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -158,6 +158,33 @@ pub enum ManifoldError {
         /// Number of rows of this batch.
         got: usize,
     },
+    /// An array whose memory is not rows of contiguous numbers at a fixed
+    /// non-negative stride (a transposed, column-major or reversed view, or a
+    /// view with gaps between its rows), which a batch cannot borrow.
+    #[error(
+        "an array of {rows} × {cols} numbers with strides ({row_stride}, {col_stride}) is not a \
+         batch of contiguous rows; copy it into row-major (C) order first, e.g. with \
+         `as_standard_layout()` (numpy: `np.ascontiguousarray`)"
+    )]
+    BatchLayout {
+        /// Number of rows of the array.
+        rows: usize,
+        /// Number of columns.
+        cols: usize,
+        /// Distance between consecutive rows, in numbers.
+        row_stride: isize,
+        /// Distance between consecutive columns, in numbers.
+        col_stride: isize,
+    },
+    /// Rows of one width where another is needed (a batch or an array of
+    /// points of another manifold).
+    #[error("rows of {got} numbers where rows of {expected} are needed")]
+    RowWidth {
+        /// The width needed.
+        expected: usize,
+        /// The width of the rows given.
+        got: usize,
+    },
     /// A batch view does not fit its buffer.
     #[error(
         "batch view of {len} rows of width {width} and stride {stride} does not fit a buffer of \

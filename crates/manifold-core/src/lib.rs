@@ -26,6 +26,8 @@ mod error;
 pub mod format;
 pub mod linalg;
 mod manifold;
+#[cfg(feature = "ndarray")]
+pub mod ndarray;
 pub mod numeric;
 pub mod product;
 pub mod rotation;
@@ -37,7 +39,7 @@ pub mod validate;
 #[cfg(feature = "laws")]
 pub mod laws;
 
-pub use batch::{Batch, BatchMut, Rows, RowsMut, for_each_row, for_each_row3};
+pub use batch::{AsRows, Batch, BatchMut, Rows, RowsMut, for_each_row, for_each_row3};
 pub use error::{Arg, Constraint, InputError, ManifoldError};
 pub use manifold::{Kind, Manifold, ManifoldExt};
 pub use product::{Product, Selection, SharedManifold};

@@ -20,7 +20,7 @@
 //! memory is the N × K responsibilities and one chunk of residuals per worker;
 //! nothing is allocated per point.
 
-use riepbd_manifold_core::{Batch, InputError, Manifold};
+use riepbd_manifold_core::{AsRows, Batch, InputError, Manifold};
 use serde::{Deserialize, Serialize};
 
 use crate::covariance::{Regularization, finish_lower};
@@ -206,7 +206,7 @@ pub struct EmReport {
 /// # Errors
 /// Invalid options or data, K > N, a data point on the cut locus of a mean,
 /// or a component mean whose Gauss–Newton estimate does not converge.
-pub fn em(data: &[f64], init: &Gmm, opts: &EmOptions) -> Result<(Gmm, EmReport)> {
+pub fn em(data: &(impl AsRows + ?Sized), init: &Gmm, opts: &EmOptions) -> Result<(Gmm, EmReport)> {
     em_with_progress(data, init, opts, &mut |_| {})
 }
 
@@ -216,7 +216,18 @@ pub fn em(data: &[f64], init: &Gmm, opts: &EmOptions) -> Result<(Gmm, EmReport)>
 /// # Errors
 /// As [`em`].
 pub fn em_with_progress(
-    data: &[f64],
+    data: &(impl AsRows + ?Sized),
+    init: &Gmm,
+    opts: &EmOptions,
+    progress: &mut dyn FnMut(&EmProgress),
+) -> Result<(Gmm, EmReport)> {
+    let points = data_batch(&**init.manifold(), data, "data")?;
+    em_points(points, init, opts, progress)
+}
+
+/// [`em_with_progress`] on the checked view of the data.
+pub(crate) fn em_points(
+    points: Batch<'_>,
     init: &Gmm,
     opts: &EmOptions,
     progress: &mut dyn FnMut(&EmProgress),
@@ -224,7 +235,6 @@ pub fn em_with_progress(
     opts.validate()?;
     let manifold = init.manifold().clone();
     let m: &dyn Manifold = &*manifold;
-    let points = data_batch(m, data, "data")?;
     let (n, k) = (points.len(), init.len());
     check_k(k, n, "EM")?;
     let mut gmm = init.clone();
@@ -295,7 +305,7 @@ impl EmWorkspace {
     /// As [`em`].
     pub fn iterate(
         &mut self,
-        data: &[f64],
+        data: &(impl AsRows + ?Sized),
         gmm: &Gmm,
         opts: &EmOptions,
         report: &mut EmReport,

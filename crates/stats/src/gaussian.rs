@@ -15,7 +15,9 @@ use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use riepbd_manifold_core::format::{FormatVersion, Versioned};
 use riepbd_manifold_core::transport::BlockTransport;
-use riepbd_manifold_core::{Batch, BatchMut, InputError, Manifold, ManifoldExt, SharedManifold};
+use riepbd_manifold_core::{
+    AsRows, Batch, BatchMut, InputError, Manifold, ManifoldError, ManifoldExt, SharedManifold,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, StatsError};
@@ -190,7 +192,7 @@ impl Gaussian {
     ///
     /// # Errors
     /// Wrong sizes, or the first invalid point (named by its index).
-    pub fn log_pdf_batch(&self, points: &[f64], out: &mut [f64]) -> Result<()> {
+    pub fn log_pdf_batch(&self, points: &(impl AsRows + ?Sized), out: &mut [f64]) -> Result<()> {
         let (d, n) = (self.dim(), out.len());
         let pts = data_batch(&*self.manifold, points, "points")?;
         if pts.len() != n {
@@ -326,22 +328,33 @@ pub(crate) fn transport_covariance(
     Ok(out)
 }
 
-/// Views `data` as N points of `m` (N × ambient_dim, row-major).
-pub(crate) fn data_batch<'a>(m: &dyn Manifold, data: &'a [f64], what: &str) -> Result<Batch<'a>> {
+/// Views `data` as N points of `m` (N × ambient_dim rows: a row-major slice,
+/// a batch, an ndarray array).
+pub(crate) fn data_batch<'a, D: AsRows + ?Sized>(
+    m: &dyn Manifold,
+    data: &'a D,
+    what: &str,
+) -> Result<Batch<'a>> {
     let amb = m.ambient_dim();
-    if amb == 0 || !data.len().is_multiple_of(amb) {
-        return Err(StatsError::Input(InputError::Shape {
-            what: format!(
-                "{what} ({} numbers, not a whole number of {}-number points of {})",
-                data.len(),
-                amb,
-                m.label()
-            ),
-            expected: (data.len() / amb.max(1) + 1) * amb,
-            got: data.len(),
-        }));
+    match data.as_rows(amb) {
+        Ok(b) => Ok(b),
+        Err(ManifoldError::BatchShape { buffer, .. }) => {
+            Err(StatsError::Input(InputError::Shape {
+                what: format!(
+                    "{what} ({buffer} numbers, not a whole number of {amb}-number points of {})",
+                    m.label()
+                ),
+                expected: (buffer / amb.max(1) + 1) * amb,
+                got: buffer,
+            }))
+        }
+        Err(ManifoldError::RowWidth { got, .. }) => Err(StatsError::Input(InputError::Shape {
+            what: format!("the rows of {what} (points of {})", m.label()),
+            expected: amb,
+            got,
+        })),
+        Err(e) => Err(StatsError::at(what.to_string(), e)),
     }
-    Batch::new(data, amb).map_err(|e| StatsError::at(what.to_string(), e))
 }
 
 /// The serialised form of a [`Gaussian`].

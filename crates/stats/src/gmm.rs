@@ -7,7 +7,7 @@ use std::fmt;
 
 use rand::{Rng, RngExt};
 use riepbd_manifold_core::format::{FormatVersion, Versioned};
-use riepbd_manifold_core::{Batch, BatchMut, InputError, Manifold, SharedManifold};
+use riepbd_manifold_core::{AsRows, Batch, BatchMut, InputError, Manifold, SharedManifold};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, StatsError};
@@ -132,7 +132,7 @@ impl Gmm {
     ///
     /// # Errors
     /// Invalid data, named by row.
-    pub fn joint_log_densities(&self, data: &[f64], par: Par) -> Result<Vec<f64>> {
+    pub fn joint_log_densities(&self, data: &(impl AsRows + ?Sized), par: Par) -> Result<Vec<f64>> {
         let points = data_batch(&*self.manifold, data, "data")?;
         let (n, k) = (points.len(), self.len());
         let mut out = vec![0.0; n * k];
@@ -183,7 +183,7 @@ impl Gmm {
     ///
     /// # Errors
     /// As [`joint_log_densities`](Self::joint_log_densities).
-    pub fn responsibilities(&self, data: &[f64], par: Par) -> Result<Vec<f64>> {
+    pub fn responsibilities(&self, data: &(impl AsRows + ?Sized), par: Par) -> Result<Vec<f64>> {
         let mut lp = self.joint_log_densities(data, par)?;
         for row in lp.chunks_exact_mut(self.len()) {
             normalize_log_row(row);
@@ -195,7 +195,7 @@ impl Gmm {
     ///
     /// # Errors
     /// As [`joint_log_densities`](Self::joint_log_densities).
-    pub fn log_likelihood(&self, data: &[f64], par: Par) -> Result<f64> {
+    pub fn log_likelihood(&self, data: &(impl AsRows + ?Sized), par: Par) -> Result<f64> {
         let lp = self.joint_log_densities(data, par)?;
         Ok(lp.chunks_exact(self.len()).map(log_sum_exp).sum())
     }

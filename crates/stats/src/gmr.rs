@@ -17,7 +17,9 @@
 
 use riepbd_manifold_core::linalg;
 use riepbd_manifold_core::transport::BlockTransport;
-use riepbd_manifold_core::{Batch, BatchMut, InputError, Manifold, ManifoldError, SharedManifold};
+use riepbd_manifold_core::{
+    AsRows, Batch, BatchMut, InputError, Manifold, ManifoldError, SharedManifold,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::condition::Conditioner;
@@ -188,9 +190,9 @@ impl Gmr {
     ///
     /// # Errors
     /// The first failing input, named by its row.
-    pub fn predict_batch(&self, inputs: &[f64]) -> Result<Vec<Gaussian>> {
-        // Rows as many as fit; `batch` checks the inputs themselves.
-        let n = inputs.len() / self.input.ambient_dim().max(1);
+    pub fn predict_batch(&self, inputs: &(impl AsRows + ?Sized)) -> Result<Vec<Gaussian>> {
+        let inputs = data_batch(&*self.input, inputs, "GMR inputs")?;
+        let n = inputs.len();
         let (amb, d) = (self.output.ambient_dim(), self.output.dim());
         let (mut means, mut covs) = (vec![0.0; n * amb], vec![0.0; n * d * d]);
         // Each worker also builds its rows' Gaussians (each factors its
@@ -214,10 +216,11 @@ impl Gmr {
     /// row; the buffers' contents are then unspecified.
     pub fn predict_batch_into(
         &self,
-        inputs: &[f64],
+        inputs: &(impl AsRows + ?Sized),
         means: &mut [f64],
         covs: &mut [f64],
     ) -> Result<()> {
+        let inputs = data_batch(&*self.input, inputs, "GMR inputs")?;
         self.batch(inputs, means, covs, |_, _, _| Ok(()))?;
         Ok(())
     }
@@ -227,12 +230,11 @@ impl Gmr {
     /// `finish(row, mean, cov)` of each row, by chunk.
     fn batch<T: Send>(
         &self,
-        inputs: &[f64],
+        rows: Batch<'_>,
         means: &mut [f64],
         covs: &mut [f64],
         finish: impl Fn(usize, &[f64], &[f64]) -> Result<T> + Sync + Send,
     ) -> Result<Vec<Vec<T>>> {
-        let rows = data_batch(&*self.input, inputs, "GMR inputs")?;
         let (n, amb, d) = (rows.len(), self.output.ambient_dim(), self.output.dim());
         for (what, expected, got) in [
             ("GMR output means", n * amb, means.len()),

@@ -4,11 +4,11 @@
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
-use riepbd_manifold_core::{Batch, InputError, Manifold, SharedManifold};
+use riepbd_manifold_core::{AsRows, Batch, InputError, Manifold, SharedManifold};
 use serde::{Deserialize, Serialize};
 
 use crate::covariance::Regularization;
-use crate::em::{EmOptions, EmReport, em};
+use crate::em::{EmOptions, EmReport};
 use crate::error::{Result, StatsError};
 use crate::gauss_newton::GaussNewton;
 use crate::gaussian::{Gaussian, data_batch};
@@ -129,7 +129,18 @@ pub struct KMeans {
 /// that does not converge.
 pub fn kmeans(
     manifold: SharedManifold,
-    data: &[f64],
+    data: &(impl AsRows + ?Sized),
+    k: usize,
+    opts: &KMeansOptions,
+) -> Result<KMeans> {
+    let points = data_batch(&*manifold, data, "data")?;
+    kmeans_points(manifold, points, k, opts)
+}
+
+/// [`kmeans`] on the checked view of the data.
+fn kmeans_points(
+    manifold: SharedManifold,
+    points: Batch<'_>,
     k: usize,
     opts: &KMeansOptions,
 ) -> Result<KMeans> {
@@ -143,7 +154,6 @@ pub fn kmeans(
         }));
     }
     let m: &dyn Manifold = &*manifold;
-    let points = data_batch(m, data, "data")?;
     let n = points.len();
     check_k(k, n, "K-means")?;
     for (i, x) in points.rows().enumerate() {
@@ -357,14 +367,26 @@ fn gather(points: Batch<'_>, labels: &[usize], j: usize) -> Vec<f64> {
 /// without regularisation.
 pub fn kbins(
     manifold: SharedManifold,
-    data: &[f64],
+    data: &(impl AsRows + ?Sized),
+    labels: &[f64],
+    k: usize,
+    gn: &GaussNewton,
+    reg: &Regularization,
+) -> Result<Gmm> {
+    let points = data_batch(&*manifold, data, "data")?;
+    kbins_points(manifold, points, labels, k, gn, reg)
+}
+
+/// [`kbins`] on the checked view of the data.
+fn kbins_points(
+    manifold: SharedManifold,
+    points: Batch<'_>,
     labels: &[f64],
     k: usize,
     gn: &GaussNewton,
     reg: &Regularization,
 ) -> Result<Gmm> {
     let m: &dyn Manifold = &*manifold;
-    let points = data_batch(m, data, "data")?;
     let n = points.len();
     check_k(k, n, "K-bins")?;
     if labels.len() != n {
@@ -436,14 +458,22 @@ pub enum Init<'a> {
 /// As the initialisation and [`em`]; a given model with another K or manifold.
 pub fn fit(
     manifold: SharedManifold,
-    data: &[f64],
+    data: &(impl AsRows + ?Sized),
     k: usize,
     init: Init<'_>,
     opts: &EmOptions,
 ) -> Result<(Gmm, EmReport)> {
+    let points = data_batch(&*manifold, data, "data")?;
     let start = match init {
-        Init::KMeans(o) => kmeans(manifold, data, k, &o)?.gmm,
-        Init::KBins(labels) => kbins(manifold, data, labels, k, &opts.mean, &opts.regularization)?,
+        Init::KMeans(o) => kmeans_points(manifold, points, k, &o)?.gmm,
+        Init::KBins(labels) => kbins_points(
+            manifold,
+            points,
+            labels,
+            k,
+            &opts.mean,
+            &opts.regularization,
+        )?,
         Init::Given(g) => {
             if g.len() != k {
                 return Err(StatsError::Input(InputError::InvalidParameter {
@@ -462,5 +492,5 @@ pub fn fit(
             g
         }
     };
-    em(data, &start, opts)
+    crate::em::em_points(points, &start, opts, &mut |_| {})
 }

@@ -11,7 +11,7 @@
 //! On R^n this is the sample mean and the (biased, 1/N) sample covariance.
 
 use riepbd_manifold_core::linalg;
-use riepbd_manifold_core::{Batch, BatchMut, InputError, Manifold, SharedManifold};
+use riepbd_manifold_core::{AsRows, Batch, BatchMut, InputError, Manifold, SharedManifold};
 use serde::{Deserialize, Serialize};
 
 use crate::covariance::{Regularization, finish_lower};
@@ -151,12 +151,11 @@ struct MeanFit {
 
 fn solve_mean(
     m: &dyn Manifold,
-    data: &[f64],
+    points: Batch<'_>,
     weights: Option<&[f64]>,
     init: Option<&[f64]>,
     gn: &GaussNewton,
 ) -> Result<MeanFit> {
-    let points = data_batch(m, data, "data")?;
     let n = points.len();
     if n == 0 {
         return Err(StatsError::TooFewPoints {
@@ -198,12 +197,13 @@ fn solve_mean(
 /// convergence.
 pub fn weighted_mean(
     manifold: &dyn Manifold,
-    data: &[f64],
+    data: &(impl AsRows + ?Sized),
     weights: Option<&[f64]>,
     init: Option<&[f64]>,
     gn: &GaussNewton,
 ) -> Result<(Vec<f64>, GnReport)> {
-    let fit = solve_mean(manifold, data, weights, init, gn)?;
+    let points = data_batch(manifold, data, "data")?;
+    let fit = solve_mean(manifold, points, weights, init, gn)?;
     Ok((fit.mean, fit.report))
 }
 
@@ -216,7 +216,7 @@ pub fn weighted_mean(
 /// regularisation floor is set.
 pub fn fit(
     manifold: SharedManifold,
-    data: &[f64],
+    data: &(impl AsRows + ?Sized),
     weights: Option<&[f64]>,
     opts: &MleOptions,
 ) -> Result<(Gaussian, MleReport)> {
@@ -230,7 +230,7 @@ pub fn fit(
         total,
     } = solve_mean(
         &*manifold,
-        data,
+        data_batch(&*manifold, data, "data")?,
         weights,
         opts.init.as_deref(),
         &opts.gauss_newton,

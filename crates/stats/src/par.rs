@@ -51,14 +51,16 @@ where
     I: Fn() -> S + Sync + Send,
     F: Fn(&mut S, usize, &mut [f64]) -> T + Sync + Send,
 {
-    #[cfg(feature = "parallel")]
     if par.is_parallel() {
-        use rayon::prelude::*;
-        return buf
-            .par_chunks_mut(chunk_len.max(1))
-            .enumerate()
-            .map_init(&init, |s, (i, c)| f(s, i, c))
-            .collect();
+        #[cfg(feature = "parallel")]
+        {
+            use rayon::prelude::*;
+            return buf
+                .par_chunks_mut(chunk_len.max(1))
+                .enumerate()
+                .map_init(&init, |s, (i, c)| f(s, i, c))
+                .collect();
+        }
     }
     let mut s = init();
     buf.chunks_mut(chunk_len.max(1))
@@ -75,10 +77,12 @@ where
     T: Send,
     F: Fn(usize) -> T + Sync + Send,
 {
-    #[cfg(feature = "parallel")]
     if par.is_parallel() {
-        use rayon::prelude::*;
-        return (0..n).into_par_iter().map(f).collect();
+        #[cfg(feature = "parallel")]
+        {
+            use rayon::prelude::*;
+            return (0..n).into_par_iter().map(f).collect();
+        }
     }
     (0..n).map(f).collect()
 }
@@ -90,11 +94,13 @@ where
     T: Send,
     F: Fn(&mut T) + Sync + Send,
 {
-    #[cfg(feature = "parallel")]
     if par.is_parallel() {
-        use rayon::prelude::*;
-        items.par_iter_mut().for_each(f);
-        return;
+        #[cfg(feature = "parallel")]
+        {
+            use rayon::prelude::*;
+            items.par_iter_mut().for_each(f);
+            return;
+        }
     }
     items.iter_mut().for_each(f);
 }
@@ -116,15 +122,17 @@ where
     I: Fn() -> S + Sync + Send,
     F: Fn(&mut S, usize, &mut [f64], &mut [f64]) -> T + Sync + Send,
 {
-    #[cfg(feature = "parallel")]
     if par.is_parallel() {
-        use rayon::prelude::*;
-        return a
-            .par_chunks_mut(a_len.max(1))
-            .zip(b.par_chunks_mut(b_len.max(1)))
-            .enumerate()
-            .map_init(&init, |s, (i, (x, y))| f(s, i, x, y))
-            .collect();
+        #[cfg(feature = "parallel")]
+        {
+            use rayon::prelude::*;
+            return a
+                .par_chunks_mut(a_len.max(1))
+                .zip(b.par_chunks_mut(b_len.max(1)))
+                .enumerate()
+                .map_init(&init, |s, (i, (x, y))| f(s, i, x, y))
+                .collect();
+        }
     }
     let mut s = init();
     a.chunks_mut(a_len.max(1))

@@ -6,10 +6,11 @@
 //! AIC = −2L + 2p; smaller is better.
 
 use riepbd_manifold_core::InputError;
-use riepbd_manifold_core::SharedManifold;
+use riepbd_manifold_core::{AsRows, SharedManifold};
 
 use crate::em::{EmOptions, EmReport};
 use crate::error::{Result, StatsError};
+use crate::gaussian::data_batch;
 use crate::gmm::Gmm;
 use crate::init::{Init, KMeansOptions, fit};
 use crate::par;
@@ -39,7 +40,7 @@ pub struct ModelScore {
 /// An empty `ks`, or the first failing fit (named by its K).
 pub fn select_k(
     manifold: SharedManifold,
-    data: &[f64],
+    data: &(impl AsRows + ?Sized),
     ks: &[usize],
     kmeans: &KMeansOptions,
     em: &EmOptions,
@@ -51,10 +52,11 @@ pub fn select_k(
             reason: "give at least one number of components",
         }));
     }
-    let n = data.len() / manifold.ambient_dim().max(1);
+    let points = data_batch(&*manifold, data, "data")?;
+    let n = points.len();
     let fits = par::map_indices(em.par, ks.len(), |i| {
         let k = ks[i];
-        let (model, report) = fit(manifold.clone(), data, k, Init::KMeans(*kmeans), em)?;
+        let (model, report) = fit(manifold.clone(), &points, k, Init::KMeans(*kmeans), em)?;
         let ll = report.log_likelihood.last().copied().unwrap_or(f64::NAN) * n as f64;
         let p = model.parameter_count();
         Ok(ModelScore {

@@ -3,6 +3,7 @@
 
 mod common;
 
+mod arrays;
 mod curved;
 mod euclidean_closed_forms;
 mod mixture;

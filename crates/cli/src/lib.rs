@@ -1,15 +1,5 @@
-//! The `riepbd` command line as a library: [`run`] takes the arguments of one
-//! invocation, so that a program linking a plugin manifold of its own gets the
-//! whole command line with that manifold nameable in `--manifold` (its spec
-//! token is registered by the plugin, see
-//! `riepbd::manifold::spec::register_spec_token!`):
-//!
-//! ```no_run
-//! // use my_plugin as _; // links the plugin, so its token and wire name are known
-//! fn main() -> std::process::ExitCode {
-//!     riepbd_cli::run(std::env::args_os())
-//! }
-//! ```
+#![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};

@@ -1,16 +1,5 @@
-//! The experiments of the thesis as runnable demos.
-//!
-//! Each demo generates seeded synthetic data that mimics the setup the thesis
-//! describes (or reads real data where it is given one), runs the method,
-//! prints its headline metrics, and writes its figures and a `report.json`
-//! into `<out>/<name>/`. They back both `riepbd demo <name>` and the
-//! `examples/` of the root package.
-//!
-//! ```no_run
-//! use riepbd_experiments::{Options, run_demo};
-//! let report = run_demo("sphere-basics", &Options::quick("target/demo-out")).unwrap();
-//! println!("{:?}", report.metrics);
-//! ```
+#![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -1,24 +1,4 @@
-//! # riepbd-manifold-core
-//!
-//! The geometry layer of riepbd: the [`Manifold`] trait that every algorithm is
-//! written against, [`Product`] manifolds, the batch views of the hot loops,
-//! structured [`ManifoldError`]s, rotation helpers (quaternions, rotation
-//! matrices, the closest rotation Ψ of thesis eq. 4.3), and — behind the `laws`
-//! feature — the property-test suite every manifold must pass.
-//!
-//! Concrete manifolds live in plugin crates (`riepbd-euclidean`, `riepbd-sphere`,
-//! `riepbd-quaternion`, `riepbd-so3`, `riepbd-spd`, or your own) and register
-//! themselves with `typetag`, so `Box<dyn Manifold>` and every model holding one
-//! serialise to JSON.
-//!
-//! ```
-//! use riepbd_manifold_core::{Manifold, ManifoldExt, Product, rotation};
-//!
-//! // Rotation helpers work without any plugin: a quarter turn about z.
-//! let q = rotation::quat_from_rotation_vector(&[0.0, 0.0, std::f64::consts::FRAC_PI_2]);
-//! let v = rotation::quat_rotate(&q, &[1.0, 0.0, 0.0]);
-//! assert!((v[1] - 1.0).abs() < 1e-15);
-//! ```
+#![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
 mod batch;

@@ -1,27 +1,5 @@
-//! # riepbd-euclidean: R^n
-//!
-//! The flat space R^n (wire name `euclidean`), thesis Table 2.1, first column:
-//!
-//! | operation | formula |
-//! |---|---|
-//! | point, tangent | n numbers; tangent basis: the standard basis at every point |
-//! | Exp_x(v) | x + v |
-//! | Log_x(y) | y − x |
-//! | transport | the identity |
-//! | dist | ‖y − x‖ |
-//! | origin | 0 |
-//! | injectivity radius | ∞ |
-//!
-//! With it the Riemannian algorithms of riepbd reduce exactly to their textbook
-//! Euclidean forms, which is how they are tested.
-//!
-//! ```
-//! use riepbd_euclidean::Euclidean;
-//! use riepbd_manifold_core::ManifoldExt;
-//!
-//! let r3 = Euclidean::new(3).unwrap();
-//! assert_eq!(r3.log(&[1.0, 2.0, 3.0], &[2.0, 2.0, 5.0]).unwrap(), [1.0, 0.0, 2.0]);
-//! ```
+#![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 use rand::{Rng, RngExt};

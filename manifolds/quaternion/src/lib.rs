@@ -1,43 +1,4 @@
-//! # riepbd-quaternion: unit quaternions as orientations
-//!
-//! Orientations as unit quaternions q = (w, x, y, z) on S³ with q ≡ −q (wire name
-//! `quaternion`), following thesis §2.2.2 and Table 2.1 (third column):
-//!
-//! | operation | formula | thesis |
-//! |---|---|---|
-//! | point | (w, x, y, z), ‖q‖ = 1, Hamilton product ∗ | §2.2.2 |
-//! | tangent basis at g | body frame: u ∈ R³ ↦ g ∗ (0, u) ∈ T_gS³ | (2.9) |
-//! | Exp_g(u) | g ∗ Exp_e(u), Exp_e(u) = (cos‖u‖, sin‖u‖ u/‖u‖) | (2.9), Table 2.1 |
-//! | Log_g(h) | Log_e(g⁻¹ ∗ h), Log_e(q) = arccos*(w) q_v/‖q_v‖ | (2.10), Table 2.1, footnote 2 |
-//! | tangent ↔ angular velocity | u = β = ω/2, ω the body-frame rotation vector | (2.24) |
-//! | transport g → h = g ∗ Exp_e(ξ) | u ↦ r u r⁻¹, r = Exp_e(−ξ/2) | Table 2.1, last row |
-//! | dist(g, h) | ‖Log_g h‖ = half the rotation angle of g⁻¹h, ≤ π/2 | |
-//! | origin | the identity (1, 0, 0, 0) | |
-//! | injectivity radius | π/2 (rotations by π relative to the base) | |
-//!
-//! The modified arccosine makes q and −q the same orientation: Log_g(h) =
-//! Log_g(−h), so data with sign flips (as delivered by most sensors and IK
-//! solvers) needs no preprocessing, and every minimising geodesic is at most
-//! π/2 long. A Gaussian on this manifold therefore sees orientation distances
-//! halved (variances quartered) with respect to SO(3) (thesis §2.5.1).
-//!
-//! The transport is the Levi-Civita transport of S³ restricted to the
-//! hemisphere of g, written in body coordinates; it is *not* the identity (the
-//! identity is the left-invariant connection, which the law suite's ladder test
-//! rejects). It is computed without trigonometry: with d = g⁻¹h on the
-//! hemisphere d_w ≥ 0, Exp_e(ξ/2) = √d = (1 + d)/‖1 + d‖.
-//!
-//! ```
-//! use riepbd_quaternion::{Quaternion, quat_from_rotation_vector};
-//! use riepbd_manifold_core::ManifoldExt;
-//!
-//! let g = [1.0, 0.0, 0.0, 0.0];
-//! let h = quat_from_rotation_vector(&[0.0, 0.0, 1.0]); // 1 rad about z
-//! let beta = Quaternion.log(&g, &h).unwrap();
-//! assert!((beta[2] - 0.5).abs() < 1e-15); // β = ω / 2
-//! let minus_h: Vec<f64> = h.iter().map(|c| -c).collect();
-//! assert_eq!(Quaternion.log(&g, &minus_h).unwrap(), beta); // q ≡ −q
-//! ```
+#![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
 use rand::Rng;

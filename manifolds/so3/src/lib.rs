@@ -1,43 +1,5 @@
-//! # riepbd-so3: rotation matrices
-//!
-//! The rotation group SO(3) = {R ∈ R³ˣ³ | RᵀR = I, det R = 1} (eq. 2.14) with its
-//! bi-invariant metric (wire name `so3`):
-//!
-//! | operation | formula | thesis |
-//! |---|---|---|
-//! | point | R, 9 numbers in row-major order | (2.14) |
-//! | tangent basis at R | body frame: ω ∈ R³ ↦ R ω̃ (ω̃ the skew matrix of eq. 2.15) | (2.15) |
-//! | metric | ⟨R ω̃₁, R ω̃₂⟩ = ω₁ · ω₂ = ½ tr(ω̃₁ᵀ ω̃₂), so dist is the rotation angle | |
-//! | Exp_R(ω) | R Exp(ω̃), Rodrigues: I + sin θ/θ ω̃ + (1 − cos θ)/θ² ω̃² | (2.16) |
-//! | Log_R(S) | log(RᵀS): θ = atan2(‖a‖, (tr − 1)/2), a = vee(M − Mᵀ)/2 | (2.17)–(2.18) |
-//! | transport R → S = R Exp(ξ) | ω ↦ Exp(−ξ/2) ω | |
-//! | origin | I | |
-//! | injectivity radius | π | |
-//!
-//! Exp takes sin θ/θ and (1 − cos θ)/θ² from sinc and cos of the half angle,
-//! which have no cancellation at any angle, so no series switch is needed.
-//! Log has two branches of the inverse Rodrigues formula: away from
-//! π the axis comes from the antisymmetric part a = vee(R − Rᵀ)/2 = sin θ n and
-//! ω = θ a/‖a‖, with θ from atan2(‖a‖, cos θ) so θ/‖a‖ keeps full precision down
-//! to the smallest angles (no series needed); near π, where a vanishes, the axis
-//! comes from the symmetric part (R + Rᵀ)/2 − cos θ I = (1 − cos θ) n nᵀ and
-//! only its sign from a (see [`rotation_matrix_log`]).
-//!
-//! The transport is the Levi-Civita transport of the bi-invariant metric in body
-//! coordinates: along γ(t) = R Exp(tξ) a vector field is parallel when its body
-//! coordinates rotate as Exp(−tξ/2). It is computed from the quaternion of RᵀS,
-//! without trigonometry.
-//!
-//! ```
-//! use riepbd_so3::{So3, rotation_matrix_exp};
-//! use riepbd_manifold_core::{Manifold, ManifoldExt};
-//!
-//! let r = rotation_matrix_exp(&[0.0, 0.0, 0.5]);
-//! let s = rotation_matrix_exp(&[0.0, 0.0, 1.25]);
-//! let w = So3.log(&r, &s).unwrap();
-//! assert!((w[2] - 0.75).abs() < 1e-15);
-//! assert!((So3.dist(&r, &s).unwrap() - 0.75).abs() < 1e-15);
-//! ```
+#![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 use rand::Rng;

@@ -1,10 +1,11 @@
 //! Forward kinematics: the WAM against its published Denavit–Hartenberg
-//! parameters, the project's models against the published descriptions, and
-//! k (openrr) as an independent oracle.
+//! parameters, and k (openrr) as an independent oracle. The project's models
+//! against the published descriptions (`../shared/reference-robots`) are
+//! checked in `crates/conformance/tests/shared_data`.
 
 mod common;
 
-use common::{max_abs_diff, reference_dir, rng, serial_chains};
+use common::{max_abs_diff, rng, serial_chains};
 use k::nalgebra::Matrix4;
 use riepbd_kinematics::{Robot, Transform, robots};
 
@@ -98,66 +99,6 @@ fn wam_matches_its_dh_parameters_everywhere() {
         let ours = homogeneous(&wam.fk(&q).unwrap());
         let theirs = wam_dh(&q);
         assert!((ours - theirs).abs().max() < 1e-12, "{q:?}");
-    }
-}
-
-#[test]
-fn models_match_the_published_descriptions() {
-    let Some(dir) = reference_dir() else { return };
-    let cases = [
-        (
-            "baxter.urdf",
-            robots::BAXTER_URDF,
-            vec![
-                ("base", "left_gripper"),
-                ("base", "right_gripper"),
-                ("base", "head"),
-                ("left_arm_mount", "left_hand_camera"),
-            ],
-        ),
-        (
-            "wam7.urdf",
-            robots::WAM7_URDF,
-            vec![
-                ("world", "wam/wrist_palm_stump_link"),
-                ("wam/base_link", "wam/forearm_link"),
-            ],
-        ),
-        (
-            "schunk_lwa4p.urdf",
-            robots::SCHUNK_LWA4P_URDF,
-            vec![("world", "arm_6_link"), ("arm_base_link", "arm_3_link")],
-        ),
-    ];
-    let mut g = rng(2);
-    for (file, ours, pairs) in cases {
-        let reference = Robot::from_urdf_file(dir.join(file)).unwrap();
-        let ours = Robot::from_urdf_str(ours).unwrap();
-        assert_eq!(ours.links().len(), reference.links().len(), "{file}");
-        assert_eq!(ours.joints().len(), reference.joints().len(), "{file}");
-        for (root, tip) in pairs {
-            let a = ours.chain(root, tip).unwrap();
-            let b = reference.chain(root, tip).unwrap();
-            assert_eq!(a.joint_names(), b.joint_names());
-            assert_eq!(a.limits(), b.limits());
-            assert!((a.moving_mass() - b.moving_mass()).abs() < 1e-12);
-            for _ in 0..50 {
-                let q = a.random_configuration(&mut g);
-                let (ta, tb) = (a.fk(&q).unwrap(), b.fk(&q).unwrap());
-                assert!(
-                    max_abs_diff(&ta.to_homogeneous(), &tb.to_homogeneous()) < 1e-12,
-                    "{file} {tip}"
-                );
-                let (ga, gb) = (
-                    a.gravity_torques(&q).unwrap(),
-                    b.gravity_torques(&q).unwrap(),
-                );
-                assert!(
-                    max_abs_diff(ga.as_slice(), gb.as_slice()) < 1e-12,
-                    "{file} {tip}"
-                );
-            }
-        }
     }
 }
 

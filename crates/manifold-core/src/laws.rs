@@ -1,14 +1,70 @@
 //! The laws every [`Manifold`] must satisfy, as a reusable property-test suite
 //! (feature `laws`).
 //!
-//! A plugin author runs the whole suite on a new manifold in one call:
+//! A plugin author runs the whole suite on a new manifold in one call. Here
+//! `Line` is R¹ written as a plugin (its impl is hidden; `docs/adding-a-manifold.md`
+//! walks through one):
 //!
 //! ```
 //! use riepbd_manifold_core::laws::{LawConfig, check_all};
-//!
-//! let r3 = riepbd_euclidean::Euclidean::new(3).unwrap();
-//! let report = check_all(&r3, &LawConfig::default()).unwrap();
+//! # use riepbd_manifold_core::rand::{Rng, RngExt};
+//! # use riepbd_manifold_core::{Arg, Manifold, ManifoldError, validate};
+//! # #[derive(Debug, serde::Serialize, serde::Deserialize)]
+//! # struct Line;
+//! # #[typetag::serde(name = "doc_law_line")]
+//! # impl Manifold for Line {
+//! #     fn dim(&self) -> usize { 1 }
+//! #     fn ambient_dim(&self) -> usize { 1 }
+//! #     fn label(&self) -> String { "line".into() }
+//! #     fn origin(&self) -> Vec<f64> { vec![0.0] }
+//! #     fn injectivity_radius(&self) -> f64 { f64::INFINITY }
+//! #     fn is_flat(&self) -> bool { true }
+//! #     fn check(&self, x: &[f64]) -> Result<(), ManifoldError> {
+//! #         validate::coordinates(self, Arg::Base, x)
+//! #     }
+//! #     fn project(&self, x: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
+//! #         self.check(x)?;
+//! #         validate::length(self, Arg::Output, 1, out.len())?;
+//! #         out.copy_from_slice(x);
+//! #         Ok(())
+//! #     }
+//! #     fn exp_into(&self, x: &[f64], v: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
+//! #         self.check(x)?;
+//! #         validate::tangent(self, v)?;
+//! #         validate::length(self, Arg::Output, 1, out.len())?;
+//! #         out[0] = x[0] + v[0];
+//! #         if !out[0].is_finite() {
+//! #             return Err(ManifoldError::Overflow { manifold: self.label(), operation: "exp" });
+//! #         }
+//! #         Ok(())
+//! #     }
+//! #     fn log_into(&self, x: &[f64], y: &[f64], out: &mut [f64]) -> Result<(), ManifoldError> {
+//! #         self.check(x)?;
+//! #         validate::coordinates(self, Arg::Target, y)?;
+//! #         validate::length(self, Arg::Output, 1, out.len())?;
+//! #         out[0] = y[0] - x[0];
+//! #         Ok(())
+//! #     }
+//! #     fn transport_into(
+//! #         &self, x: &[f64], y: &[f64], v: &[f64], out: &mut [f64],
+//! #     ) -> Result<(), ManifoldError> {
+//! #         self.check(x)?;
+//! #         validate::coordinates(self, Arg::Target, y)?;
+//! #         validate::tangent(self, v)?;
+//! #         validate::length(self, Arg::Output, 1, out.len())?;
+//! #         out.copy_from_slice(v);
+//! #         Ok(())
+//! #     }
+//! #     fn random_point(&self, rng: &mut dyn Rng, out: &mut [f64]) -> Result<(), ManifoldError> {
+//! #         validate::length(self, Arg::Output, 1, out.len())?;
+//! #         out[0] = rng.random_range(-5.0..5.0);
+//! #         Ok(())
+//! #     }
+//! # }
+//! # fn main() {
+//! let report = check_all(&Line, &LawConfig::default()).unwrap();
 //! assert!(report.random_cases >= 256);
+//! # }
 //! ```
 //!
 //! # The laws
@@ -43,18 +99,23 @@
 //! products; Pennec 2018), so it is compared at the identity tolerance; for other
 //! manifolds choose [`Ladder::Schild`], which converges like 1/n in n rungs.
 //!
-//! Random cases come from a deterministic proptest runner; each case mixes
-//! points in general position, pairs at a random distance inside the injectivity
-//! radius, pairs 1e-11 apart, and pairs close to the cut locus. Curated edge
-//! cases (identity, near-π angles, antipodes, ill-conditioned matrices) are
-//! passed in [`LawConfig::edge_cases`].
+//! Random cases are proptest strategies ([`random_cases`]) run by a runner
+//! with a fixed seed, so every run checks the same cases: a quarter each of
+//! pairs 1e-11 apart, pairs at a random distance inside the injectivity radius,
+//! pairs close to the cut locus and points in general position
+//! ([`CaseKind`]). The strategies generate the case itself (a point, tangent
+//! norms, the offset of the second point), so a failure is shrunk to a small
+//! case: the smallest tangent norm or distance that still breaks the law.
+//! Curated edge cases (identity, near-π angles, antipodes, ill-conditioned
+//! matrices) are passed in [`LawConfig::edge_cases`].
 
 use std::fmt;
 
-use proptest::prelude::any;
+use proptest::prelude::{Strategy, any};
+use proptest::strategy::ValueTree;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestError, TestRng, TestRunner};
+use rand::SeedableRng;
 use rand::rngs::StdRng;
-use rand::{RngExt, SeedableRng};
 
 use crate::numeric::{dot, norm};
 use crate::{Batch, BatchMut, Manifold, ManifoldError, ManifoldExt};
@@ -185,49 +246,62 @@ pub struct LawReport {
     pub edge_cases: usize,
 }
 
-/// Runs every law on `m`: serde, bad input, the curated cases, `cfg.cases`
-/// random cases, and the batch laws.
+/// Runs every law on `m`: serde, kind, bad input, the curated cases,
+/// `cfg.cases` random cases (a quarter of each [`CaseKind`]), and the batch
+/// laws.
+///
+/// The random cases come from [`random_cases`] under a proptest runner seeded
+/// by [`LawConfig::seed`], so every run checks the same cases. A failing case
+/// is shrunk before it is reported: its tangent norms and the offset of its
+/// second point move towards their smallest values while the law still fails,
+/// so the violation names a case at the edge of the failure (just past a
+/// threshold norm, or near zero), not the random one that first broke it.
 ///
 /// # Errors
 /// The first [`LawViolation`] found.
 pub fn check_all(m: &dyn Manifold, cfg: &LawConfig) -> Result<LawReport, LawViolation> {
     check_serde(m)?;
     check_kind(m)?;
-    let first = random_case(m, cfg, cfg.seed).map_err(|e| setup_failure(m, &e))?;
+    // Fixed cases for the laws that take a given case: drawn from the same
+    // strategies by a runner of their own, so they do not depend on `cases`.
+    let mut fixed = runner(cfg.seed, 0, 0);
+    let first = draw(m, cfg, CaseKind::Inside, &mut fixed)?;
     check_bad_input(m, &first)?;
     for case in &cfg.edge_cases {
         check_case(m, case, cfg)?;
     }
-    let mut runner = TestRunner::new_with_rng(
-        Config {
-            cases: cfg.cases,
-            failure_persistence: None,
-            max_shrink_iters: 64,
-            ..Config::default()
-        },
-        TestRng::from_seed(RngAlgorithm::ChaCha, &expand_seed(cfg.seed)),
-    );
-    let outcome = runner.run(&any::<u64>(), |seed| {
-        random_case(m, cfg, seed)
-            .map_err(|e| setup_failure(m, &e))
-            .and_then(|case| check_case(m, &case, cfg))
-            .map_err(|v| TestCaseError::fail(v.to_string()))
-    });
-    if let Err(err) = outcome {
-        return Err(match err {
-            // Re-run the minimal failing seed to return the structured violation.
-            TestError::Fail(_, seed) => match random_case(m, cfg, seed) {
-                Ok(case) => check_case(m, &case, cfg).err(),
-                Err(e) => Some(setup_failure(m, &e)),
-            }
-            .unwrap_or_else(|| violation(m, "proptest", format!("seed {seed} failed"), None)),
-            TestError::Abort(reason) => violation(m, "proptest", reason.to_string(), None),
+    for (stream, kind) in (1..).zip(CaseKind::ALL) {
+        let cases = kind.share(cfg.cases);
+        if cases == 0 {
+            continue;
+        }
+        let outcome = runner(cfg.seed, stream, cases).run(&random_cases(m, cfg, kind), |case| {
+            let case = case.map_err(|e| TestCaseError::fail(setup_failure(m, &e).to_string()))?;
+            check_case(m, &case, cfg).map_err(|v| TestCaseError::fail(v.to_string()))
         });
+        match outcome {
+            Ok(()) => {}
+            // The value is the smallest failing case: check it again for the
+            // structured violation.
+            Err(TestError::Fail(reason, Ok(mut case))) => {
+                case.label = format!("{} (shrunk by proptest)", case.label);
+                return Err(check_case(m, &case, cfg)
+                    .err()
+                    .unwrap_or_else(|| violation(m, "proptest", reason.to_string(), Some(&case))));
+            }
+            Err(TestError::Fail(_, Err(e))) => return Err(setup_failure(m, &e)),
+            Err(TestError::Abort(reason)) => {
+                return Err(violation(m, "proptest", reason.to_string(), None));
+            }
+        }
     }
-    let batch: Result<Vec<Case>, _> = (0..8)
-        .map(|i| random_case(m, cfg, cfg.seed.wrapping_add(1000 + i)))
-        .collect();
-    check_batch(m, &batch.map_err(|e| setup_failure(m, &e))?, cfg)?;
+    // Two cases of each kind for the batch law.
+    let batch = CaseKind::ALL
+        .iter()
+        .flat_map(|&kind| [kind, kind])
+        .map(|kind| draw(m, cfg, kind, &mut fixed))
+        .collect::<Result<Vec<Case>, _>>()?;
+    check_batch(m, &batch, cfg)?;
     Ok(LawReport {
         manifold: m.label(),
         random_cases: cfg.cases,
@@ -235,14 +309,43 @@ pub fn check_all(m: &dyn Manifold, cfg: &LawConfig) -> Result<LawReport, LawViol
     })
 }
 
-fn expand_seed(seed: u64) -> [u8; 32] {
-    let mut out = [0u8; 32];
-    for (i, chunk) in out.chunks_mut(8).enumerate() {
-        chunk.copy_from_slice(
-            &(seed ^ (i as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)).to_le_bytes(),
-        );
+/// Shrink steps allowed per failure: enough for a binary search over each
+/// of the three 32-bit magnitudes of a case, with room to spare. Shrinking
+/// only runs after a failure, so it costs nothing while the laws hold.
+const MAX_SHRINK_ITERS: u32 = 1024;
+
+/// A deterministic runner of `cases` cases: `stream` separates the runners of
+/// one [`check_all`] (the fixed cases, then one per [`CaseKind`]).
+fn runner(seed: u64, stream: u64, cases: u32) -> TestRunner {
+    let mut key = [0u8; 32];
+    for (i, word) in [seed, stream, 0x9e37_79b9_7f4a_7c15, 0x5851_f42d_4c95_7f2d]
+        .into_iter()
+        .enumerate()
+    {
+        key[8 * i..8 * (i + 1)].copy_from_slice(&word.to_le_bytes());
     }
-    out
+    TestRunner::new_with_rng(
+        Config {
+            cases,
+            failure_persistence: None,
+            max_shrink_iters: MAX_SHRINK_ITERS,
+            ..Config::default()
+        },
+        TestRng::from_seed(RngAlgorithm::ChaCha, &key),
+    )
+}
+
+/// One case of `kind`, drawn (not shrunk) by `runner`.
+fn draw(
+    m: &dyn Manifold,
+    cfg: &LawConfig,
+    kind: CaseKind,
+    runner: &mut TestRunner,
+) -> Result<Case, LawViolation> {
+    let tree = random_cases(m, cfg, kind)
+        .new_tree(runner)
+        .map_err(|reason| violation(m, "proptest", reason.to_string(), None))?;
+    tree.current().map_err(|e| setup_failure(m, &e))
 }
 
 fn violation(
@@ -268,11 +371,6 @@ fn setup_failure(m: &dyn Manifold, e: &ManifoldError) -> LawViolation {
     )
 }
 
-/// How far random tangents reach: inside the injectivity radius, capped.
-fn reach(m: &dyn Manifold, cfg: &LawConfig) -> f64 {
-    m.injectivity_radius().min(cfg.max_tangent_norm)
-}
-
 fn scaled(v: &[f64], length: f64) -> Vec<f64> {
     let n = norm(v);
     if n == 0.0 {
@@ -282,35 +380,166 @@ fn scaled(v: &[f64], length: f64) -> Vec<f64> {
     }
 }
 
-/// The random case of a seed: four kinds in turn (general position, inside
-/// the injectivity radius, 1e-11 apart, near the cut locus or far out).
-///
-/// # Errors
-/// An operation of `m` failing on its own random points.
-pub fn random_case(m: &dyn Manifold, cfg: &LawConfig, seed: u64) -> Result<Case, ManifoldError> {
-    let mut rng = StdRng::seed_from_u64(seed);
-    let x = m.sample_point(&mut rng)?;
-    let r = reach(m, cfg);
-    let dir = m.sample_tangent(&x, &mut rng)?;
-    let y = match seed % 4 {
-        0 => m.sample_point(&mut rng)?,
-        1 => m.exp(&x, &scaled(&dir, r * rng.random_range(0.0..0.95)))?,
-        2 => m.exp(&x, &scaled(&dir, 1e-11 * rng.random_range(0.1..1.0)))?,
-        _ => {
-            let inj = m.injectivity_radius();
-            let length = if inj.is_finite() {
-                inj * rng.random_range(0.99..0.999)
+/// Where the second point `y` of a random case lies relative to `x`; the
+/// random cases of [`check_all`] are a quarter of each, in this order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CaseKind {
+    /// 1e-12 to 1e-11 apart: the small-angle branches of Exp, Log and transport.
+    Close,
+    /// At a distance from 0 to 0.95 × the reach (the injectivity radius capped
+    /// at [`LawConfig::max_tangent_norm`]).
+    Inside,
+    /// At 0.99 to 0.999 × the injectivity radius, or as far as
+    /// [`LawConfig::max_tangent_norm`] when it is infinite.
+    NearCutLocus,
+    /// An independent random point: anywhere, the cut locus included.
+    GeneralPosition,
+}
+
+impl CaseKind {
+    /// Every kind, in the order [`check_all`] runs them: the small offsets
+    /// first, so that a law broken by any offset fails, and is shrunk, where
+    /// the offset can shrink.
+    pub const ALL: [CaseKind; 4] = [
+        CaseKind::Close,
+        CaseKind::Inside,
+        CaseKind::NearCutLocus,
+        CaseKind::GeneralPosition,
+    ];
+
+    /// This kind's share of `cases` random cases: a quarter, the remainder
+    /// going to the first kinds.
+    fn share(self, cases: u32) -> u32 {
+        let index = CaseKind::ALL.iter().position(|&k| k == self).unwrap_or(0) as u32;
+        cases / 4 + u32::from(index < cases % 4)
+    }
+
+    /// The length of the offset Log_x y at `fraction` ∈ [0, 1] of its range,
+    /// or `None` for an independent point.
+    fn offset(self, reach: Reach, fraction: f64) -> Option<f64> {
+        match self {
+            CaseKind::Close => Some(1e-11 * (0.1 + 0.9 * fraction)),
+            CaseKind::Inside => Some(0.95 * reach.tangent * fraction),
+            CaseKind::NearCutLocus => Some(reach.far * (0.99 + 0.009 * fraction)),
+            CaseKind::GeneralPosition => None,
+        }
+    }
+}
+
+/// The lengths the random cases of a manifold scale to.
+#[derive(Debug, Clone, Copy)]
+struct Reach {
+    /// The injectivity radius capped at [`LawConfig::max_tangent_norm`].
+    tangent: f64,
+    /// The injectivity radius, or [`LawConfig::max_tangent_norm`] when it is
+    /// infinite.
+    far: f64,
+}
+
+impl Reach {
+    fn of(m: &dyn Manifold, cfg: &LawConfig) -> Self {
+        let inj = m.injectivity_radius();
+        Reach {
+            tangent: inj.min(cfg.max_tangent_norm),
+            far: if inj.is_finite() {
+                inj
             } else {
                 cfg.max_tangent_norm
-            };
-            m.exp(&x, &scaled(&dir, length))?
+            },
         }
-    };
+    }
+}
+
+impl fmt::Display for CaseKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            CaseKind::Close => "1e-11 apart",
+            CaseKind::Inside => "inside the injectivity radius",
+            CaseKind::NearCutLocus => "near the cut locus",
+            CaseKind::GeneralPosition => "in general position",
+        })
+    }
+}
+
+/// A magnitude as a shrinkable integer: proptest shrinks integers by binary
+/// search towards 0, so a failure that needs a large enough norm shrinks to
+/// the smallest failing one (to 2⁻³² of its range). Its float ranges only
+/// try their lower end once, which would leave a threshold unfound.
+fn magnitude() -> impl Strategy<Value = u32> {
+    any::<u32>()
+}
+
+fn fraction(steps: u32) -> f64 {
+    f64::from(steps) / f64::from(u32::MAX)
+}
+
+/// The random cases of `kind` on `m`, as a proptest strategy.
+///
+/// A case is built from a seed, which does not shrink, and three magnitudes,
+/// which do: the seed draws `x` ([`Manifold::random_point`]) and the
+/// directions of `v`, `w` and of the offset of `y` (isotropic,
+/// [`Manifold::random_tangent`]); then `y` = Exp_x(offset) at the kind's
+/// distance (an independent random point in general position),
+/// ‖v‖ ∈ [0, 0.95 × reach] and `w` the standard normal direction times a
+/// factor in [0, 1]. Shrinking moves the offset to the low end of its range
+/// and the tangent norms to 0.
+///
+/// The value is an error when `m` fails on its own random points or tangents.
+pub fn random_cases<'a>(
+    m: &'a dyn Manifold,
+    cfg: &LawConfig,
+    kind: CaseKind,
+) -> impl Strategy<Value = Result<Case, ManifoldError>> + 'a {
+    let reach = Reach::of(m, cfg);
+    (
+        any::<u64>().no_shrink(),
+        magnitude(),
+        magnitude(),
+        magnitude(),
+    )
+        .prop_map(move |(seed, offset, v, w)| {
+            build_case(
+                m,
+                reach,
+                kind,
+                seed,
+                [fraction(offset), fraction(v), fraction(w)],
+            )
+        })
+}
+
+/// The case of `seed` with the magnitudes `[offset, v, w]` as fractions of
+/// their ranges (see [`random_cases`]).
+fn build_case(
+    m: &dyn Manifold,
+    reach: Reach,
+    kind: CaseKind,
+    seed: u64,
+    [offset, v_norm, w_scale]: [f64; 3],
+) -> Result<Case, ManifoldError> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    // Every draw is made whatever the kind, so that the seed gives the same
+    // x and directions to every kind.
+    let x = m.sample_point(&mut rng)?;
+    let towards_y = m.sample_tangent(&x, &mut rng)?;
+    let independent = m.sample_point(&mut rng)?;
     let v = m.sample_tangent(&x, &mut rng)?;
-    let v = scaled(&v, r * rng.random_range(0.0..0.95));
     let w = m.sample_tangent(&x, &mut rng)?;
+    let (y, apart) = match kind.offset(reach, offset) {
+        Some(length) => (
+            m.exp(&x, &scaled(&towards_y, length))?,
+            format!("|Log_x y| = {length:.6e}"),
+        ),
+        None => (independent, "y independent".to_string()),
+    };
+    let v = scaled(&v, 0.95 * reach.tangent * v_norm);
+    let w: Vec<f64> = w.iter().map(|c| c * w_scale).collect();
     Ok(Case {
-        label: format!("seed {seed}"),
+        label: format!(
+            "random, {kind}, seed {seed:#018x}: {apart}, |v| = {:.6e}, |w| = {:.6e}",
+            norm(&v),
+            norm(&w)
+        ),
         x,
         y,
         v,

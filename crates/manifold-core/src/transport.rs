@@ -27,7 +27,11 @@ struct Block {
 /// A parallel transport Γ (or a composition of transports) stored as its
 /// diagonal blocks, one per part of a product (see the [module](self) docs).
 ///
-/// ```
+/// With the plugins `riepbd-euclidean` and `riepbd-quaternion` (not
+/// dependencies of this crate, so this example runs as a test of
+/// `crates/conformance`, `tests/transport.rs`):
+///
+/// ```ignore
 /// use riepbd_euclidean::Euclidean;
 /// use riepbd_manifold_core::{Manifold, ManifoldExt, Product, transport::BlockTransport};
 /// use riepbd_quaternion::Quaternion;

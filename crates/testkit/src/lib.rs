@@ -1,6 +1,10 @@
 //! Helpers shared by the integration tests of the riepbd crates (a
 //! dev-dependency only; not published): seeded generators, the built-in
-//! manifolds in one call, random SPD matrices and closeness assertions.
+//! manifolds in one call, random SPD matrices, closeness assertions, and
+//! where the shared data are ([`shared_data`], [`letters_dir`],
+//! [`reference_robots_dir`]).
+
+use std::path::{Path, PathBuf};
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -9,6 +13,10 @@ use riepbd_manifold_core::{ManifoldExt, Product, SharedManifold};
 use riepbd_quaternion::Quaternion;
 use riepbd_spd::Spd;
 use riepbd_sphere::Sphere;
+
+pub mod shared_data;
+
+use shared_data::{DataSet, Missing};
 
 /// A generator seeded with `seed`.
 #[must_use]
@@ -111,4 +119,34 @@ pub fn random_spd(d: usize, lo: f64, hi: f64, rng: &mut StdRng) -> Vec<f64> {
         }
     }
     s
+}
+
+/// The root of this workspace (this crate is `crates/testkit`).
+fn workspace_root() -> PathBuf {
+    let here = Path::new(env!("CARGO_MANIFEST_DIR"));
+    here.ancestors()
+        .nth(2)
+        .map_or_else(|| here.join("../.."), Path::to_path_buf)
+}
+
+fn locate(data: DataSet) -> Result<PathBuf, Missing> {
+    data.locate(&workspace_root(), |name| std::env::var_os(name))
+}
+
+/// The folder of the shared handwriting data (`../shared/data/letters`, see
+/// [`shared_data`]).
+///
+/// # Errors
+/// [`Missing`], naming the folders looked at.
+pub fn letters_dir() -> Result<PathBuf, Missing> {
+    locate(DataSet::Letters)
+}
+
+/// The folder of the published robot descriptions
+/// (`../shared/reference-robots`, see [`shared_data`]).
+///
+/// # Errors
+/// [`Missing`], naming the folders looked at.
+pub fn reference_robots_dir() -> Result<PathBuf, Missing> {
+    locate(DataSet::ReferenceRobots)
 }

@@ -2,8 +2,10 @@
 //! trajectory with two frames, context inference on a 200-sample letter
 //! (SE(2), all starts), and recognition among 20 letters.
 //!
-//! The letter benchmarks read `../shared/data/letters` (or `RIEPBD_LETTERS`)
-//! and are skipped when it is absent.
+//! The letter benchmarks read `../shared/data/letters` (found by
+//! `riepbd_testkit::letters_dir`: `RIEPBD_SHARED`, `RIEPBD_LETTERS`, or the
+//! `shared` folder beside the workspace); without it they say that they skip,
+//! and where they looked.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
@@ -51,15 +53,17 @@ fn bench_synthesis(c: &mut Criterion) {
 }
 
 fn bench_inference(c: &mut Criterion) {
-    let Some(dir) = common::letters_dir() else {
-        eprintln!("letters data not found; inference benchmarks skipped");
-        return;
+    let dir = match riepbd_testkit::letters_dir() {
+        Ok(dir) => dir,
+        Err(missing) => {
+            eprintln!("the inference benchmarks skip: {missing}");
+            return;
+        }
     };
-    let names = [
-        "G", "H", "I", "J", "K", "L", "M", "N", "O", "P", "Q", "R", "S", "T", "U", "V", "W", "X",
-        "Y", "Z",
-    ];
-    let models: Vec<TpGmm> = names.iter().map(|n| letter_model(&dir, n)).collect();
+    let models: Vec<TpGmm> = common::LETTERS
+        .iter()
+        .map(|n| letter_model(&dir, n))
+        .collect();
     let task = common::planar_task();
     let times: Vec<f64> = (0..200).map(|i| i as f64 / 199.0).collect();
     let truth = task

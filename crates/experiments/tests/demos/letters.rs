@@ -1,5 +1,6 @@
 //! The letters demo (thesis §4.4.1) in a quick run: synthesis under Table
 //! 4.4, context inference and classification, and the errors on bad data.
+//! Its run on the shared real letters is in `crates/conformance/tests/shared_data`.
 
 use crate::support::{QuickRun, fresh_dir, quick, run_quick};
 use riepbd_experiments::{ExperimentError, run_demo};
@@ -67,32 +68,4 @@ fn bad_letter_files_are_errors_naming_the_file() {
     assert!(matches!(e, ExperimentError::Data(_)), "{e}");
     assert!(e.to_string().contains("A.csv"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
-}
-
-#[test]
-fn the_shared_letters_data_set_reproduces_when_present() {
-    let dir = std::path::PathBuf::from("/work/shared/data/letters");
-    let Some(dir) = std::env::var_os("RIEPBD_LETTERS")
-        .map(std::path::PathBuf::from)
-        .or_else(|| dir.join("G.csv").is_file().then_some(dir))
-    else {
-        eprintln!("letters data not found (set RIEPBD_LETTERS); skipping");
-        return;
-    };
-    let out = fresh_dir("letters-real");
-    let mut opts = quick(&out);
-    opts.data = Some(dir);
-    let report = run_demo("letters", &opts).unwrap();
-    let m = |name: &str| {
-        report
-            .metrics
-            .iter()
-            .find(|x| x.name == name)
-            .map(|x| x.value)
-            .unwrap()
-    };
-    assert!(m("synthesis_error_affine_h1") < 0.05);
-    assert_eq!(m("inference_success_multistart"), 1.0);
-    assert_eq!(m("classification_accuracy"), 1.0);
-    std::fs::remove_dir_all(&out).unwrap();
 }

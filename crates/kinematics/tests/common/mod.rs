@@ -26,18 +26,3 @@ pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max)
 }
-
-/// The folder of the published reference descriptions, if present.
-pub fn reference_dir() -> Option<std::path::PathBuf> {
-    let dir =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/reference-robots");
-    if dir.join("README.md").exists() {
-        Some(dir)
-    } else {
-        println!(
-            "note: {} not found; reference comparison skipped",
-            dir.display()
-        );
-        None
-    }
-}

@@ -1,7 +1,6 @@
-//! Helpers shared by the tpgmm integration tests.
+//! Helpers shared by the tpgmm integration tests, its benchmarks and the
+//! letter tests of `crates/conformance` (which include this file by path).
 #![allow(dead_code, unreachable_pub, unused_imports)]
-
-use std::path::PathBuf;
 
 use rand::RngExt;
 use rand::rngs::StdRng;
@@ -35,21 +34,10 @@ pub fn normal(rng: &mut StdRng) -> f64 {
     (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
 }
 
-/// The directory of the shared handwriting data, if present on this machine:
-/// `RIEPBD_LETTERS`, or `../shared/data/letters` beside the workspace.
-pub fn letters_dir() -> Option<PathBuf> {
-    let candidates = [
-        std::env::var_os("RIEPBD_LETTERS").map(PathBuf::from),
-        Some(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/letters")),
-        Some(PathBuf::from("/work/shared/data/letters")),
-    ];
-    candidates
-        .into_iter()
-        .flatten()
-        .find(|p| p.join("G.csv").is_file())
-}
-
-/// One letter: per demonstration the rows (t, x, y).
+/// One letter of the shared handwriting data (in the folder that
+/// `riepbd_testkit::letters_dir` finds): per demonstration the rows
+/// (t, x, y). For the letter benchmarks and the letter tests of
+/// `crates/conformance`, which include this file.
 pub fn letter(dir: &std::path::Path, name: &str) -> Vec<Vec<[f64; 3]>> {
     let text = std::fs::read_to_string(dir.join(format!("{name}.csv"))).unwrap();
     let mut demos: Vec<Vec<[f64; 3]>> = Vec::new();
@@ -64,6 +52,7 @@ pub fn letter(dir: &std::path::Path, name: &str) -> Vec<Vec<[f64; 3]>> {
     demos
 }
 
+/// The letters of the shared data set, G to Z.
 pub const LETTERS: [&str; 20] = [
     "G", "H", "I", "J", "K", "L", "M", "N", "O", "P", "Q", "R", "S", "T", "U", "V", "W", "X", "Y",
     "Z",

@@ -1,4 +1,5 @@
-//! Criterion benchmarks of the hot manifold operations (`cargo bench -p riepbd-manifold-core`).
+//! Criterion benchmarks of the hot manifold operations
+//! (`cargo bench -p riepbd-conformance --bench manifolds`).
 //!
 //! - batched Log and Exp on R¹ × R³ × Quat over 100 000 points (budget ≤ 40 ns/point);
 //! - single Log, Exp and transport on Quat, SO(3) and S² (budget ≤ 60 ns each);

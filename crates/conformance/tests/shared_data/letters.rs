@@ -1,10 +1,11 @@
-//! The handwriting experiments of thesis §4.4.1 on the real letters data set
-//! (`../shared/data/letters`, 20 letters, the first 10 demonstrations of (t, x, y)):
-//! synthesis under the contexts of Table 4.4, context inference and
-//! classification. The data are not part of the repository; without them the
-//! tests print a note and pass vacuously.
+//! The handwriting experiments of thesis §4.4.1 with riepbd-tpgmm on the real
+//! letters data set (`../shared/data/letters`, 20 letters, the first 10
+//! demonstrations of (t, x, y)): synthesis under the contexts of Table 4.4,
+//! context inference and classification. The data are not part of the
+//! repository; without them the tests are ignored.
 
 use crate::common::*;
+use crate::data_dir;
 use rand::RngExt;
 use riepbd_tpgmm::*;
 
@@ -19,50 +20,45 @@ struct Letter {
     size: f64,
 }
 
-fn fit_letters() -> Option<Vec<Letter>> {
-    let Some(dir) = letters_dir() else {
-        eprintln!("letters data not found (set RIEPBD_LETTERS); skipping");
-        return None;
-    };
+fn fit_letters() -> Vec<Letter> {
+    let dir = data_dir(riepbd_testkit::letters_dir());
     let task = planar_task();
     let id = task
         .frame(&Transform::identity(Group::Rigid, 2).unwrap())
         .unwrap();
-    Some(
-        LETTERS
-            .iter()
-            .map(|&name| {
-                // The first 10 demonstrations: 8 to fit, 2 held out.
-                let mut demos = letter(&dir, name);
-                assert!(demos.len() >= 10, "{name}: at least 10 demonstrations");
-                demos.truncate(10);
-                let train: Vec<Demonstration> = demos[..TRAIN]
-                    .iter()
-                    .map(|d| {
-                        Demonstration::new(d.iter().flatten().copied().collect(), vec![id.clone()])
-                    })
-                    .collect();
-                let (model, report) = TpGmm::fit(&task, &train, &FitOptions::new(K)).unwrap();
-                assert!(report.em.converged, "{name}: EM converged");
-                let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-                for d in &demos[..TRAIN] {
-                    for r in d {
-                        for a in 0..2 {
-                            lo[a] = lo[a].min(r[1 + a]);
-                            hi[a] = hi[a].max(r[1 + a]);
-                        }
+    LETTERS
+        .iter()
+        .map(|&name| {
+            // The first 10 demonstrations: 8 to fit, 2 held out.
+            let mut demos = letter(&dir, name);
+            assert!(demos.len() >= 10, "{name}: at least 10 demonstrations");
+            demos.truncate(10);
+            let train: Vec<Demonstration> = demos[..TRAIN]
+                .iter()
+                .map(|d| {
+                    Demonstration::new(d.iter().flatten().copied().collect(), vec![id.clone()])
+                })
+                .collect();
+            let (model, report) = TpGmm::fit(&task, &train, &FitOptions::new(K)).unwrap();
+            assert!(report.em.converged, "{name}: EM converged");
+            let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+            for d in &demos[..TRAIN] {
+                for r in d {
+                    for a in 0..2 {
+                        lo[a] = lo[a].min(r[1 + a]);
+                        hi[a] = hi[a].max(r[1 + a]);
                     }
                 }
-                let size = ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2)).sqrt();
-                Letter {
-                    name,
-                    model,
-                    demos,
-                    size,
-                }
-            })
-            .collect(),
-    )
+            }
+            let size = ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2)).sqrt();
+            Letter {
+                name,
+                model,
+                demos,
+                size,
+            }
+        })
+        .collect()
 }
 
 /// The contexts H1–H4 of Table 4.4: rigid (θ, v) and affine (θ, v, s).
@@ -104,8 +100,12 @@ fn synthesise(l: &Letter, t: &Transform, times: &[f64]) -> Vec<[f64; 2]> {
 }
 
 #[test]
+#[cfg_attr(
+    not(shared_letters),
+    ignore = "needs ../shared/data/letters (set RIEPBD_SHARED)"
+)]
 fn synthesis_under_table_4_4_reproduces_the_transformed_demonstrations() {
-    let Some(letters) = fit_letters() else { return };
+    let letters = fit_letters();
     let times = grid(200);
     let mut worst: f64 = 0.0;
     for l in &letters {
@@ -179,8 +179,12 @@ fn moved(points: &[[f64; 3]], t: &Transform) -> Vec<f64> {
 }
 
 #[test]
+#[cfg_attr(
+    not(shared_letters),
+    ignore = "needs ../shared/data/letters (set RIEPBD_SHARED)"
+)]
 fn inference_recovers_random_rigid_motions_of_every_letter() {
-    let Some(letters) = fit_letters() else { return };
+    let letters = fit_letters();
     let mut g = rng(2026);
     let times = grid(200);
     let (mut ok, mut thesis_ok, mut thesis_hmm_ok) = (0, 0, 0);
@@ -223,10 +227,8 @@ fn inference_recovers_random_rigid_motions_of_every_letter() {
         if ta < 0.05 && tv < 0.02 * l.size {
             thesis_ok += 1;
         }
-        let thesis_hmm = InferenceOptions {
-            hmm: true,
-            ..InferenceOptions::thesis(Group::Rigid, 10.0, 3)
-        };
+        let mut thesis_hmm = InferenceOptions::thesis(Group::Rigid, 10.0, 3);
+        thesis_hmm.hmm = true;
         let r = infer(&l.model, &data, &thesis_hmm).unwrap();
         let (ta, tv) = rigid_error(&truth, &r.transforms[0]);
         if ta < 0.05 && tv < 0.02 * l.size {
@@ -239,11 +241,9 @@ fn inference_recovers_random_rigid_motions_of_every_letter() {
             .flat_map(|r| [r[1], r[2]])
             .collect();
         for (hmm, count) in [(false, &mut partial_ok), (true, &mut partial_hmm_ok)] {
-            let o = InferenceOptions {
-                observed: Some(vec![1]),
-                hmm,
-                ..InferenceOptions::new(Group::Rigid)
-            };
+            let mut o = InferenceOptions::new(Group::Rigid);
+            o.observed = Some(vec![1]);
+            o.hmm = hmm;
             let r = infer(&l.model, &partial, &o).unwrap();
             let (pa, pv) = rigid_error(&truth, &r.transforms[0]);
             if pa < 0.05 && pv < 0.02 * l.size {
@@ -283,8 +283,12 @@ fn inference_recovers_random_rigid_motions_of_every_letter() {
 }
 
 #[test]
+#[cfg_attr(
+    not(shared_letters),
+    ignore = "needs ../shared/data/letters (set RIEPBD_SHARED)"
+)]
 fn rigidly_moved_held_out_demonstrations_are_classified() {
-    let Some(letters) = fit_letters() else { return };
+    let letters = fit_letters();
     let library: Vec<&TpGmm> = letters.iter().map(|l| &l.model).collect();
     let mut g = rng(7);
     let mut correct = 0;

@@ -6,7 +6,7 @@ use rand::{SeedableRng, rngs::StdRng};
 use riepbd_euclidean::Euclidean;
 use riepbd_manifold_core::numeric::max_abs_diff;
 use riepbd_manifold_core::transport::BlockTransport;
-use riepbd_manifold_core::{ManifoldError, ManifoldExt, Product, SharedManifold};
+use riepbd_manifold_core::{Manifold, ManifoldError, ManifoldExt, Product, SharedManifold};
 use riepbd_quaternion::Quaternion;
 use riepbd_spd::Spd;
 use riepbd_sphere::Sphere;
@@ -210,4 +210,23 @@ fn wrong_sizes_and_mixed_layouts_are_errors() {
         c.compose(&ta, &tb),
         Err(ManifoldError::InvalidParameter { .. })
     ));
+}
+
+/// The example of `BlockTransport`'s documentation (core cannot run it: the
+/// plugins are not its dependencies).
+#[test]
+fn the_documented_pose_example_holds() -> Result<(), ManifoldError> {
+    let pose = Product::new(vec![Euclidean::new(3)?.shared(), Quaternion.shared()])?;
+    let (x, y) = (pose.origin(), [1.0, 2.0, 3.0, 0.6, 0.8, 0.0, 0.0]);
+    let mut gamma = BlockTransport::new(&pose);
+    gamma.set(&pose, &x, &y)?;
+    // The position block is the identity; the dense matrix agrees.
+    assert_eq!(gamma.to_dense(), pose.transport_matrix(&x, &y)?);
+    let sigma: Vec<f64> = (0..36)
+        .map(|k| if k % 7 == 0 { 2.0 } else { 0.1 })
+        .collect();
+    let mut moved = vec![0.0; 36];
+    gamma.congruence(&sigma, &mut moved)?;
+    assert_eq!(&moved[..3], &sigma[..3]); // positions are not rotated
+    Ok(())
 }

@@ -226,10 +226,7 @@ fn joint_torques(
         tau: Vec::new(),
         ik_error: 0.0,
     };
-    let opts = IkOptions {
-        restarts: 2,
-        ..IkOptions::default()
-    };
+    let opts = IkOptions::new().restarts(2);
     let samples = traj.times.len();
     let bar = run.progress(samples.div_ceil(stride) as u64, "IK and joint torques");
     for k in (0..samples).step_by(stride) {

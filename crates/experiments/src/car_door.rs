@@ -182,18 +182,13 @@ struct Tracking {
 
 /// Covariance-weighted IK along the GMR trajectory, warm-started.
 fn track(chain: &Chain, outputs: &[Gaussian]) -> Result<Tracking> {
-    let first = IkOptions {
-        tolerance: 1e-6,
-        max_iterations: 200,
-        restarts: 20,
-        ..IkOptions::default()
-    };
+    let first = IkOptions::new()
+        .tolerance(1e-6)
+        .max_iterations(200)
+        .restarts(20);
     // later samples start from the previous solution and do not restart
     // (a restart could land on another branch of the inverse kinematics)
-    let warm = IkOptions {
-        restarts: 0,
-        ..first.clone()
-    };
+    let warm = first.clone().restarts(0);
     let mut q = vec![0.0; chain.dof()];
     let mut out = Tracking {
         q: Vec::with_capacity(outputs.len()),

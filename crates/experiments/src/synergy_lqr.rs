@@ -413,10 +413,7 @@ fn torques_along(
         worst_effort_ratio: 0.0,
         worst_ik_error: 0.0,
     };
-    let opts = IkOptions {
-        restarts: 0,
-        ..IkOptions::default()
-    };
+    let opts = IkOptions::new().restarts(0);
     let efforts: Vec<f64> = wam.limits().iter().map(|l| l.effort).collect();
     let samples = traj.times.len();
     let bar = run.progress(samples.div_ceil(10) as u64, "joint torques");

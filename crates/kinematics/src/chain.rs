@@ -20,8 +20,8 @@
 
 use std::collections::HashMap;
 
-use riepbd_manifold_core::rand;
 use riepbd_manifold_core::rotation::{Mat3, cross};
+use riepbd_manifold_core::{InputError, rand};
 
 use crate::model::{JointKind, Limits, Robot};
 use crate::tangent::{BaseTwist, Jacobian, JointTorques, Pose, PoseTangent, TangentForce, Wrench};
@@ -112,15 +112,12 @@ fn with_scratch<const W: usize, R>(n: usize, f: impl FnOnce(&mut [[f64; W]]) -> 
     }
 }
 
-pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<(), KinematicsError> {
-    match v.iter().position(|x| !x.is_finite()) {
-        Some(index) => Err(KinematicsError::NonFiniteInput {
-            what,
-            index,
-            value: v[index],
-        }),
-        None => Ok(()),
-    }
+/// Checks that a joint vector has `dof` finite numbers: the configuration
+/// check of a [`Chain`] and of a [`MultiChain`](crate::MultiChain).
+pub(crate) fn check_joint_vector(q: &[f64], dof: usize) -> Result<(), KinematicsError> {
+    InputError::check_len(|| "joint configuration".into(), dof, q.len())?;
+    InputError::check_finite(q, || "joint configuration".into())?;
+    Ok(())
 }
 
 impl Robot {
@@ -225,9 +222,9 @@ impl Chain {
     /// [`STANDARD_GRAVITY`].
     ///
     /// # Errors
-    /// [`KinematicsError::NonFiniteInput`] for NaN or infinite entries.
+    /// [`KinematicsError::Input`] for NaN or infinite entries.
     pub fn with_gravity(mut self, g: [f64; 3]) -> Result<Self, KinematicsError> {
-        check_finite("gravity", &g)?;
+        InputError::check_finite(&g, || "gravity".into())?;
         self.gravity = g;
         Ok(self)
     }
@@ -288,16 +285,9 @@ impl Chain {
     /// Checks that `q` has [`Chain::dof`] finite numbers.
     ///
     /// # Errors
-    /// [`KinematicsError::Shape`] or [`KinematicsError::NonFiniteInput`].
+    /// [`KinematicsError::Input`].
     pub fn check_configuration(&self, q: &[f64]) -> Result<(), KinematicsError> {
-        if q.len() != self.dof() {
-            return Err(KinematicsError::Shape {
-                what: "joint configuration",
-                expected: self.dof(),
-                got: q.len(),
-            });
-        }
-        check_finite("joint configuration", q)
+        check_joint_vector(q, self.dof())
     }
 
     /// `q` clamped into the joint limits.
@@ -371,7 +361,7 @@ impl Chain {
     /// Forward kinematics: the tip link's frame in the root frame.
     ///
     /// # Errors
-    /// [`KinematicsError::Shape`] or [`KinematicsError::NonFiniteInput`] for a
+    /// [`KinematicsError::Input`] for a
     /// bad configuration.
     pub fn fk(&self, q: &[f64]) -> Result<Transform, KinematicsError> {
         self.check_configuration(q)?;
@@ -545,7 +535,7 @@ impl Chain {
     /// cycle besides its own gains.
     ///
     /// # Errors
-    /// As [`Chain::fk`], and [`KinematicsError::Shape`] for a wrong torque buffer.
+    /// As [`Chain::fk`], and [`KinematicsError::Input`] for a wrong torque buffer.
     pub fn pose_jacobian_gravity_into(
         &self,
         q: &[f64],
@@ -625,14 +615,8 @@ impl Chain {
     }
 
     fn check_torque_buffer(&self, tau: &[f64]) -> Result<(), KinematicsError> {
-        if tau.len() == self.dof() {
-            return Ok(());
-        }
-        Err(KinematicsError::Shape {
-            what: "joint torques",
-            expected: self.dof(),
-            got: tau.len(),
-        })
+        InputError::check_len(|| "joint torques".into(), self.dof(), tau.len())?;
+        Ok(())
     }
 
     /// The gravitational potential energy V(q) = −Σ m_l gᵀ c_l(q) of the
@@ -673,7 +657,7 @@ impl Chain {
     /// [`Chain::gravity_torques`] into a buffer of [`Chain::dof`] numbers.
     ///
     /// # Errors
-    /// As [`Chain::fk`], and [`KinematicsError::Shape`] for a wrong buffer.
+    /// As [`Chain::fk`], and [`KinematicsError::Input`] for a wrong buffer.
     pub fn gravity_torques_into(&self, q: &[f64], tau: &mut [f64]) -> Result<(), KinematicsError> {
         self.torques_into(q, |_| None, tau).map(|_| ())
     }

@@ -2,6 +2,10 @@
 //!
 //! Each variant names the URDF element (link or joint, by name) or the value
 //! that went wrong, so a message tells the user which line of which file to fix.
+//! Wrong lengths, non-finite inputs and options out of range are the shared
+//! [`InputError`] leaves of riepbd.
+
+use riepbd_manifold_core::InputError;
 
 /// Everything that can go wrong in `riepbd-kinematics`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -205,26 +209,10 @@ pub enum KinematicsError {
         /// The shared joint.
         joint: String,
     },
-    /// A slice has the wrong length.
-    #[error("{what} has {got} numbers but {expected} are expected")]
-    Shape {
-        /// Which value, e.g. "joint configuration".
-        what: &'static str,
-        /// Expected length.
-        expected: usize,
-        /// Length received.
-        got: usize,
-    },
-    /// An input value is NaN or infinite.
-    #[error("{what} holds the non-finite value {value} at index {index}")]
-    NonFiniteInput {
-        /// Which value, e.g. "joint configuration".
-        what: &'static str,
-        /// Index of the first offending entry.
-        index: usize,
-        /// The offending entry.
-        value: f64,
-    },
+    /// A value given to an operation is wrongly sized or not finite, or an
+    /// option is out of its range (the shared leaves of riepbd).
+    #[error(transparent)]
+    Input(#[from] InputError),
     /// A quaternion given as an input is not of unit norm.
     #[error("{what} is not a unit quaternion (norm {norm})")]
     NotUnitQuaternion {
@@ -240,16 +228,6 @@ pub enum KinematicsError {
         what: &'static str,
         /// What is wrong with it.
         reason: String,
-    },
-    /// An option is out of its range.
-    #[error("option `{option}` = {value} is out of range: {reason}")]
-    InvalidOption {
-        /// The option.
-        option: &'static str,
-        /// Its value.
-        value: f64,
-        /// The allowed range.
-        reason: &'static str,
     },
     /// Inverse kinematics stopped at its iteration cap.
     #[error(

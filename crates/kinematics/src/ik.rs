@@ -20,6 +20,8 @@
 //! corner, a singularity) the solver restarts from deterministic
 //! quasi-random configurations (a Halton sequence within the limits).
 
+use riepbd_manifold_core::InputError;
+use riepbd_manifold_core::linalg::cholesky;
 use riepbd_manifold_core::rotation::cross;
 
 use crate::tangent::{Jacobian, PoseTangent};
@@ -58,7 +60,7 @@ impl IkTarget {
     /// semi-definite, in the tangent coordinates (p, β) at the target pose).
     ///
     /// # Errors
-    /// [`KinematicsError::Shape`], [`KinematicsError::NonFiniteInput`] or
+    /// [`KinematicsError::Input`] for a wrong size or a non-finite entry, or
     /// [`KinematicsError::InvalidWeight`] (asymmetric, or negative in some
     /// direction).
     pub fn with_precision(pose: Pose, precision: &[f64]) -> Result<Self, KinematicsError> {
@@ -101,7 +103,8 @@ impl IkTarget {
         for i in 0..m {
             a[(m + 1) * i] += 1e-12 * scale.max(1e-300);
         }
-        if let Err(pivot) = cholesky(&mut a, m) {
+        let mut l = vec![0.0; m * m];
+        if let Err((pivot, _)) = cholesky::factor_kernel(&a, m, &mut l, 0.0) {
             return Err(KinematicsError::InvalidWeight {
                 what: "precision matrix",
                 reason: format!("it is negative in a direction (Cholesky pivot {pivot})"),
@@ -138,17 +141,19 @@ impl IkTarget {
             covariance,
             m,
         )?;
-        let mut l = covariance.to_vec();
-        cholesky(&mut l, m).map_err(|pivot| KinematicsError::InvalidWeight {
-            what: "covariance matrix",
-            reason: format!("it is not positive definite (Cholesky pivot {pivot})"),
+        let mut l = vec![0.0; m * m];
+        cholesky::factor_kernel(covariance, m, &mut l, 0.0).map_err(|(pivot, _)| {
+            KinematicsError::InvalidWeight {
+                what: "covariance matrix",
+                reason: format!("it is not positive definite (Cholesky pivot {pivot})"),
+            }
         })?;
         let mut inv = vec![0.0; m * m];
         let mut e = vec![0.0; m];
         for c in 0..m {
             e.iter_mut().for_each(|x| *x = 0.0);
             e[c] = 1.0;
-            cholesky_solve(&l, m, &mut e);
+            cholesky::solve_in_place(&l, m, &mut e);
             for r in 0..m {
                 inv[m * r + c] = e[r];
             }
@@ -200,14 +205,9 @@ fn check_matrix(
     a: &[f64],
     m: usize,
 ) -> Result<(), KinematicsError> {
-    if a.len() != m * m {
-        return Err(KinematicsError::Shape {
-            what: shape,
-            expected: m * m,
-            got: a.len(),
-        });
-    }
-    crate::chain::check_finite(what, a)
+    InputError::check_len(|| shape.into(), m * m, a.len())?;
+    InputError::check_finite(a, || what.into())?;
+    Ok(())
 }
 
 /// What the solver needs of a kinematic system: a [`Chain`] or a
@@ -285,14 +285,7 @@ impl System for MultiChain {
             .collect()
     }
     fn check(&self, q: &[f64]) -> Result<(), KinematicsError> {
-        if q.len() != MultiChain::dof(self) {
-            return Err(KinematicsError::Shape {
-                what: "joint configuration",
-                expected: MultiChain::dof(self),
-                got: q.len(),
-            });
-        }
-        crate::chain::check_finite("joint configuration", q)
+        MultiChain::check(self, q)
     }
     fn poses(&self, q: &[f64], out: &mut Vec<Pose>) -> Result<(), KinematicsError> {
         *out = MultiChain::poses(self, q)?;
@@ -325,8 +318,18 @@ pub struct RestPosture {
     pub gain: f64,
 }
 
-/// Options of [`solve`].
+impl RestPosture {
+    /// The objective of moving toward `rest` by the fraction `gain` per
+    /// iteration.
+    #[must_use]
+    pub fn new(rest: Vec<f64>, gain: f64) -> Self {
+        Self { rest, gain }
+    }
+}
+
+/// Options of [`solve`]: `IkOptions::new().restarts(2).tolerance(1e-10)`.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct IkOptions {
     /// Iteration cap per attempt.
     pub max_iterations: usize,
@@ -355,6 +358,103 @@ impl Default for IkOptions {
     }
 }
 
+impl IkOptions {
+    /// The default options (the same as [`Default::default`]).
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sets [`max_iterations`](Self::max_iterations).
+    #[must_use]
+    pub fn max_iterations(mut self, max_iterations: usize) -> Self {
+        self.max_iterations = max_iterations;
+        self
+    }
+
+    /// Sets [`tolerance`](Self::tolerance).
+    #[must_use]
+    pub fn tolerance(mut self, tolerance: f64) -> Self {
+        self.tolerance = tolerance;
+        self
+    }
+
+    /// Sets [`initial_damping`](Self::initial_damping).
+    #[must_use]
+    pub fn initial_damping(mut self, initial_damping: f64) -> Self {
+        self.initial_damping = initial_damping;
+        self
+    }
+
+    /// Sets [`max_step`](Self::max_step).
+    #[must_use]
+    pub fn max_step(mut self, max_step: f64) -> Self {
+        self.max_step = max_step;
+        self
+    }
+
+    /// Sets [`restarts`](Self::restarts).
+    #[must_use]
+    pub fn restarts(mut self, restarts: usize) -> Self {
+        self.restarts = restarts;
+        self
+    }
+
+    /// Sets [`rest_posture`](Self::rest_posture).
+    #[must_use]
+    pub fn rest_posture(mut self, rest_posture: Option<RestPosture>) -> Self {
+        self.rest_posture = rest_posture;
+        self
+    }
+
+    /// Checks the ranges: a positive, finite tolerance, initial damping and
+    /// step limit, and a rest posture of finite numbers with its gain in
+    /// (0, 1]. Its length is checked against the chain by the solvers.
+    ///
+    /// # Errors
+    /// [`KinematicsError::Input`] naming the option.
+    pub fn validate(&self) -> Result<(), KinematicsError> {
+        let positive = |name, value: f64| {
+            if value > 0.0 && value.is_finite() {
+                Ok(())
+            } else {
+                Err(InputError::invalid(
+                    name,
+                    value,
+                    "must be positive and finite",
+                ))
+            }
+        };
+        positive("IkOptions::tolerance", self.tolerance)?;
+        positive("IkOptions::initial_damping", self.initial_damping)?;
+        positive("IkOptions::max_step", self.max_step)?;
+        if let Some(r) = &self.rest_posture {
+            InputError::check_finite(&r.rest, || "rest posture".into())?;
+            if !(r.gain > 0.0 && r.gain <= 1.0) {
+                return Err(InputError::invalid(
+                    "IkOptions::rest_posture.gain",
+                    r.gain,
+                    "must be in (0, 1]",
+                )
+                .into());
+            }
+        }
+        Ok(())
+    }
+
+    /// The checked form of these options: `self` if
+    /// [`validate`](Self::validate) accepts it, so that
+    /// `IkOptions::new().tolerance(t).check()?` fails where the options are
+    /// written.
+    ///
+    /// # Errors
+    /// As [`validate`](Self::validate).
+    pub fn check(self) -> Result<Self, KinematicsError> {
+        self.validate()?;
+        Ok(self)
+    }
+}
+
 /// The result of [`solve`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct IkSolution {
@@ -377,9 +477,8 @@ pub struct IkSolution {
 /// task error by the target's precision (see the module documentation).
 ///
 /// # Errors
-/// [`KinematicsError::Shape`] / [`KinematicsError::NonFiniteInput`] for a bad
-/// start, rest posture or a target with another number of poses than tips,
-/// [`KinematicsError::InvalidOption`] for options out of range, and
+/// [`KinematicsError::Input`] for a bad start, rest posture or a target with
+/// another number of poses than tips, and for options out of range, and
 /// [`KinematicsError::IkNotConverged`] with the best error reached when no
 /// attempt converged.
 pub fn solve(
@@ -439,16 +538,14 @@ pub fn solve_multi_best(
     System::check(chains, q0)?;
     check_options(chains, options)?;
     if target.poses.len() != chains.chains().len() {
-        return Err(KinematicsError::Shape {
-            what: "target poses (one per chain)",
+        return Err(InputError::Shape {
+            what: "target poses (one per chain)".into(),
             expected: chains.chains().len(),
             got: target.poses.len(),
-        });
+        }
+        .into());
     }
-    let alone = IkOptions {
-        rest_posture: None,
-        ..options.clone()
-    };
+    let alone = options.clone().rest_posture(None);
     let mut seed = q0.to_vec();
     let (mut iterations, mut restarts) = (0, 0);
     let blocks = chains.blocks();
@@ -486,11 +583,12 @@ fn solve_system<S: System>(
     system.check(q0)?;
     check_options(system, options)?;
     if target.poses.len() != system.tips() {
-        return Err(KinematicsError::Shape {
-            what: "target poses (one per chain)",
+        return Err(InputError::Shape {
+            what: "target poses (one per chain)".into(),
             expected: system.tips(),
             got: target.poses.len(),
-        });
+        }
+        .into());
     }
     let limits = system.limits();
     let mut best: Option<IkSolution> = None;
@@ -522,30 +620,11 @@ fn solve_system<S: System>(
     })
 }
 
+/// The options' ranges, and the rest posture's length against the system.
 fn check_options<S: System>(system: &S, o: &IkOptions) -> Result<(), KinematicsError> {
-    let positive = |option, value: f64| {
-        if value > 0.0 && value.is_finite() {
-            Ok(())
-        } else {
-            Err(KinematicsError::InvalidOption {
-                option,
-                value,
-                reason: "must be positive and finite",
-            })
-        }
-    };
-    positive("tolerance", o.tolerance)?;
-    positive("initial_damping", o.initial_damping)?;
-    positive("max_step", o.max_step)?;
+    o.validate()?;
     if let Some(r) = &o.rest_posture {
-        system.check(&r.rest)?;
-        if !(r.gain > 0.0 && r.gain <= 1.0) {
-            return Err(KinematicsError::InvalidOption {
-                option: "rest_posture.gain",
-                value: r.gain,
-                reason: "must be in (0, 1]",
-            });
-        }
+        InputError::check_len(|| "rest posture".into(), system.dof(), r.rest.len())?;
     }
     Ok(())
 }
@@ -652,6 +731,7 @@ fn iterate<S: System>(
     let mut jx = vec![0.0; m * n];
     let mut wj = vec![0.0; m * n];
     let mut a = vec![0.0; n * n];
+    let mut l = vec![0.0; n * n];
     let mut jtwj = vec![0.0; n * n];
     let mut rhs = vec![0.0; n];
     let mut iterations = 0;
@@ -716,12 +796,12 @@ fn iterate<S: System>(
             for i in 0..n {
                 a[i * n + i] += lambda;
             }
-            if cholesky(&mut a, n).is_err() {
+            if cholesky::factor_kernel(&a, n, &mut l, 0.0).is_err() {
                 lambda *= 10.0;
                 continue;
             }
             let mut step = rhs.clone();
-            cholesky_solve(&a, n, &mut step);
+            cholesky::solve_in_place(&l, n, &mut step);
             limit_step(&mut step, o.max_step);
             if rest.is_some() {
                 // N z = z − A⁻¹ J_ξᵀ W J_ξ z, backtracked until the task error
@@ -729,7 +809,7 @@ fn iterate<S: System>(
                 let mut y: Vec<f64> = (0..n)
                     .map(|i| (0..n).map(|j| jtwj[i * n + j] * z[j]).sum())
                     .collect();
-                cholesky_solve(&a, n, &mut y);
+                cholesky::solve_in_place(&l, n, &mut y);
                 let mut nz: Vec<f64> = z.iter().zip(&y).map(|(a, b)| a - b).collect();
                 limit_step(&mut nz, o.max_step);
                 let mut alpha = 1.0;
@@ -794,47 +874,5 @@ fn limit_step(step: &mut [f64], max: f64) {
     if m > max {
         let f = max / m;
         step.iter_mut().for_each(|s| *s *= f);
-    }
-}
-
-/// In-place Cholesky factorisation of a row-major SPD n × n matrix (lower
-/// triangle); `Err(pivot)` at the first non-positive pivot.
-fn cholesky(a: &mut [f64], n: usize) -> Result<(), usize> {
-    for j in 0..n {
-        let mut d = a[j * n + j];
-        for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k];
-        }
-        if d.is_nan() || d <= 0.0 {
-            return Err(j);
-        }
-        let d = d.sqrt();
-        a[j * n + j] = d;
-        for i in j + 1..n {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
-            }
-            a[i * n + j] = s / d;
-        }
-    }
-    Ok(())
-}
-
-/// Solves L Lᵀ x = b in place with the factor from [`cholesky`].
-fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i * n + k] * b[k];
-        }
-        b[i] = s / l[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..n {
-            s -= l[k * n + i] * b[k];
-        }
-        b[i] = s / l[i * n + i];
     }
 }

@@ -2,6 +2,8 @@
 //! joint vector is the concatenation of the chains' joints, and the task space
 //! the product of their tip poses, (R³ × Quat)^k.
 
+use riepbd_manifold_core::InputError;
+
 use crate::tangent::{BaseTwist, Jacobian, JointTorques, Pose, PoseTangent, TangentForce};
 use crate::{Chain, KinematicsError};
 
@@ -66,22 +68,15 @@ impl MultiChain {
         &q[self.offsets[i]..self.offsets[i + 1]]
     }
 
-    fn check(&self, q: &[f64]) -> Result<(), KinematicsError> {
-        if q.len() != self.dof() {
-            return Err(KinematicsError::Shape {
-                what: "joint configuration",
-                expected: self.dof(),
-                got: q.len(),
-            });
-        }
-        crate::chain::check_finite("joint configuration", q)
+    /// Checks that `q` has [`MultiChain::dof`] finite numbers.
+    pub(crate) fn check(&self, q: &[f64]) -> Result<(), KinematicsError> {
+        crate::chain::check_joint_vector(q, self.dof())
     }
 
     /// The tip poses, one per chain.
     ///
     /// # Errors
-    /// [`KinematicsError::Shape`] or [`KinematicsError::NonFiniteInput`] for a
-    /// bad configuration.
+    /// [`KinematicsError::Input`] for a bad configuration.
     pub fn poses(&self, q: &[f64]) -> Result<Vec<Pose>, KinematicsError> {
         self.check(q)?;
         (0..self.chains.len())
@@ -170,7 +165,7 @@ impl MultiChain {
     /// (u₁, …, u_k), one tangent-space force per tip (for Baxter u ∈ R¹²).
     ///
     /// # Errors
-    /// As [`MultiChain::poses`], and [`KinematicsError::Shape`] unless there is
+    /// As [`MultiChain::poses`], and [`KinematicsError::Input`] unless there is
     /// one force per chain.
     pub fn task_space_torques(
         &self,
@@ -178,13 +173,11 @@ impl MultiChain {
         u: &[TangentForce],
     ) -> Result<JointTorques, KinematicsError> {
         self.check(q)?;
-        if u.len() != self.chains.len() {
-            return Err(KinematicsError::Shape {
-                what: "tangent forces (one per chain)",
-                expected: self.chains.len(),
-                got: u.len(),
-            });
-        }
+        InputError::check_len(
+            || "tangent forces (one per chain)".into(),
+            self.chains.len(),
+            u.len(),
+        )?;
         let mut tau = vec![0.0; self.dof()];
         for (i, c) in self.chains.iter().enumerate() {
             let part = &mut tau[self.offsets[i]..self.offsets[i + 1]];

@@ -43,6 +43,8 @@ use riepbd_manifold_core::rotation::{
     quat_to_matrix,
 };
 
+use riepbd_manifold_core::InputError;
+
 use crate::KinematicsError;
 use crate::transform::Transform;
 
@@ -73,18 +75,16 @@ impl Pose {
     /// A pose from a point of R³ × Quat, `[x, y, z, w, qx, qy, qz]`.
     ///
     /// # Errors
-    /// [`KinematicsError::Shape`], [`KinematicsError::NonFiniteInput`], or
+    /// [`KinematicsError::Input`] for a wrong length or a non-finite entry, or
     /// [`KinematicsError::NotUnitQuaternion`] when ‖q‖ differs from 1 by more
     /// than 1e-9.
     pub fn from_point(point: &[f64]) -> Result<Self, KinematicsError> {
-        if point.len() != 7 {
-            return Err(KinematicsError::Shape {
-                what: "pose point (x, y, z, w, qx, qy, qz)",
-                expected: 7,
-                got: point.len(),
-            });
-        }
-        crate::chain::check_finite("pose point", point)?;
+        InputError::check_len(
+            || "pose point (x, y, z, w, qx, qy, qz)".into(),
+            7,
+            point.len(),
+        )?;
+        InputError::check_finite(point, || "pose point".into())?;
         let q = [point[3], point[4], point[5], point[6]];
         let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
         if (norm - 1.0).abs() > 1e-9 {
@@ -256,16 +256,11 @@ impl TangentForce {
     /// From the six numbers of a controller's output.
     ///
     /// # Errors
-    /// [`KinematicsError::Shape`] unless `u` has 6 numbers,
-    /// [`KinematicsError::NonFiniteInput`] for NaN or infinite entries.
+    /// [`KinematicsError::Input`] unless `u` has 6 finite numbers.
     pub fn from_slice(u: &[f64]) -> Result<Self, KinematicsError> {
-        let a: [f64; 6] = u.try_into().map_err(|_| KinematicsError::Shape {
-            what: "tangent force",
-            expected: 6,
-            got: u.len(),
-        })?;
-        crate::chain::check_finite("tangent force", &a)?;
-        Ok(Self(a))
+        InputError::check_len(|| "tangent force".into(), 6, u.len())?;
+        InputError::check_finite(u, || "tangent force".into())?;
+        Ok(Self(std::array::from_fn(|i| u[i])))
     }
 
     /// The base-frame wrench at `pose` that does the same work:
@@ -366,15 +361,9 @@ impl<C: Coordinates> Jacobian<C> {
     /// The end-effector velocity J q̇, in the coordinates `C`.
     ///
     /// # Errors
-    /// [`KinematicsError::Shape`] unless q̇ has one entry per column.
+    /// [`KinematicsError::Input`] unless q̇ has one entry per column.
     pub fn mul(&self, qdot: &[f64]) -> Result<Vec<f64>, KinematicsError> {
-        if qdot.len() != self.cols {
-            return Err(KinematicsError::Shape {
-                what: "joint velocity",
-                expected: self.cols,
-                got: qdot.len(),
-            });
-        }
+        InputError::check_len(|| "joint velocity".into(), self.cols, qdot.len())?;
         Ok((0..self.rows)
             .map(|r| {
                 let row = &self.data[r * self.cols..(r + 1) * self.cols];
@@ -388,7 +377,7 @@ impl<C: Coordinates> Jacobian<C> {
     /// [`TangentForce`] for the tangent one).
     ///
     /// # Errors
-    /// [`KinematicsError::Shape`] unless there is one force per 6-row block.
+    /// [`KinematicsError::Input`] unless there is one force per 6-row block.
     pub fn transpose_mul(&self, forces: &[C::Force]) -> Result<JointTorques, KinematicsError> {
         let mut tau = vec![0.0; self.cols];
         self.transpose_mul_add(forces, &mut tau)?;
@@ -398,27 +387,19 @@ impl<C: Coordinates> Jacobian<C> {
     /// Adds Jᵀ u to `tau`.
     ///
     /// # Errors
-    /// As [`Jacobian::transpose_mul`], and [`KinematicsError::Shape`] unless
+    /// As [`Jacobian::transpose_mul`], and [`KinematicsError::Input`] unless
     /// `tau` has one entry per column.
     pub fn transpose_mul_add(
         &self,
         forces: &[C::Force],
         tau: &mut [f64],
     ) -> Result<(), KinematicsError> {
-        if forces.len() * 6 != self.rows {
-            return Err(KinematicsError::Shape {
-                what: "forces (6 numbers per end effector)",
-                expected: self.rows,
-                got: forces.len() * 6,
-            });
-        }
-        if tau.len() != self.cols {
-            return Err(KinematicsError::Shape {
-                what: "joint torques",
-                expected: self.cols,
-                got: tau.len(),
-            });
-        }
+        InputError::check_len(
+            || "forces (6 numbers per end effector)".into(),
+            self.rows,
+            forces.len() * 6,
+        )?;
+        InputError::check_len(|| "joint torques".into(), self.cols, tau.len())?;
         for (b, f) in forces.iter().enumerate() {
             for (k, &u) in f.as_ref().iter().enumerate() {
                 let row = &self.data[(6 * b + k) * self.cols..(6 * b + k + 1) * self.cols];

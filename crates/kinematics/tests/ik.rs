@@ -5,6 +5,7 @@ mod common;
 use common::{max_abs_diff, rng, serial_chains};
 use riepbd_kinematics::ik::{self, IkOptions, IkTarget, RestPosture};
 use riepbd_kinematics::{KinematicsError, Pose, robots};
+use riepbd_manifold_core::InputError;
 
 #[test]
 fn converges_from_random_reachable_targets_on_every_robot() {
@@ -51,16 +52,7 @@ fn precision_decides_which_directions_are_matched() {
     w[7] = 1e-2;
     w[14] = 1e4;
     let t = IkTarget::with_precision(target, &w).unwrap();
-    let sol = ik::solve_best(
-        &wam,
-        &t,
-        &[0.0; 7],
-        &IkOptions {
-            restarts: 2,
-            ..IkOptions::default()
-        },
-    )
-    .unwrap();
+    let sol = ik::solve_best(&wam, &t, &[0.0; 7], &IkOptions::new().restarts(2)).unwrap();
     assert!(!sol.converged);
     let e = sol.error;
     // At the weighted optimum the z error is about the precision ratio 1e-6
@@ -71,15 +63,7 @@ fn precision_decides_which_directions_are_matched() {
     );
     assert!(e[0].abs() > 0.5 || e[1].abs() > 0.5, "{e:?}");
     assert!(matches!(
-        ik::solve(
-            &wam,
-            &t,
-            &[0.0; 7],
-            &IkOptions {
-                restarts: 0,
-                ..IkOptions::default()
-            }
-        ),
+        ik::solve(&wam, &t, &[0.0; 7], &IkOptions::new().restarts(0)),
         Err(KinematicsError::IkNotConverged { .. })
     ));
     // Orientation-only precision on a reachable target: only the orientation is matched.
@@ -134,7 +118,7 @@ fn covariance_targets_equal_precision_targets() {
     ));
     assert!(matches!(
         IkTarget::with_precision(pose, &[1.0; 5]),
-        Err(KinematicsError::Shape { .. })
+        Err(KinematicsError::Input(InputError::Shape { .. }))
     ));
 }
 
@@ -156,14 +140,9 @@ fn null_space_objective_moves_toward_the_rest_posture_without_losing_the_task() 
             &wam,
             &target,
             &plain.q,
-            &IkOptions {
-                rest_posture: Some(RestPosture {
-                    rest: rest.clone(),
-                    gain: 0.5,
-                }),
-                max_iterations: 300,
-                ..IkOptions::default()
-            },
+            &IkOptions::new()
+                .rest_posture(Some(RestPosture::new(rest.clone(), 0.5)))
+                .max_iterations(300),
         )
         .unwrap();
         assert!(with_rest.weighted_error <= 1e-9);
@@ -191,31 +170,42 @@ fn null_space_objective_moves_toward_the_rest_posture_without_losing_the_task() 
 fn bad_options_are_errors() {
     let wam = robots::chain("wam").unwrap();
     let t = IkTarget::new(wam.pose(&[0.0; 7]).unwrap());
-    let o = IkOptions {
-        tolerance: -1.0,
-        ..IkOptions::default()
-    };
+    let o = IkOptions::new().tolerance(-1.0);
     assert!(matches!(
         ik::solve(&wam, &t, &[0.0; 7], &o),
-        Err(KinematicsError::InvalidOption {
-            option: "tolerance",
+        Err(KinematicsError::Input(InputError::InvalidParameter {
+            name: "IkOptions::tolerance",
             ..
-        })
+        }))
     ));
-    let o = IkOptions {
-        rest_posture: Some(RestPosture {
-            rest: vec![0.0; 3],
-            gain: 0.5,
-        }),
-        ..IkOptions::default()
-    };
+    // The same refusal where the options are written.
+    let err = IkOptions::new().tolerance(-1.0).check().unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "IkOptions::tolerance = -1 is invalid: must be positive and finite"
+    );
+    assert!(matches!(
+        IkOptions::new()
+            .rest_posture(Some(RestPosture::new(vec![0.0; 7], 1.5)))
+            .check(),
+        Err(KinematicsError::Input(InputError::InvalidParameter {
+            name: "IkOptions::rest_posture.gain",
+            ..
+        }))
+    ));
+    assert!(IkOptions::new().max_step(0.1).check().is_ok());
+    let o = IkOptions::new().rest_posture(Some(RestPosture::new(vec![0.0; 3], 0.5)));
     assert!(matches!(
         ik::solve(&wam, &t, &[0.0; 7], &o),
-        Err(KinematicsError::Shape { .. })
+        Err(KinematicsError::Input(InputError::Shape {
+            expected: 7,
+            got: 3,
+            ..
+        }))
     ));
     assert!(matches!(
         ik::solve(&wam, &t, &[f64::NAN; 7], &IkOptions::default()),
-        Err(KinematicsError::NonFiniteInput { .. })
+        Err(KinematicsError::Input(InputError::NonFinite { .. }))
     ));
 }
 
@@ -255,10 +245,10 @@ fn bimanual_ik_with_a_coupled_precision() {
     let one = IkTarget::new(left.pose(&[0.0; 7]).unwrap());
     assert!(matches!(
         ik::solve_multi(&both, &one, &[0.0; 14], &IkOptions::default()),
-        Err(KinematicsError::Shape { .. })
+        Err(KinematicsError::Input(InputError::Shape { .. }))
     ));
     assert!(matches!(
         IkTarget::multi_with_precision(vec![one.poses()[0]; 2], &[1.0; 36]),
-        Err(KinematicsError::Shape { .. })
+        Err(KinematicsError::Input(InputError::Shape { .. }))
     ));
 }

@@ -1,6 +1,7 @@
 //! Bad URDFs give structured errors naming the element at fault.
 
 use riepbd_kinematics::{KinematicsError, Robot, robots};
+use riepbd_manifold_core::InputError;
 
 const GOOD: &str = r#"<?xml version="1.0"?>
 <robot name="two">
@@ -247,17 +248,20 @@ fn bad_configurations_are_errors_not_panics() {
     let wam = robots::chain("wam").unwrap();
     assert!(matches!(
         wam.fk(&[0.0; 6]),
-        Err(KinematicsError::Shape {
+        Err(KinematicsError::Input(InputError::Shape {
             expected: 7,
             got: 6,
             ..
-        })
+        }))
     ));
     let mut q = [0.0; 7];
     q[3] = f64::NAN;
     assert!(matches!(
         wam.gravity_torques(&q),
-        Err(KinematicsError::NonFiniteInput { index: 3, .. })
+        Err(KinematicsError::Input(InputError::NonFinite {
+            index: 3,
+            ..
+        }))
     ));
     assert!(matches!(
         wam.link_fk(&[0.0; 7], "left_hand"),

@@ -1,16 +1,5 @@
-//! Files in and out of riepbd.
-//!
-//! Everything a user hands the library from disk enters here and is checked
-//! where it enters, so a bad file is reported by name, line and column before
-//! any algorithm sees it:
-//!
-//! - [`table`]: CSV files of demonstrations (a header row, an optional
-//!   demonstration column, point coordinates in ambient order), every point
-//!   checked against its manifold.
-//! - `frames` (feature `tpgmm`): JSON task parameters, as raw (A, b) or as
-//!   poses, rigid and affine transforms turned into (A, b) by the typed
-//!   constructors of `riepbd_tpgmm`.
-//! - [`write`](mod@write): output files written whole or not at all.
+#![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
 
 mod error;
 #[cfg(feature = "tpgmm")]

@@ -20,11 +20,11 @@ use std::sync::OnceLock;
 use crate::{Chain, KinematicsError, MultiChain, Robot};
 
 /// `robots/baxter.urdf`.
-pub const BAXTER_URDF: &str = include_str!("../../../robots/baxter.urdf");
+pub const BAXTER_URDF: &str = include_str!("../robots/baxter.urdf");
 /// `robots/wam7.urdf`.
-pub const WAM7_URDF: &str = include_str!("../../../robots/wam7.urdf");
+pub const WAM7_URDF: &str = include_str!("../robots/wam7.urdf");
 /// `robots/schunk_lwa4p.urdf`.
-pub const SCHUNK_LWA4P_URDF: &str = include_str!("../../../robots/schunk_lwa4p.urdf");
+pub const SCHUNK_LWA4P_URDF: &str = include_str!("../robots/schunk_lwa4p.urdf");
 
 /// The names of the built-in chains.
 pub const CHAIN_NAMES: [&str; 5] = [

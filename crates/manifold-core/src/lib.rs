@@ -9,6 +9,7 @@ mod manifold;
 #[cfg(feature = "ndarray")]
 pub mod ndarray;
 pub mod numeric;
+pub mod options;
 pub mod product;
 pub mod rotation;
 pub mod spec;

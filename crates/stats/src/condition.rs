@@ -42,20 +42,9 @@ pub struct ConditionOptions {
     pub gauss_newton: GaussNewton,
 }
 
+riepbd_manifold_core::option_setters!(ConditionOptions { gauss_newton: GaussNewton });
+
 impl ConditionOptions {
-    /// The default options (the same as [`Default::default`]).
-    #[must_use]
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// Sets [`gauss_newton`](Self::gauss_newton).
-    #[must_use]
-    pub fn gauss_newton(mut self, gauss_newton: GaussNewton) -> Self {
-        self.gauss_newton = gauss_newton;
-        self
-    }
-
     /// The checked form of these options.
     ///
     /// # Errors

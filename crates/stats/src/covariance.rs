@@ -35,27 +35,7 @@ impl Default for Regularization {
     }
 }
 
-impl Regularization {
-    /// The default options (the same as [`Default::default`]).
-    #[must_use]
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// Sets [`diagonal`](Self::diagonal).
-    #[must_use]
-    pub fn diagonal(mut self, diagonal: f64) -> Self {
-        self.diagonal = diagonal;
-        self
-    }
-
-    /// Sets [`shrinkage`](Self::shrinkage).
-    #[must_use]
-    pub fn shrinkage(mut self, shrinkage: f64) -> Self {
-        self.shrinkage = shrinkage;
-        self
-    }
-}
+riepbd_manifold_core::option_setters!(Regularization { diagonal: f64, shrinkage: f64 });
 
 impl Regularization {
     /// Only the additive floor r·I.

@@ -77,55 +77,7 @@ impl Default for EmOptions {
     }
 }
 
-impl EmOptions {
-    /// The default options (the same as [`Default::default`]).
-    #[must_use]
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// Sets [`tol`](Self::tol).
-    #[must_use]
-    pub fn tol(mut self, tol: f64) -> Self {
-        self.tol = tol;
-        self
-    }
-
-    /// Sets [`max_iter`](Self::max_iter).
-    #[must_use]
-    pub fn max_iter(mut self, max_iter: usize) -> Self {
-        self.max_iter = max_iter;
-        self
-    }
-
-    /// Sets [`regularization`](Self::regularization).
-    #[must_use]
-    pub fn regularization(mut self, regularization: Regularization) -> Self {
-        self.regularization = regularization;
-        self
-    }
-
-    /// Sets [`mean`](Self::mean).
-    #[must_use]
-    pub fn mean(mut self, mean: GaussNewton) -> Self {
-        self.mean = mean;
-        self
-    }
-
-    /// Sets [`residual_cache_bytes`](Self::residual_cache_bytes).
-    #[must_use]
-    pub fn residual_cache_bytes(mut self, residual_cache_bytes: usize) -> Self {
-        self.residual_cache_bytes = residual_cache_bytes;
-        self
-    }
-
-    /// Sets [`par`](Self::par).
-    #[must_use]
-    pub fn par(mut self, par: Par) -> Self {
-        self.par = par;
-        self
-    }
-}
+riepbd_manifold_core::option_setters!(EmOptions { tol: f64, max_iter: usize, regularization: Regularization, mean: GaussNewton, residual_cache_bytes: usize, par: Par });
 
 impl EmOptions {
     /// Checks the ranges.

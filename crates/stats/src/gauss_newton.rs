@@ -39,27 +39,7 @@ impl Default for GaussNewton {
     }
 }
 
-impl GaussNewton {
-    /// The default options (the same as [`Default::default`]).
-    #[must_use]
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// Sets [`tol`](Self::tol).
-    #[must_use]
-    pub fn tol(mut self, tol: f64) -> Self {
-        self.tol = tol;
-        self
-    }
-
-    /// Sets [`max_iter`](Self::max_iter).
-    #[must_use]
-    pub fn max_iter(mut self, max_iter: usize) -> Self {
-        self.max_iter = max_iter;
-        self
-    }
-}
+riepbd_manifold_core::option_setters!(GaussNewton { tol: f64, max_iter: usize });
 
 impl GaussNewton {
     /// Checks the options.

@@ -86,34 +86,7 @@ impl Default for GmrOptions {
     }
 }
 
-impl GmrOptions {
-    /// The default options (the same as [`Default::default`]).
-    #[must_use]
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// Sets [`covariance`](Self::covariance).
-    #[must_use]
-    pub fn covariance(mut self, covariance: GmrCovariance) -> Self {
-        self.covariance = covariance;
-        self
-    }
-
-    /// Sets [`mean`](Self::mean).
-    #[must_use]
-    pub fn mean(mut self, mean: GaussNewton) -> Self {
-        self.mean = mean;
-        self
-    }
-
-    /// Sets [`par`](Self::par).
-    #[must_use]
-    pub fn par(mut self, par: Par) -> Self {
-        self.par = par;
-        self
-    }
-}
+riepbd_manifold_core::option_setters!(GmrOptions { covariance: GmrCovariance, mean: GaussNewton, par: Par });
 
 /// A mixture prepared for regression from some parts to the others.
 #[derive(Debug, Clone)]

@@ -52,55 +52,7 @@ impl Default for KMeansOptions {
     }
 }
 
-impl KMeansOptions {
-    /// The default options (the same as [`Default::default`]).
-    #[must_use]
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// Sets [`restarts`](Self::restarts).
-    #[must_use]
-    pub fn restarts(mut self, restarts: usize) -> Self {
-        self.restarts = restarts;
-        self
-    }
-
-    /// Sets [`max_iter`](Self::max_iter).
-    #[must_use]
-    pub fn max_iter(mut self, max_iter: usize) -> Self {
-        self.max_iter = max_iter;
-        self
-    }
-
-    /// Sets [`seed`](Self::seed).
-    #[must_use]
-    pub fn seed(mut self, seed: u64) -> Self {
-        self.seed = seed;
-        self
-    }
-
-    /// Sets [`mean`](Self::mean).
-    #[must_use]
-    pub fn mean(mut self, mean: GaussNewton) -> Self {
-        self.mean = mean;
-        self
-    }
-
-    /// Sets [`regularization`](Self::regularization).
-    #[must_use]
-    pub fn regularization(mut self, regularization: Regularization) -> Self {
-        self.regularization = regularization;
-        self
-    }
-
-    /// Sets [`par`](Self::par).
-    #[must_use]
-    pub fn par(mut self, par: Par) -> Self {
-        self.par = par;
-        self
-    }
-}
+riepbd_manifold_core::option_setters!(KMeansOptions { restarts: usize, max_iter: usize, seed: u64, mean: GaussNewton, regularization: Regularization, par: Par });
 
 /// The outcome of [`kmeans`].
 #[derive(Debug, Clone)]

@@ -33,34 +33,7 @@ pub struct MleOptions {
     pub init: Option<Vec<f64>>,
 }
 
-impl MleOptions {
-    /// The default options (the same as [`Default::default`]).
-    #[must_use]
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// Sets [`gauss_newton`](Self::gauss_newton).
-    #[must_use]
-    pub fn gauss_newton(mut self, gauss_newton: GaussNewton) -> Self {
-        self.gauss_newton = gauss_newton;
-        self
-    }
-
-    /// Sets [`regularization`](Self::regularization).
-    #[must_use]
-    pub fn regularization(mut self, regularization: Regularization) -> Self {
-        self.regularization = regularization;
-        self
-    }
-
-    /// Sets [`init`](Self::init).
-    #[must_use]
-    pub fn init(mut self, init: Option<Vec<f64>>) -> Self {
-        self.init = init;
-        self
-    }
-}
+riepbd_manifold_core::option_setters!(MleOptions { gauss_newton: GaussNewton, regularization: Regularization, init: Option<Vec<f64>> });
 
 /// What [`fit`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

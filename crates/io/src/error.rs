@@ -76,6 +76,17 @@ pub enum IoError {
         /// The parser's reason, with line and column.
         source: serde_json::Error,
     },
+    /// A JSON value of the wrong type or form (a string for a number, a
+    /// missing key…), found while reading the file into its types.
+    #[error("{path}: {at}: {source}")]
+    JsonAt {
+        /// The file.
+        path: PathBuf,
+        /// Where in the document, e.g. `demos[2].frames[0].se2.angle`.
+        at: String,
+        /// The reader's reason, with line and column.
+        source: serde_json::Error,
+    },
     /// A JSON file that parses but holds a wrong value.
     #[error("{path}: {at}: {reason}")]
     Value {

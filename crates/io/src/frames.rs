@@ -23,12 +23,25 @@
 //! with the same number of frames for every demonstration; `"demo"` matches
 //! the demonstration column of the data file (without it, demonstrations are
 //! taken in order). A context file for `tp synth` is `{"frames": [F, …]}`.
+//!
+//! A file is read in two steps. Serde reads it into types that mirror this
+//! format (module `doc`, derived `Deserialize`): a value of the wrong type,
+//! a missing key or a number that does not fit `f64` is reported with its
+//! JSON path, e.g. `demos[2].frames[0].se2.angle`, and its line and column
+//! ([`IoError::JsonAt`]). Then each frame is checked for what a type cannot
+//! say (sizes against the group, a unit quaternion, an invertible linear
+//! part) and reported at its path ([`IoError::Value`]). Unknown keys are
+//! ignored, so the output of `tp infer` reads as a context file.
 
 use std::path::{Path, PathBuf};
 
+mod doc;
+
 use riepbd_tpgmm::{Frame, TaskSpace, Transform};
+use serde::de::DeserializeOwned;
 use serde_json::Value;
 
+use self::doc::{ContextDoc, DemoId, Finite, FrameDoc, FramesDoc, numbers};
 use crate::error::{IoError, Result};
 
 /// One frame as written in a file.
@@ -78,25 +91,22 @@ impl FrameSpec {
         serde_json::json!({ key: { "matrix": matrix, "translation": t.translation_part() } })
     }
 
-    fn parse(v: &Value, at: &str, path: &Path) -> Result<Self> {
+    /// The frame of `doc`, found at `at` in `path`: the sizes of its vectors
+    /// and matrices checked against its form, and its group element built
+    /// by the checked constructors of [`Transform`] (a rotation angle, a
+    /// unit quaternion, an invertible linear part).
+    fn from_doc(doc: FrameDoc, at: &str, path: &Path) -> Result<Self> {
         let bad = |at: String, reason: String| IoError::Value {
             path: path.to_path_buf(),
             at,
             reason,
         };
-        let obj = v
-            .as_object()
-            .ok_or_else(|| bad(at.to_string(), "a frame must be a JSON object".into()))?;
-        let (time_scale, time_shift) = match obj.get("time") {
+        let (time_scale, time_shift) = match &doc.time {
             None => (1.0, 0.0),
-            Some(t) => {
-                let at = format!("{at}.time");
-                let get = |k: &str, default: f64| match t.get(k) {
-                    None => Ok(default),
-                    Some(x) => number(x, &format!("{at}.{k}"), path),
-                };
-                (get("scale", 1.0)?, get("shift", 0.0)?)
-            }
+            Some(t) => (
+                t.scale.map_or(1.0, |Finite(s)| s),
+                t.shift.map_or(0.0, |Finite(s)| s),
+            ),
         };
         let typed = |transform: riepbd_tpgmm::Result<Transform>, at: String| {
             transform
@@ -107,47 +117,25 @@ impl FrameSpec {
                 })
                 .map_err(|e| bad(at, e.to_string()))
         };
-        let field = |inner: &Value, key: &str, at: &str| -> Result<Value> {
-            inner
-                .get(key)
-                .cloned()
-                .ok_or_else(|| bad(at.to_string(), format!("missing `{key}`")))
-        };
-        if let Some(inner) = obj.get("se2") {
+        if let Some(se2) = doc.se2 {
             let at = format!("{at}.se2");
-            let angle = number(&field(inner, "angle", &at)?, &format!("{at}.angle"), path)?;
-            let v = vector(
-                &field(inner, "translation", &at)?,
-                &format!("{at}.translation"),
-                path,
-            )?;
-            let v: [f64; 2] = v.try_into().map_err(|v: Vec<f64>| {
+            let v: [f64; 2] = numbers(se2.translation).try_into().map_err(|v: Vec<f64>| {
                 bad(
                     format!("{at}.translation"),
                     format!("needs 2 numbers, has {}", v.len()),
                 )
             })?;
-            return typed(Transform::se2(angle, v), at);
+            return typed(Transform::se2(se2.angle.0, v), at);
         }
-        if let Some(inner) = obj.get("se3") {
+        if let Some(se3) = doc.se3 {
             let at = format!("{at}.se3");
-            let q = vector(
-                &field(inner, "quaternion", &at)?,
-                &format!("{at}.quaternion"),
-                path,
-            )?;
-            let q: [f64; 4] = q.try_into().map_err(|q: Vec<f64>| {
+            let q: [f64; 4] = numbers(se3.quaternion).try_into().map_err(|q: Vec<f64>| {
                 bad(
                     format!("{at}.quaternion"),
                     format!("needs 4 numbers (w, x, y, z), has {}", q.len()),
                 )
             })?;
-            let v = vector(
-                &field(inner, "translation", &at)?,
-                &format!("{at}.translation"),
-                path,
-            )?;
-            let v: [f64; 3] = v.try_into().map_err(|v: Vec<f64>| {
+            let v: [f64; 3] = numbers(se3.translation).try_into().map_err(|v: Vec<f64>| {
                 bad(
                     format!("{at}.translation"),
                     format!("needs 3 numbers, has {}", v.len()),
@@ -155,37 +143,33 @@ impl FrameSpec {
             })?;
             return typed(Transform::se3(&q, v), at);
         }
-        for (key, n) in [("aff2", 2), ("aff3", 3)] {
-            if let Some(inner) = obj.get(key) {
+        for (key, n, affine) in [("aff2", 2, doc.aff2), ("aff3", 3, doc.aff3)] {
+            if let Some(affine) = affine {
                 let at = format!("{at}.{key}");
-                let (q, rows) =
-                    matrix(&field(inner, "matrix", &at)?, &format!("{at}.matrix"), path)?;
+                let (q, rows) = square(affine.matrix, &format!("{at}.matrix"), path)?;
                 if rows != n {
                     return Err(bad(
                         format!("{at}.matrix"),
                         format!("needs {n} × {n}, is {rows} × {rows}"),
                     ));
                 }
-                let v = vector(
-                    &field(inner, "translation", &at)?,
-                    &format!("{at}.translation"),
-                    path,
-                )?;
-                return typed(Transform::affine(&q, &v), at);
+                return typed(Transform::affine(&q, &numbers(affine.translation)), at);
             }
         }
-        if obj.contains_key("A") || obj.contains_key("b") {
-            let (a, rows) = matrix(&field(v, "A", at)?, &format!("{at}.A"), path)?;
-            let b = vector(&field(v, "b", at)?, &format!("{at}.b"), path)?;
+        if doc.a.is_some() || doc.b.is_some() {
+            let missing = |key: &str| bad(at.to_string(), format!("missing `{key}`"));
+            let (a, rows) = square(doc.a.ok_or_else(|| missing("A"))?, &format!("{at}.A"), path)?;
+            let b = numbers(doc.b.ok_or_else(|| missing("b"))?);
             if b.len() == rows && (rows == 2 || rows == 3) {
                 return typed(Transform::affine(&a, &b), at.to_string());
             }
             return Ok(FrameSpec::Raw { a, b });
         }
-        if let Some(t) = obj.get("translation") {
-            let at = format!("{at}.translation");
-            let v = vector(t, &at, path)?;
-            return typed(Transform::translation(&v), at);
+        if let Some(v) = doc.translation {
+            return typed(
+                Transform::translation(&numbers(v)),
+                format!("{at}.translation"),
+            );
         }
         Err(bad(
             at.to_string(),
@@ -210,56 +194,43 @@ impl FramesFile {
     /// The file does not parse, a frame is malformed, or the demonstrations
     /// have different numbers of frames.
     pub fn read(path: impl AsRef<Path>) -> Result<Self> {
-        let path = path.as_ref().to_path_buf();
-        let doc = read_json(&path)?;
-        let demos = doc
-            .get("demos")
-            .and_then(Value::as_array)
-            .ok_or_else(|| IoError::Value {
-                path: path.clone(),
-                at: "the top level".into(),
-                reason: "expected an object with an array `demos`".into(),
-            })?;
-        let mut out = Vec::with_capacity(demos.len());
-        for (i, d) in demos.iter().enumerate() {
-            let at = format!("demos[{i}]");
-            let id = match d.get("demo") {
-                None => None,
-                Some(Value::String(s)) => Some(s.clone()),
-                Some(Value::Number(n)) => Some(n.to_string()),
-                Some(_) => {
-                    return Err(IoError::Value {
-                        path,
-                        at: format!("{at}.demo"),
-                        reason: "a demonstration id is a string or a number".into(),
-                    });
-                }
-            };
-            let frames = frame_list(d.get("frames"), &format!("{at}.frames"), &path)?;
-            if let Some((_, first)) = out.first() {
-                let first: &Vec<FrameSpec> = first;
-                if first.len() != frames.len() {
-                    return Err(IoError::Value {
-                        path,
-                        at: format!("{at}.frames"),
-                        reason: format!(
-                            "{} frames, but the first demonstration has {}",
-                            frames.len(),
-                            first.len()
-                        ),
-                    });
-                }
+        let path = path.as_ref();
+        Self::from_json(&read_text(path)?, path)
+    }
+
+    /// Parses and checks `text`, the contents of `path`.
+    fn from_json(text: &str, path: &Path) -> Result<Self> {
+        let doc: FramesDoc = parse_json(text, path)?;
+        let mut out: Vec<(Option<String>, Vec<FrameSpec>)> = Vec::with_capacity(doc.demos.len());
+        for (i, d) in doc.demos.into_iter().enumerate() {
+            let at = format!("demos[{i}].frames");
+            let frames = frame_list(d.frames, &at, path)?;
+            if let Some((_, first)) = out.first()
+                && first.len() != frames.len()
+            {
+                return Err(IoError::Value {
+                    path: path.to_path_buf(),
+                    at,
+                    reason: format!(
+                        "{} frames, but the first demonstration has {}",
+                        frames.len(),
+                        first.len()
+                    ),
+                });
             }
-            out.push((id, frames));
+            out.push((d.demo.map(DemoId::into_text), frames));
         }
         if out.is_empty() {
             return Err(IoError::Value {
-                path,
+                path: path.to_path_buf(),
                 at: "demos".into(),
                 reason: "no demonstrations".into(),
             });
         }
-        Ok(FramesFile { path, demos: out })
+        Ok(FramesFile {
+            path: path.to_path_buf(),
+            demos: out,
+        })
     }
 
     /// The frames of the demonstrations `ids` (in that order), matched by id
@@ -316,76 +287,76 @@ impl ContextFile {
     /// # Errors
     /// The file does not parse or a frame is malformed.
     pub fn read(path: impl AsRef<Path>) -> Result<Self> {
-        let path = path.as_ref().to_path_buf();
-        let doc = read_json(&path)?;
-        let frames = frame_list(doc.get("frames"), "frames", &path)?;
-        Ok(ContextFile { path, frames })
+        let path = path.as_ref();
+        Self::from_json(&read_text(path)?, path)
+    }
+
+    /// Parses and checks `text`, the contents of `path`.
+    fn from_json(text: &str, path: &Path) -> Result<Self> {
+        let doc: ContextDoc = parse_json(text, path)?;
+        Ok(ContextFile {
+            path: path.to_path_buf(),
+            frames: frame_list(doc.frames, "frames", path)?,
+        })
     }
 }
 
-fn read_json(path: &Path) -> Result<Value> {
-    let text = std::fs::read_to_string(path).map_err(|source| IoError::File {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    serde_json::from_str(&text).map_err(|source| IoError::Json {
+fn read_text(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|source| IoError::File {
         path: path.to_path_buf(),
         source,
     })
 }
 
-fn frame_list(v: Option<&Value>, at: &str, path: &Path) -> Result<Vec<FrameSpec>> {
-    let list = v.and_then(Value::as_array).ok_or_else(|| IoError::Value {
-        path: path.to_path_buf(),
-        at: at.to_string(),
-        reason: "expected an array of frames".into(),
+/// `text` (the contents of `path`) as a `T`. A value of the wrong type or
+/// form is reported at its JSON path (`demos[2].frames[0].se2.angle`, or
+/// "the top level") with serde's reason and its line and column; text that
+/// is not JSON, with the parser's line and column.
+fn parse_json<T: DeserializeOwned>(text: &str, path: &Path) -> Result<T> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let fail = |at: Option<String>, source: serde_json::Error| match at {
+        Some(at) if source.is_data() => IoError::JsonAt {
+            path: path.to_path_buf(),
+            at,
+            source,
+        },
+        _ => IoError::Json {
+            path: path.to_path_buf(),
+            source,
+        },
+    };
+    let doc = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let at = match e.path().to_string() {
+            p if p == "." => "the top level".to_string(),
+            p => p,
+        };
+        fail(Some(at), e.into_inner())
     })?;
-    if list.is_empty() {
+    de.end().map_err(|source| fail(None, source))?;
+    Ok(doc)
+}
+
+/// The frames of the array at `at`, at least one.
+fn frame_list(docs: Vec<FrameDoc>, at: &str, path: &Path) -> Result<Vec<FrameSpec>> {
+    if docs.is_empty() {
         return Err(IoError::Value {
             path: path.to_path_buf(),
             at: at.to_string(),
             reason: "at least one frame is needed".into(),
         });
     }
-    list.iter()
+    docs.into_iter()
         .enumerate()
-        .map(|(p, f)| FrameSpec::parse(f, &format!("{at}[{p}]"), path))
+        .map(|(p, f)| FrameSpec::from_doc(f, &format!("{at}[{p}]"), path))
         .collect()
 }
 
-fn number(v: &Value, at: &str, path: &Path) -> Result<f64> {
-    v.as_f64()
-        .filter(|x| x.is_finite())
-        .ok_or_else(|| IoError::Value {
-            path: path.to_path_buf(),
-            at: at.to_string(),
-            reason: format!("`{v}` is not a finite number"),
-        })
-}
-
-fn vector(v: &Value, at: &str, path: &Path) -> Result<Vec<f64>> {
-    let list = v.as_array().ok_or_else(|| IoError::Value {
-        path: path.to_path_buf(),
-        at: at.to_string(),
-        reason: "expected an array of numbers".into(),
-    })?;
-    list.iter()
-        .enumerate()
-        .map(|(i, x)| number(x, &format!("{at}[{i}]"), path))
-        .collect()
-}
-
-/// A square matrix given as an array of rows, row-major, with its size.
-fn matrix(v: &Value, at: &str, path: &Path) -> Result<(Vec<f64>, usize)> {
-    let rows = v.as_array().ok_or_else(|| IoError::Value {
-        path: path.to_path_buf(),
-        at: at.to_string(),
-        reason: "expected an array of rows".into(),
-    })?;
+/// A square matrix given as an array of rows (at `at`), row-major, with its
+/// size.
+fn square(rows: Vec<Vec<Finite>>, at: &str, path: &Path) -> Result<(Vec<f64>, usize)> {
     let n = rows.len();
     let mut out = Vec::with_capacity(n * n);
-    for (i, r) in rows.iter().enumerate() {
-        let row = vector(r, &format!("{at}[{i}]"), path)?;
+    for (i, row) in rows.into_iter().enumerate() {
         if row.len() != n {
             return Err(IoError::Value {
                 path: path.to_path_buf(),
@@ -396,7 +367,7 @@ fn matrix(v: &Value, at: &str, path: &Path) -> Result<(Vec<f64>, usize)> {
                 ),
             });
         }
-        out.extend(row);
+        out.extend(numbers(row));
     }
     Ok((out, n))
 }
@@ -405,12 +376,11 @@ fn matrix(v: &Value, at: &str, path: &Path) -> Result<(Vec<f64>, usize)> {
 mod tests {
     use super::*;
 
+    /// `text` read as the one frame of a context file `c.json`.
     fn parse(text: &str) -> Result<FrameSpec> {
-        FrameSpec::parse(
-            &serde_json::from_str(text).unwrap(),
-            "frames[0]",
-            Path::new("c.json"),
-        )
+        let ctx =
+            ContextFile::from_json(&format!(r#"{{"frames": [{text}]}}"#), Path::new("c.json"))?;
+        Ok(ctx.frames.into_iter().next().expect("one frame"))
     }
 
     #[test]

@@ -41,7 +41,7 @@ use riepbd_tpgmm::{Frame, TaskSpace, Transform};
 use serde::de::DeserializeOwned;
 use serde_json::Value;
 
-use self::doc::{ContextDoc, DemoId, Finite, FrameDoc, FramesDoc, numbers};
+use self::doc::{ContextDoc, DemoId, Finite, FrameDoc, FramesDoc, Obj, numbers};
 use crate::error::{IoError, Result};
 
 /// One frame as written in a file.
@@ -103,7 +103,7 @@ impl FrameSpec {
         };
         let (time_scale, time_shift) = match &doc.time {
             None => (1.0, 0.0),
-            Some(t) => (
+            Some(Obj(t)) => (
                 t.scale.map_or(1.0, |Finite(s)| s),
                 t.shift.map_or(0.0, |Finite(s)| s),
             ),
@@ -117,7 +117,7 @@ impl FrameSpec {
                 })
                 .map_err(|e| bad(at, e.to_string()))
         };
-        if let Some(se2) = doc.se2 {
+        if let Some(Obj(se2)) = doc.se2 {
             let at = format!("{at}.se2");
             let v: [f64; 2] = numbers(se2.translation).try_into().map_err(|v: Vec<f64>| {
                 bad(
@@ -127,7 +127,7 @@ impl FrameSpec {
             })?;
             return typed(Transform::se2(se2.angle.0, v), at);
         }
-        if let Some(se3) = doc.se3 {
+        if let Some(Obj(se3)) = doc.se3 {
             let at = format!("{at}.se3");
             let q: [f64; 4] = numbers(se3.quaternion).try_into().map_err(|q: Vec<f64>| {
                 bad(
@@ -144,7 +144,7 @@ impl FrameSpec {
             return typed(Transform::se3(&q, v), at);
         }
         for (key, n, affine) in [("aff2", 2, doc.aff2), ("aff3", 3, doc.aff3)] {
-            if let Some(affine) = affine {
+            if let Some(Obj(affine)) = affine {
                 let at = format!("{at}.{key}");
                 let (q, rows) = square(affine.matrix, &format!("{at}.matrix"), path)?;
                 if rows != n {
@@ -200,9 +200,9 @@ impl FramesFile {
 
     /// Parses and checks `text`, the contents of `path`.
     fn from_json(text: &str, path: &Path) -> Result<Self> {
-        let doc: FramesDoc = parse_json(text, path)?;
+        let Obj(doc): Obj<FramesDoc> = parse_json(text, path)?;
         let mut out: Vec<(Option<String>, Vec<FrameSpec>)> = Vec::with_capacity(doc.demos.len());
-        for (i, d) in doc.demos.into_iter().enumerate() {
+        for (i, Obj(d)) in doc.demos.into_iter().enumerate() {
             let at = format!("demos[{i}].frames");
             let frames = frame_list(d.frames, &at, path)?;
             if let Some((_, first)) = out.first()
@@ -293,7 +293,7 @@ impl ContextFile {
 
     /// Parses and checks `text`, the contents of `path`.
     fn from_json(text: &str, path: &Path) -> Result<Self> {
-        let doc: ContextDoc = parse_json(text, path)?;
+        let Obj(doc): Obj<ContextDoc> = parse_json(text, path)?;
         Ok(ContextFile {
             path: path.to_path_buf(),
             frames: frame_list(doc.frames, "frames", path)?,
@@ -337,7 +337,7 @@ fn parse_json<T: DeserializeOwned>(text: &str, path: &Path) -> Result<T> {
 }
 
 /// The frames of the array at `at`, at least one.
-fn frame_list(docs: Vec<FrameDoc>, at: &str, path: &Path) -> Result<Vec<FrameSpec>> {
+fn frame_list(docs: Vec<Obj<FrameDoc>>, at: &str, path: &Path) -> Result<Vec<FrameSpec>> {
     if docs.is_empty() {
         return Err(IoError::Value {
             path: path.to_path_buf(),
@@ -347,7 +347,7 @@ fn frame_list(docs: Vec<FrameDoc>, at: &str, path: &Path) -> Result<Vec<FrameSpe
     }
     docs.into_iter()
         .enumerate()
-        .map(|(p, f)| FrameSpec::from_doc(f, &format!("{at}[{p}]"), path))
+        .map(|(p, Obj(f))| FrameSpec::from_doc(f, &format!("{at}[{p}]"), path))
         .collect()
 }
 

@@ -443,4 +443,194 @@ mod tests {
             assert!(msg.contains(needle), "{text}: {msg}");
         }
     }
+
+    /// The place, the reason and the line of a wrong value.
+    fn json_at(e: IoError) -> (String, String, usize) {
+        match e {
+            IoError::JsonAt { at, source, .. } => (at, source.to_string(), source.line()),
+            e => panic!("expected a JSON value error, got {e}"),
+        }
+    }
+
+    #[test]
+    fn a_wrong_type_deep_in_a_frames_file_names_its_path_line_and_column() {
+        let text = r#"{"demos": [
+  {"demo": "a", "frames": [{"translation": [1, 2]}]},
+  {"demo": "b", "frames": [{"translation": [1, 2]}]},
+  {"demo": "c", "frames": [
+    {"se2": {"angle": "half a turn", "translation": [1, 2]}}
+  ]}
+]}"#;
+        let e = FramesFile::from_json(text, Path::new("f.json")).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with("f.json: demos[2].frames[0].se2.angle: invalid type: string"),
+            "{msg}"
+        );
+        assert!(
+            msg.contains("expected a finite number at line 5 column"),
+            "{msg}"
+        );
+        let (at, _, line) = json_at(e);
+        assert_eq!((at.as_str(), line), ("demos[2].frames[0].se2.angle", 5));
+    }
+
+    #[test]
+    fn values_of_the_wrong_form_are_named_by_their_path() {
+        let frames = |text: &str| FramesFile::from_json(text, Path::new("f.json")).map(drop);
+        let context = |text: &str| ContextFile::from_json(text, Path::new("c.json")).map(drop);
+        let t = r#"{"translation": [1, 2]}"#;
+        let cases = [
+            (
+                frames(&format!(
+                    r#"{{"demos": [{{"demo": true, "frames": [{t}]}}]}}"#
+                )),
+                "demos[0].demo",
+                "a demonstration id is a string or a number",
+            ),
+            (
+                frames(&format!(r#"{{"demos": [{{"frames": [{t}, 5]}}]}}"#)),
+                "demos[0].frames[1]",
+                "expected a frame",
+            ),
+            (
+                frames(r#"{"demos": [{"demo": "a"}]}"#),
+                "demos[0]",
+                "missing field `frames`",
+            ),
+            (
+                frames(r#"{"demo": []}"#),
+                "the top level",
+                "missing field `demos`",
+            ),
+            (
+                context(r#"[[{"translation": [1, 2]}]]"#),
+                "the top level",
+                "expected an object with an array `frames`",
+            ),
+            (
+                context(r#"{"frames": [{"se2": [0.5, [1, 2]]}]}"#),
+                "frames[0].se2",
+                "invalid type: sequence",
+            ),
+            (
+                context(r#"{"frames": [{"se3": {"quaternion": [1, 0, 0, 0]}}]}"#),
+                "frames[0].se3",
+                "missing field `translation`",
+            ),
+            (
+                context(r#"{"frames": [{"A": [[1, 0], ["0", 1]], "b": [0, 0]}]}"#),
+                "frames[0].A[1][0]",
+                "expected a finite number",
+            ),
+            (
+                context(r#"{"frames": [{"translation": [1, 2], "time": {"scale": null}}]}"#),
+                "frames[0].time.scale",
+                "invalid type: null",
+            ),
+            (
+                context(r#"{"frames": [{"translation": [1, 2], "time": 5}]}"#),
+                "frames[0].time",
+                "expected an object with `scale` and/or `shift`",
+            ),
+            (
+                context(r#"{"frames": [{"translation": [1e999, 2]}]}"#),
+                "",
+                "number out of range at line 1 column",
+            ),
+        ];
+        for (result, place, reason) in cases {
+            let e = result.unwrap_err();
+            let msg = e.to_string();
+            if place.is_empty() {
+                // Not JSON (here a number beyond f64): the parser's error.
+                assert!(matches!(e, IoError::Json { .. }), "{msg}");
+                assert!(msg.contains(reason), "{msg}");
+                continue;
+            }
+            assert!(msg.contains(&format!(": {place}: ")), "{place}: {msg}");
+            assert!(msg.contains(reason), "{place}: {msg}");
+            assert!(msg.contains(" at line 1 column "), "{place}: {msg}");
+            assert_eq!(json_at(e).0, place);
+        }
+    }
+
+    #[test]
+    fn text_that_is_not_json_keeps_the_parsers_line_and_column() {
+        let e =
+            FramesFile::from_json(r#"{"demos": [ {"frames": [}"#, Path::new("b.json")).unwrap_err();
+        assert!(matches!(e, IoError::Json { .. }), "{e}");
+        assert_eq!(e.to_string(), "b.json: expected value at line 1 column 25");
+        let e = ContextFile::from_json(
+            r#"{"frames": [{"translation": [1, 2]}]} x"#,
+            Path::new("c.json"),
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "c.json: trailing characters at line 1 column 39"
+        );
+    }
+
+    #[test]
+    fn demonstration_ids_and_unknown_keys_read_as_before() {
+        let t = r#"{"translation": [1, 2]}"#;
+        let file = FramesFile::from_json(
+            &format!(
+                r#"{{"note": "x", "demos": [{{"demo": "a", "frames": [{t}], "extra": 1}},
+                {{"demo": 7, "frames": [{t}]}}, {{"demo": -3, "frames": [{t}]}},
+                {{"demo": 1.5, "frames": [{t}]}}]}}"#
+            ),
+            Path::new("f.json"),
+        )
+        .unwrap();
+        let ids: Vec<_> = file.demos.iter().map(|(id, _)| id.as_deref()).collect();
+        assert_eq!(ids, [Some("a"), Some("7"), Some("-3"), Some("1.5")]);
+        assert_eq!(file.for_demos(&["1.5", "a"]).unwrap().len(), 2);
+        // The output of `tp infer` is a context file: its own `A`, `b` and
+        // statistics beside `frames` are not read.
+        let t = Transform::se2(0.5, [1.0, -2.0]).unwrap();
+        let infer = serde_json::json!({
+            "A": [[0.0, 1.0], [1.0, 0.0]],
+            "b": [9.0, 9.0],
+            "log_likelihood": -3.5,
+            "iterations": 4,
+            "converged": true,
+            "frames": [FrameSpec::transform_json(&t)],
+        });
+        let ctx = ContextFile::from_json(&infer.to_string(), Path::new("i.json")).unwrap();
+        let [FrameSpec::Transform { transform, .. }] = ctx.frames.as_slice() else {
+            panic!("{:?}", ctx.frames)
+        };
+        assert_eq!(transform.linear(), t.linear());
+        assert_eq!(transform.translation_part(), t.translation_part());
+    }
+
+    #[test]
+    fn a_file_is_read_and_named() {
+        let dir = std::env::temp_dir().join(format!("riepbd-io-frames-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("context.json");
+        std::fs::write(
+            &path,
+            r#"{"frames": [{"se2": {"angle": 0, "translation": [1]}}]}"#,
+        )
+        .unwrap();
+        let msg = ContextFile::read(&path).unwrap_err().to_string();
+        assert_eq!(
+            msg,
+            format!(
+                "{}: frames[0].se2.translation: needs 2 numbers, has 1",
+                path.display()
+            )
+        );
+        std::fs::write(&path, r#"{"frames": [{"translation": [1, 2]}]}"#).unwrap();
+        assert_eq!(ContextFile::read(&path).unwrap().frames.len(), 1);
+        let missing = dir.join("missing.json");
+        assert!(matches!(
+            ContextFile::read(&missing),
+            Err(IoError::File { .. })
+        ));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

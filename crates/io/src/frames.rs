@@ -314,25 +314,28 @@ fn read_text(path: &Path) -> Result<String> {
 /// is not JSON, with the parser's line and column.
 fn parse_json<T: DeserializeOwned>(text: &str, path: &Path) -> Result<T> {
     let mut de = serde_json::Deserializer::from_str(text);
-    let fail = |at: Option<String>, source: serde_json::Error| match at {
-        Some(at) if source.is_data() => IoError::JsonAt {
-            path: path.to_path_buf(),
-            at,
-            source,
-        },
-        _ => IoError::Json {
-            path: path.to_path_buf(),
-            source,
-        },
+    let json = |source| IoError::Json {
+        path: path.to_path_buf(),
+        source,
     };
     let doc = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let at = match e.path().to_string() {
-            p if p == "." => "the top level".to_string(),
-            p => p,
+        let at = if e.path().iter().next().is_none() {
+            "the top level".to_string()
+        } else {
+            e.path().to_string()
         };
-        fail(Some(at), e.into_inner())
+        let source = e.into_inner();
+        if source.is_data() {
+            IoError::JsonAt {
+                path: path.to_path_buf(),
+                at,
+                source,
+            }
+        } else {
+            json(source)
+        }
     })?;
-    de.end().map_err(|source| fail(None, source))?;
+    de.end().map_err(json)?;
     Ok(doc)
 }
 

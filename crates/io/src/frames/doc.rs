@@ -11,7 +11,8 @@
 //!
 //! Unknown keys are ignored at every level, as they always were: the output
 //! of `tp infer` carries `A`, `b`, `log_likelihood`… beside its `frames` and
-//! is itself a context file.
+//! is itself a context file. Every struct is read from a JSON object only
+//! (see [`Obj`]), and a key given twice in one object is an error.
 
 use std::fmt;
 use std::marker::PhantomData;

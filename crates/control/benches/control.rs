@@ -68,7 +68,7 @@ fn benches(c: &mut Criterion) {
     let config = LqrConfig::bimanual();
     let target = coupled_target(0.0);
     let (a, b, r) = plant(12, &config).unwrap();
-    let q = tracking_cost(target.cov(), 12, config.regularization).unwrap();
+    let q = tracking_cost(target.cov(), 12, config.regularization, config.riccati.par).unwrap();
     let sol = care(
         a.as_ref(),
         b.as_ref(),

@@ -2,16 +2,24 @@
 //!
 //! As in `riepbd-stats`, each variant names the value that went wrong ("R",
 //! "damping C", "state point") so that a message printed by the command line
-//! tells the user which input to fix.
+//! tells the user which input to fix. Symmetry and parameter-range errors
+//! are the shared [`InputError`] leaves; sizes and non-finite entries keep
+//! their matrix-shaped variants here.
 
-use riepbd_manifold_core::ManifoldError;
+use riepbd_manifold_core::{InputError, ManifoldError};
 use riepbd_stats::StatsError;
 
 /// Everything that can go wrong in `riepbd-control`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ControlError {
-    /// Two sizes that must agree do not.
+    /// A value given to the operation is not symmetric or a parameter is out
+    /// of range (the leaves shared with the other riepbd crates).
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// Two sizes that must agree do not. Kept beside [`InputError::Shape`],
+    /// which has one length each, because the inputs here are matrices: the
+    /// message says rows × columns expected and received.
     #[error("{what} is {got_rows}×{got_cols} but {expected_rows}×{expected_cols} is expected")]
     Dimension {
         /// Which matrix or vector.
@@ -25,7 +33,9 @@ pub enum ControlError {
         /// Columns received.
         got_cols: usize,
     },
-    /// A value is NaN or infinite.
+    /// A value is NaN or infinite. Kept beside [`InputError::NonFinite`],
+    /// which has a flat index, because the inputs here are matrices: the
+    /// message names the entry by (row, column).
     #[error("{what} holds the non-finite value {value} at ({row}, {col})")]
     NonFinite {
         /// Which value.
@@ -36,20 +46,6 @@ pub enum ControlError {
         col: usize,
         /// The entry.
         value: f64,
-    },
-    /// A matrix that must be symmetric is not.
-    #[error(
-        "{what} is not symmetric: entries ({row}, {col}) and ({col}, {row}) differ by {difference:e}"
-    )]
-    NotSymmetric {
-        /// Which matrix.
-        what: String,
-        /// Row of the worst pair.
-        row: usize,
-        /// Column of the worst pair.
-        col: usize,
-        /// |A_ij − A_ji|.
-        difference: f64,
     },
     /// A matrix that must be positive definite (a control cost R, an
     /// inertia M) is not.
@@ -103,16 +99,6 @@ pub enum ControlError {
         /// The bound of the options.
         bound: f64,
     },
-    /// A parameter is out of its range.
-    #[error("{name} = {value} is invalid: {reason}")]
-    InvalidParameter {
-        /// The parameter's name.
-        name: &'static str,
-        /// Its value, printed.
-        value: String,
-        /// What it must satisfy.
-        reason: &'static str,
-    },
     /// The state is on the cut locus of the set point: Log is not defined
     /// there, so no control is (see [`crate::lqr`] for the policy).
     #[error(
@@ -142,17 +128,6 @@ pub enum ControlError {
         /// The statistics error (boxed: it is large and rare).
         #[source]
         source: Box<StatsError>,
-    },
-    /// A gain file has a format this version cannot read.
-    #[error(
-        "gain file format_version {found} is not supported (this build reads {supported}); \
-         recompute the gains or use a matching riepbd version"
-    )]
-    FormatVersion {
-        /// Version in the file.
-        found: u32,
-        /// Version this build reads.
-        supported: u32,
     },
 }
 

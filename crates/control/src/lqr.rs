@@ -29,20 +29,46 @@
 //! vector, which makes every direction of escape valid.
 
 use faer::Mat;
-use riepbd_manifold_core::{Manifold, SharedManifold};
-use riepbd_stats::Gaussian;
+use riepbd_manifold_core::format::{FormatVersion, Versioned};
+use riepbd_manifold_core::{InputError, Manifold, SharedManifold};
+use riepbd_stats::{Gaussian, Par};
 use serde::{Deserialize, Serialize};
 
+use crate::dense::Dense;
+use crate::discretization::discretize;
 use crate::error::{ControlError, Result};
-use crate::riccati::{self, RiccatiOptions, RiccatiSolution, care, check_matrix};
+use crate::riccati::checks::{check_matrix, check_pd};
+use crate::riccati::{RiccatiOptions, RiccatiSolution, care};
 use crate::weight::Weight;
 
-/// The on-disk format version of LQR gain files.
-pub const FORMAT_VERSION: u32 = 1;
+/// The on-disk format version of LQR gain files (2: the Riccati options
+/// name their closed-loop certificate by one
+/// [`StabilityCheck`](crate::StabilityCheck) instead of two flags).
+pub const FORMAT_VERSION: u32 = 2;
 
 /// What defines the tangent-space LQR besides the Gaussian: the mechanical
 /// system (3.2), the control cost and the regularisation prior.
+///
+/// The sizes and the definiteness of M, C and R are checked against the
+/// manifold's dimension when a controller is built; [`validate`](Self::validate)
+/// checks what does not depend on it.
+///
+/// ```
+/// use riepbd_control::{LqrConfig, RiccatiOptions, Weight};
+/// use riepbd_stats::Par;
+///
+/// let config = LqrConfig::new()
+///     .inertia(Weight::Isotropic(0.01))
+///     .damping(Weight::Isotropic(0.1))
+///     .regularization(0.0)
+///     .riccati(RiccatiOptions::new().par(Par::Seq))
+///     .check()?;
+/// assert_eq!(config.control_cost, Weight::Isotropic(1.0));
+/// assert!(LqrConfig::new().regularization(-1.0).check().is_err());
+/// # Ok::<(), riepbd_control::ControlError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct LqrConfig {
     /// Inertia M (d×d, positive definite).
     pub inertia: Weight,
@@ -52,14 +78,15 @@ pub struct LqrConfig {
     pub control_cost: Weight,
     /// r of Σ̃ = Σ + r I (§3.4: 10⁻³).
     pub regularization: f64,
-    /// Riccati solver options.
+    /// Riccati solver options; their [`par`](RiccatiOptions::par) is where
+    /// all the dense work of the controllers built from this configuration
+    /// runs.
     pub riccati: RiccatiOptions,
 }
 
-impl LqrConfig {
-    /// Unit inertia, no damping, unit control cost, prior 10⁻³.
-    #[must_use]
-    pub fn unit() -> Self {
+impl Default for LqrConfig {
+    /// [`LqrConfig::unit`].
+    fn default() -> Self {
         LqrConfig {
             inertia: Weight::Isotropic(1.0),
             damping: Weight::Isotropic(0.0),
@@ -67,6 +94,20 @@ impl LqrConfig {
             regularization: 1e-3,
             riccati: RiccatiOptions::default(),
         }
+    }
+}
+
+impl LqrConfig {
+    /// The default configuration, [`LqrConfig::unit`].
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Unit inertia, no damping, unit control cost, prior 10⁻³.
+    #[must_use]
+    pub fn unit() -> Self {
+        Self::default()
     }
 
     /// The bimanual configuration of thesis §3.4 on (R³ × Quat)², d = 12,
@@ -92,25 +133,94 @@ impl LqrConfig {
             riccati: RiccatiOptions::default(),
         }
     }
+
+    /// Sets [`inertia`](Self::inertia).
+    #[must_use]
+    pub fn inertia(mut self, inertia: Weight) -> Self {
+        self.inertia = inertia;
+        self
+    }
+
+    /// Sets [`damping`](Self::damping).
+    #[must_use]
+    pub fn damping(mut self, damping: Weight) -> Self {
+        self.damping = damping;
+        self
+    }
+
+    /// Sets [`control_cost`](Self::control_cost).
+    #[must_use]
+    pub fn control_cost(mut self, control_cost: Weight) -> Self {
+        self.control_cost = control_cost;
+        self
+    }
+
+    /// Sets [`regularization`](Self::regularization).
+    #[must_use]
+    pub fn regularization(mut self, regularization: f64) -> Self {
+        self.regularization = regularization;
+        self
+    }
+
+    /// Sets [`riccati`](Self::riccati).
+    #[must_use]
+    pub fn riccati(mut self, riccati: RiccatiOptions) -> Self {
+        self.riccati = riccati;
+        self
+    }
+
+    /// Checks the regularisation and the Riccati options.
+    ///
+    /// # Errors
+    /// [`InputError::InvalidParameter`] naming the field.
+    pub fn validate(&self) -> Result<()> {
+        check_regularization(self.regularization)?;
+        self.riccati.validate()
+    }
+
+    /// The checked form of this configuration: `self` if
+    /// [`validate`](Self::validate) accepts it.
+    ///
+    /// # Errors
+    /// As [`validate`](Self::validate).
+    pub fn check(self) -> Result<Self> {
+        self.validate()?;
+        Ok(self)
+    }
+}
+
+/// The r of Σ̃ = Σ + r I must be finite and non-negative.
+fn check_regularization(r: f64) -> Result<()> {
+    if !(r >= 0.0 && r.is_finite()) {
+        return Err(InputError::invalid(
+            "LqrConfig::regularization",
+            r,
+            "must be finite and non-negative",
+        )
+        .into());
+    }
+    Ok(())
 }
 
 /// The control rate of the bimanual experiment (§3.4).
 pub const BIMANUAL_RATE_HZ: f64 = 500.0;
 
-/// The matrices A and B of eq. (3.2) for inertia `m` and damping `c` (d×d).
+/// The matrices A and B of eq. (3.2) for inertia `m` and damping `c` (d×d),
+/// computed where `par` says.
 ///
 /// # Errors
 /// M not positive definite.
-pub fn mechanical_system(m: &Mat<f64>, c: &Mat<f64>) -> Result<(Mat<f64>, Mat<f64>)> {
+pub fn mechanical_system(m: &Mat<f64>, c: &Mat<f64>, par: Par) -> Result<(Mat<f64>, Mat<f64>)> {
     let d = m.nrows();
-    let llt = m
-        .llt(faer::Side::Lower)
-        .map_err(|_| ControlError::NotPositiveDefinite {
+    let dense = Dense::new(par);
+    let llt = dense
+        .llt(m)
+        .ok_or_else(|| ControlError::NotPositiveDefinite {
             what: "inertia M".into(),
             min_eigenvalue: 0.0,
         })?;
-    let minv = faer::linalg::solvers::DenseSolveCore::inverse(&llt);
-    let minv_c = &minv * c;
+    let minv = llt.inverse();
+    let minv_c = dense.mul(&minv, c);
     let a = Mat::from_fn(2 * d, 2 * d, |i, j| {
         if i < d {
             if j == i + d { 1.0 } else { 0.0 }
@@ -124,28 +234,23 @@ pub fn mechanical_system(m: &Mat<f64>, c: &Mat<f64>) -> Result<(Mat<f64>, Mat<f6
     Ok((a, b))
 }
 
-/// Q = blockdiag((Σ + r I)⁻¹, 0) of eq. (3.9), 2d×2d, from a d×d row-major Σ.
+/// Q = blockdiag((Σ + r I)⁻¹, 0) of eq. (3.9), 2d×2d, from a d×d row-major Σ,
+/// computed where `par` says.
 ///
 /// # Errors
 /// A negative or non-finite r, or Σ + r I not positive definite.
-pub fn tracking_cost(cov: &[f64], d: usize, r: f64) -> Result<Mat<f64>> {
-    if !(r >= 0.0 && r.is_finite()) {
-        return Err(ControlError::InvalidParameter {
-            name: "LqrConfig::regularization",
-            value: r.to_string(),
-            reason: "must be finite and non-negative",
-        });
-    }
+pub fn tracking_cost(cov: &[f64], d: usize, r: f64, par: Par) -> Result<Mat<f64>> {
+    check_regularization(r)?;
     let s = Mat::from_fn(d, d, |i, j| cov[i * d + j] + if i == j { r } else { 0.0 });
     check_matrix(s.as_ref(), "covariance Σ + r I", d, d)?;
-    let s = riccati::check_pd(s.as_ref(), "covariance Σ + r I")?;
-    let llt = s
-        .llt(faer::Side::Lower)
-        .map_err(|_| ControlError::NotPositiveDefinite {
+    let s = check_pd(s.as_ref(), "covariance Σ + r I")?;
+    let llt = Dense::new(par)
+        .llt(&s)
+        .ok_or_else(|| ControlError::NotPositiveDefinite {
             what: "covariance Σ + r I".into(),
             min_eigenvalue: 0.0,
         })?;
-    let prec = faer::linalg::solvers::DenseSolveCore::inverse(&llt);
+    let prec = llt.inverse();
     Ok(Mat::from_fn(2 * d, 2 * d, |i, j| {
         if i < d && j < d {
             0.5 * (prec[(i, j)] + prec[(j, i)])
@@ -206,7 +311,7 @@ impl RiemannianLqr {
         config: &LqrConfig,
     ) -> Result<([Mat<f64>; 3], RiccatiSolution)> {
         let (a, b, r) = plant(d, config)?;
-        let q = tracking_cost(cov, d, config.regularization)?;
+        let q = tracking_cost(cov, d, config.regularization, config.riccati.par)?;
         let sol = care(
             a.as_ref(),
             b.as_ref(),
@@ -337,7 +442,8 @@ impl RiemannianLqr {
 }
 
 /// The matrices A, B of (3.2) and the control cost R of a configuration for
-/// dimension d, each checked (M, R positive definite, C positive semi-definite).
+/// dimension d, each checked (M, R positive definite, C positive semi-definite);
+/// computed where the configuration's [`RiccatiOptions::par`] says.
 ///
 /// # Errors
 /// Wrong sizes, non-finite entries, or matrices without the required definiteness.
@@ -345,7 +451,7 @@ pub fn plant(d: usize, config: &LqrConfig) -> Result<(Mat<f64>, Mat<f64>, Mat<f6
     let m = config.inertia.to_pd(d, "inertia M")?;
     let c = config.damping.to_psd(d, "damping C")?;
     let r = config.control_cost.to_pd(d, "control cost R")?;
-    let (a, b) = mechanical_system(&m, &c)?;
+    let (a, b) = mechanical_system(&m, &c, config.riccati.par)?;
     Ok((a, b, r))
 }
 
@@ -466,7 +572,7 @@ impl Trajectory {
 /// force Γ_{μ→p} u acts at the current point, and the mechanical system
 /// M v̇ + C v = f is integrated exactly over the period *in T_pM*, from
 /// position 0 and velocity v: [δ; v'] = A_d [0; v] + B_d f with
-/// (A_d, B_d) = [`riccati::discretize`] of (3.2). The point moves along the
+/// (A_d, B_d) = [`discretize`] of (3.2). The point moves along the
 /// geodesic, p' = Exp_p(δ), and the velocity is parallel-transported,
 /// v'' = Γ_{p→p'} v'. On R^n this is exactly the sampled-data closed loop
 /// ξ_{k+1} = (A_d − B_d L) ξ_k of the linear system.
@@ -480,13 +586,7 @@ pub fn simulate(
     rate_hz: f64,
     steps: usize,
 ) -> Result<Trajectory> {
-    if !(rate_hz > 0.0 && rate_hz.is_finite()) {
-        return Err(ControlError::InvalidParameter {
-            name: "rate_hz",
-            value: rate_hz.to_string(),
-            reason: "the control rate must be positive and finite",
-        });
-    }
+    check_rate(rate_hz)?;
     let m: &dyn Manifold = &**lqr.manifold();
     let d = m.dim();
     m.check(start)
@@ -519,6 +619,19 @@ pub fn simulate(
     Ok(traj)
 }
 
+/// A control rate must be positive and finite.
+pub(crate) fn check_rate(rate_hz: f64) -> Result<()> {
+    if !(rate_hz > 0.0 && rate_hz.is_finite()) {
+        return Err(InputError::invalid(
+            "rate_hz",
+            rate_hz,
+            "the control rate must be positive and finite",
+        )
+        .into());
+    }
+    Ok(())
+}
+
 /// The mechanical system (3.2) sampled with a zero-order hold, stepped on a
 /// manifold: the exact ZOH solution in T_pM from position 0 and velocity v,
 /// a geodesic step and a parallel transport of the velocity.
@@ -535,7 +648,7 @@ impl SampledPlant {
     pub(crate) fn new(d: usize, config: &LqrConfig, rate_hz: f64) -> Result<Self> {
         let (a, b, _) = plant(d, config)?;
         let dt = 1.0 / rate_hz;
-        let (ad, bd) = riccati::discretize(a.as_ref(), b.as_ref(), dt)?;
+        let (ad, bd) = discretize(a.as_ref(), b.as_ref(), dt, config.riccati.par)?;
         Ok(SampledPlant {
             d,
             dt,
@@ -583,10 +696,15 @@ fn at_step(e: ControlError, k: usize) -> ControlError {
     }
 }
 
+impl Versioned for RiemannianLqr {
+    const FORMAT_VERSION: u32 = FORMAT_VERSION;
+    const FORMAT_NAME: &'static str = "gain file";
+}
+
 /// The serialised form of a [`RiemannianLqr`].
 #[derive(Serialize, Deserialize)]
 struct LqrFile {
-    format_version: u32,
+    format_version: FormatVersion<RiemannianLqr>,
     manifold: SharedManifold,
     mean: Vec<f64>,
     config: LqrConfig,
@@ -601,7 +719,7 @@ impl From<RiemannianLqr> for LqrFile {
     fn from(l: RiemannianLqr) -> Self {
         let d = l.dim();
         LqrFile {
-            format_version: FORMAT_VERSION,
+            format_version: FormatVersion::new(),
             gain: l.gain.chunks(2 * d).map(<[f64]>::to_vec).collect(),
             riccati_solution: l.riccati.chunks(2 * d).map(<[f64]>::to_vec).collect(),
             manifold: l.manifold,
@@ -615,12 +733,6 @@ impl From<RiemannianLqr> for LqrFile {
 impl TryFrom<LqrFile> for RiemannianLqr {
     type Error = ControlError;
     fn try_from(f: LqrFile) -> Result<Self> {
-        if f.format_version != FORMAT_VERSION {
-            return Err(ControlError::FormatVersion {
-                found: f.format_version,
-                supported: FORMAT_VERSION,
-            });
-        }
         f.manifold
             .check(&f.mean)
             .map_err(|e| ControlError::at("set point μ of the gain file", e))?;

@@ -29,9 +29,10 @@
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
-use riepbd_manifold_core::{Manifold, ManifoldExt, SharedManifold};
-use riepbd_stats::{GaussNewton, Gaussian, Gmm, Gmr, product};
+use riepbd_manifold_core::{InputError, Manifold, ManifoldExt, SharedManifold};
+use riepbd_stats::{GaussNewton, Gaussian, Gmm, Gmr, Par, product};
 
+use crate::dense::Dense;
 use crate::error::{ControlError, Result};
 use crate::lqr::{LqrConfig, RiemannianLqr, SampledPlant, dim_err, from_row_major};
 use crate::weight::Weight;
@@ -64,11 +65,12 @@ pub struct Ssc {
 }
 
 /// State shared control: the product of the assistance and operator
-/// Gaussians and the level of automation it implies.
+/// Gaussians and the level of automation it implies; the matrix products of
+/// W_A run where `par` says.
 ///
 /// # Errors
 /// Gaussians on different manifolds, a failing product, or a cut locus.
-pub fn ssc(assist: &Gaussian, operator: &Gaussian, gn: &GaussNewton) -> Result<Ssc> {
+pub fn ssc(assist: &Gaussian, operator: &Gaussian, gn: &GaussNewton, par: Par) -> Result<Ssc> {
     let (fused, _) = product::product(&[assist, operator], gn)
         .map_err(|e| ControlError::stats("SSC product N_A N_H", e))?;
     let m = fused.manifold();
@@ -79,7 +81,8 @@ pub fn ssc(assist: &Gaussian, operator: &Gaussian, gn: &GaussNewton) -> Result<S
     let g = from_row_major(&gamma, d, d);
     let lam = from_row_major(&assist.precision(), d, d);
     let cov = from_row_major(fused.cov(), d, d);
-    let w = &cov * (&g * &lam * g.transpose());
+    let dense = Dense::new(par);
+    let w = dense.mul(&cov, dense.mul3(&g, &lam, g.transpose()));
     let level = (0..d).map(|i| w[(i, i)]).sum::<f64>() / d as f64;
     Ok(Ssc {
         assist_weight: (0..d * d).map(|k| w[(k / d, k % d)]).collect(),
@@ -106,11 +109,7 @@ pub fn hsc(assist: &Gaussian, config: &LqrConfig) -> Result<RiemannianLqr> {
 /// A weight outside (0, 1), or an invalid variant Gaussian.
 pub fn with_variant(task: &Gmm, mean: Vec<f64>, cov: &Weight, weight: f64) -> Result<Gmm> {
     if !(weight > 0.0 && weight < 1.0) {
-        return Err(ControlError::InvalidParameter {
-            name: "variant prior weight",
-            value: weight.to_string(),
-            reason: "must lie in (0, 1)",
-        });
+        return Err(InputError::invalid("variant prior weight", weight, "must lie in (0, 1)").into());
     }
     let m = task.manifold().clone();
     let d = m.dim();
@@ -126,7 +125,24 @@ pub fn with_variant(task: &Gmm, mean: Vec<f64>, cov: &Weight, weight: f64) -> Re
 }
 
 /// A scripted operator for [`teleoperation`].
+///
+/// ```
+/// use riepbd_control::Weight;
+/// use riepbd_control::shared::OperatorScript;
+///
+/// let script = OperatorScript::new()
+///     .inputs(vec![0.0, 0.1])
+///     .intentions(vec![0.5, 0.5])
+///     .confidence(Weight::Isotropic(0.1))
+///     .stiffness(5.0)
+///     .damping(0.2)
+///     .check()?;
+/// assert_eq!(script.noise, 0.0);
+/// assert!(OperatorScript::new().noise(-1.0).check().is_err());
+/// # Ok::<(), riepbd_control::ControlError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct OperatorScript {
     /// GMR input at each sample (e.g. the end-effector position), row by row.
     pub inputs: Vec<f64>,
@@ -142,6 +158,109 @@ pub struct OperatorScript {
     pub damping: f64,
     /// Seed of the noise.
     pub seed: u64,
+}
+
+impl Default for OperatorScript {
+    /// No samples yet, Σ_H = I, no noise, a hand without stiffness or
+    /// damping, seed 0.
+    fn default() -> Self {
+        OperatorScript {
+            inputs: Vec::new(),
+            intentions: Vec::new(),
+            confidence: Weight::Isotropic(1.0),
+            noise: 0.0,
+            stiffness: 0.0,
+            damping: 0.0,
+            seed: 0,
+        }
+    }
+}
+
+impl OperatorScript {
+    /// The default script (the same as [`Default::default`]).
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sets [`inputs`](Self::inputs).
+    #[must_use]
+    pub fn inputs(mut self, inputs: Vec<f64>) -> Self {
+        self.inputs = inputs;
+        self
+    }
+
+    /// Sets [`intentions`](Self::intentions).
+    #[must_use]
+    pub fn intentions(mut self, intentions: Vec<f64>) -> Self {
+        self.intentions = intentions;
+        self
+    }
+
+    /// Sets [`confidence`](Self::confidence).
+    #[must_use]
+    pub fn confidence(mut self, confidence: Weight) -> Self {
+        self.confidence = confidence;
+        self
+    }
+
+    /// Sets [`noise`](Self::noise).
+    #[must_use]
+    pub fn noise(mut self, noise: f64) -> Self {
+        self.noise = noise;
+        self
+    }
+
+    /// Sets [`stiffness`](Self::stiffness).
+    #[must_use]
+    pub fn stiffness(mut self, stiffness: f64) -> Self {
+        self.stiffness = stiffness;
+        self
+    }
+
+    /// Sets [`damping`](Self::damping).
+    #[must_use]
+    pub fn damping(mut self, damping: f64) -> Self {
+        self.damping = damping;
+        self
+    }
+
+    /// Sets [`seed`](Self::seed).
+    #[must_use]
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// Checks that noise, stiffness and damping are non-negative (the sizes
+    /// of the samples are checked against the GMR by [`teleoperation`]).
+    ///
+    /// # Errors
+    /// [`InputError::InvalidParameter`].
+    pub fn validate(&self) -> Result<()> {
+        if !(self.noise >= 0.0 && self.stiffness >= 0.0 && self.damping >= 0.0) {
+            return Err(InputError::invalid(
+                "OperatorScript",
+                format_args!(
+                    "noise {}, stiffness {}, damping {}",
+                    self.noise, self.stiffness, self.damping
+                ),
+                "noise, stiffness and damping must be non-negative",
+            )
+            .into());
+        }
+        Ok(())
+    }
+
+    /// The checked form of this script: `self` if
+    /// [`validate`](Self::validate) accepts it.
+    ///
+    /// # Errors
+    /// As [`validate`](Self::validate).
+    pub fn check(self) -> Result<Self> {
+        self.validate()?;
+        Ok(self)
+    }
 }
 
 /// What the simulated teleoperation measured at each sample.
@@ -196,11 +315,13 @@ fn authority(m: &dyn Manifold, mu_h: &[f64], mu_a: &[f64], x: &[f64]) -> Result<
 /// σ z); SSC fuses N_A with N_H(μ_H, Σ_H); HSC computes the gain of (5.3)
 /// for N_A and steps the haptic interface (inertia and damping of
 /// `hsc_config`) under the operator force K_H Log_{x_s}(μ_H) − D_H v_s and
-/// the assistance force Γ_{μ_A→x_s} u_A.
+/// the assistance force Γ_{μ_A→x_s} u_A. The dense work of SSC and HSC runs
+/// where `hsc_config.riccati.par` says.
 ///
 /// # Errors
-/// Script sizes that do not match the GMR manifolds, and the errors of GMR,
-/// SSC and HSC.
+/// Script sizes that do not match the GMR manifolds, an empty script, script
+/// parameters that [`OperatorScript::validate`] rejects, and the errors of
+/// GMR, SSC and HSC.
 pub fn teleoperation(
     gmr: &Gmr,
     script: &OperatorScript,
@@ -219,16 +340,15 @@ pub fn teleoperation(
             script.intentions.len(),
         ));
     }
-    if !(script.noise >= 0.0 && script.stiffness >= 0.0 && script.damping >= 0.0) {
-        return Err(ControlError::InvalidParameter {
-            name: "OperatorScript",
-            value: format!(
-                "noise {}, stiffness {}, damping {}",
-                script.noise, script.stiffness, script.damping
-            ),
-            reason: "noise, stiffness and damping must be non-negative",
-        });
+    if n == 0 {
+        return Err(InputError::invalid(
+            "operator script samples",
+            0,
+            "the script needs at least one sample",
+        )
+        .into());
     }
+    script.validate()?;
     let plant = SampledPlant::new(d, hsc_config, rate_hz)?;
     let gn = GaussNewton::default();
     let mut rng = StdRng::seed_from_u64(script.seed);
@@ -256,7 +376,7 @@ pub fn teleoperation(
             .exp(&script.intentions[k * ao..(k + 1) * ao], &z)
             .map_err(|e| ControlError::at(format!("noisy operator intention at sample {k}"), e))?;
         let operator = operator_intention(m_out.clone(), mu_h.clone(), &script.confidence)?;
-        let shared = ssc(&assist, &operator, &gn)?;
+        let shared = ssc(&assist, &operator, &gn, hsc_config.riccati.par)?;
         report.ssc_level.push(shared.level_of_automation);
         report
             .ssc_authority

@@ -11,7 +11,7 @@
 //! Riemannian eigenvalue, while the curvature of S³ spreads it over several
 //! Euclidean ones.
 
-use riepbd_manifold_core::SharedManifold;
+use riepbd_manifold_core::{InputError, SharedManifold};
 use riepbd_stats::{GaussNewton, mle};
 
 use crate::error::{ControlError, Result};
@@ -48,11 +48,12 @@ pub fn spectra(manifold: SharedManifold, data: &[f64]) -> Result<SynergySpectra>
     let amb = manifold.ambient_dim();
     let n = data.len() / amb.max(1);
     if n < 2 || n * amb != data.len() {
-        return Err(ControlError::InvalidParameter {
-            name: "synergy data",
-            value: format!("{} numbers for points of {} coordinates", data.len(), amb),
-            reason: "needs at least two whole points",
-        });
+        return Err(InputError::invalid(
+            "synergy data",
+            format_args!("{} numbers for points of {} coordinates", data.len(), amb),
+            "needs at least two whole points",
+        )
+        .into());
     }
     // The Riemannian mean (Gauss–Newton, Table 2.3) and the covariance of the
     // log maps at it: no Cholesky factor is needed, so data without variance

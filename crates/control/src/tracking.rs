@@ -22,15 +22,16 @@
 //! with P, s those of step t + 1. The control is u_t = −K_t ξ_t − k_t ∈ T_{μ_t}M.
 
 use faer::Mat;
-use riepbd_manifold_core::{Manifold, SharedManifold};
+use riepbd_manifold_core::{InputError, Manifold, SharedManifold};
 use riepbd_stats::{Gaussian, Gmr};
 
+use crate::dense::{Dense, sym_in_place};
+use crate::discretization::discretize;
 use crate::error::{ControlError, Result};
 use crate::lqr::{
-    LqrConfig, SampledPlant, Trajectory, apply_gain, dim_err, from_row_major, plant, row_major,
-    tangent_state, tracking_cost,
+    LqrConfig, SampledPlant, Trajectory, apply_gain, check_rate, dim_err, from_row_major, plant,
+    row_major, tangent_state, tracking_cost,
 };
-use crate::riccati::discretize;
 
 /// Time-varying gains that track a sequence of Gaussians.
 #[derive(Debug, Clone)]
@@ -58,44 +59,38 @@ impl TrackingLqr {
     /// singular R + B̂ᵀ P B̂.
     pub fn new(targets: &[Gaussian], config: &LqrConfig, rate_hz: f64) -> Result<Self> {
         if targets.len() < 2 {
-            return Err(ControlError::InvalidParameter {
-                name: "targets",
-                value: targets.len().to_string(),
-                reason: "a tracking horizon needs at least two targets",
-            });
+            return Err(InputError::invalid(
+                "targets",
+                targets.len(),
+                "a tracking horizon needs at least two targets",
+            )
+            .into());
         }
-        if !(rate_hz > 0.0 && rate_hz.is_finite()) {
-            return Err(ControlError::InvalidParameter {
-                name: "rate_hz",
-                value: rate_hz.to_string(),
-                reason: "the control rate must be positive and finite",
-            });
-        }
+        check_rate(rate_hz)?;
         let manifold = targets[0].manifold().clone();
         let m: &dyn Manifold = &*manifold;
         let d = m.dim();
         for (t, g) in targets.iter().enumerate() {
             let gm = g.manifold();
-            if gm.dim() != d || gm.ambient_dim() != m.ambient_dim() || gm.label() != m.label() {
-                return Err(ControlError::InvalidParameter {
-                    name: "targets",
-                    value: format!(
-                        "target {t} on {} (the first is on {})",
-                        gm.label(),
-                        m.label()
-                    ),
-                    reason: "all targets must live on one manifold",
-                });
+            if **gm != *manifold {
+                return Err(InputError::invalid(
+                    "targets",
+                    format_args!("target {t} on {} (the first is on {})", gm.label(), m.label()),
+                    "all targets must live on one manifold",
+                )
+                .into());
             }
         }
+        let par = config.riccati.par;
+        let dense = Dense::new(par);
         let (a, b, r) = plant(d, config)?;
-        let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 1.0 / rate_hz)?;
+        let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 1.0 / rate_hz, par)?;
         let n = 2 * d;
         let steps = targets.len();
         let mut gains = vec![0.0; steps * d * n];
         let mut offsets = vec![0.0; steps * d];
         let mut values = vec![0.0; steps * n * n];
-        let mut p = tracking_cost(targets[steps - 1].cov(), d, config.regularization)?;
+        let mut p = tracking_cost(targets[steps - 1].cov(), d, config.regularization, par)?;
         let mut s = Mat::<f64>::zeros(n, 1);
         values[(steps - 1) * n * n..].copy_from_slice(&row_major(&p));
         let mut gamma = vec![0.0; d * d];
@@ -117,25 +112,25 @@ impl TrackingLqr {
                     0.0
                 }
             });
-            let ah = &g2 * &ad;
-            let bh = &g2 * &bd;
+            let ah = dense.mul(&g2, &ad);
+            let bh = dense.mul(&g2, &bd);
             let c = Mat::from_fn(n, 1, |i, _| if i < d { back[i] } else { 0.0 });
-            let pb = &p * &bh;
-            let sm = &r + bh.transpose() * &pb;
-            let llt = sm
-                .llt(faer::Side::Lower)
-                .map_err(|_| ControlError::NotPositiveDefinite {
+            let pb = dense.mul(&p, &bh);
+            let sm = &r + dense.mul(bh.transpose(), &pb);
+            let llt = dense
+                .llt(&sm)
+                .ok_or_else(|| ControlError::NotPositiveDefinite {
                     what: format!("R + B̂ᵀ P B̂ at step {t}"),
                     min_eigenvalue: 0.0,
                 })?;
-            let k = faer::linalg::solvers::Solve::solve(&llt, pb.transpose() * &ah);
-            let w = &p * &c + &s;
-            let kk = faer::linalg::solvers::Solve::solve(&llt, bh.transpose() * &w);
-            let closed = &ah - &bh * &k;
-            let q = tracking_cost(targets[t].cov(), d, config.regularization)?;
-            let mut p_next = &q + ah.transpose() * &p * &closed;
-            crate::riccati::sym_in_place(&mut p_next);
-            s = closed.transpose() * &w;
+            let k = llt.solve(dense.mul(pb.transpose(), &ah));
+            let w = dense.mul(&p, &c) + &s;
+            let kk = llt.solve(dense.mul(bh.transpose(), &w));
+            let closed = &ah - dense.mul(&bh, &k);
+            let q = tracking_cost(targets[t].cov(), d, config.regularization, par)?;
+            let mut p_next = &q + dense.mul3(ah.transpose(), &p, &closed);
+            sym_in_place(&mut p_next);
+            s = dense.mul(closed.transpose(), &w);
             p = p_next;
             gains[t * d * n..(t + 1) * d * n].copy_from_slice(&row_major(&k));
             for i in 0..d {
@@ -275,11 +270,7 @@ impl TrackingLqr {
 
     fn check_step(&self, t: usize) -> Result<()> {
         if t >= self.steps {
-            return Err(ControlError::InvalidParameter {
-                name: "t",
-                value: t.to_string(),
-                reason: "beyond the tracking horizon",
-            });
+            return Err(InputError::invalid("t", t, "beyond the tracking horizon").into());
         }
         Ok(())
     }
@@ -300,6 +291,7 @@ impl TrackingLqr {
             return Err(dim_err("start velocity", d, velocity.len()));
         }
         let plant = SampledPlant::new(d, &self.config, self.rate_hz)?;
+        let dense = Dense::new(self.config.riccati.par);
         let amb = m.ambient_dim();
         let mut traj = Trajectory::with_capacity(self.steps, amb, d);
         let (mut p, mut v) = (start.to_vec(), velocity.to_vec());
@@ -310,7 +302,7 @@ impl TrackingLqr {
             self.control_into(t, &p, &v, &mut u)?;
             let pm = from_row_major(self.value_matrix(t), 2 * d, 2 * d);
             let x = Mat::from_fn(2 * d, 1, |i, _| xi[i]);
-            let cost_to_go = (x.transpose() * &pm * &x)[(0, 0)];
+            let cost_to_go = dense.mul3(x.transpose(), &pm, &x)[(0, 0)];
             traj.push(t as f64 * plant.dt, &p, &v, &xi, &u, cost_to_go);
             if t + 1 == self.steps {
                 break;

@@ -6,7 +6,7 @@ use faer::Mat;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ControlError, Result};
-use crate::riccati::{check_matrix, check_pd, check_psd};
+use crate::riccati::checks::{check_matrix, check_pd, check_psd};
 
 /// A symmetric d×d matrix by structure (§5.3.3): one parameter, d
 /// parameters, or d(d+1)/2 (a full row-major matrix).
@@ -71,8 +71,8 @@ impl Weight {
     /// The matrix, checked to be symmetric positive definite.
     ///
     /// # Errors
-    /// As [`to_mat`](Self::to_mat), plus [`ControlError::NotSymmetric`] and
-    /// [`ControlError::NotPositiveDefinite`].
+    /// As [`to_mat`](Self::to_mat), plus [`ControlError::Input`] (not
+    /// symmetric) and [`ControlError::NotPositiveDefinite`].
     pub fn to_pd(&self, d: usize, what: &str) -> Result<Mat<f64>> {
         check_pd(self.to_mat(d, what)?.as_ref(), what)
     }
@@ -80,8 +80,8 @@ impl Weight {
     /// The matrix, checked to be symmetric positive semi-definite.
     ///
     /// # Errors
-    /// As [`to_mat`](Self::to_mat), plus [`ControlError::NotSymmetric`] and
-    /// [`ControlError::NotPositiveSemiDefinite`].
+    /// As [`to_mat`](Self::to_mat), plus [`ControlError::Input`] (not
+    /// symmetric) and [`ControlError::NotPositiveSemiDefinite`].
     pub fn to_psd(&self, d: usize, what: &str) -> Result<Mat<f64>> {
         check_psd(self.to_mat(d, what)?.as_ref(), what)
     }

@@ -10,8 +10,8 @@ use faer::Mat;
 use riepbd_control::lqr::{self, FORMAT_VERSION};
 use riepbd_control::riccati::{discretize, eigenvalues};
 use riepbd_control::{BIMANUAL_RATE_HZ, ControlError, LqrConfig, RiemannianLqr, Weight};
-use riepbd_manifold_core::{Manifold, ManifoldExt};
-use riepbd_stats::Gaussian;
+use riepbd_manifold_core::{InputError, Manifold, ManifoldExt};
+use riepbd_stats::{Gaussian, Par};
 
 fn mat(v: &[f64], r: usize, c: usize) -> Mat<f64> {
     Mat::from_fn(r, c, |i, j| v[i * c + j])
@@ -28,12 +28,10 @@ fn on_rn_the_manifold_loop_is_the_euclidean_sampled_data_loop() {
         random_spd(d, 0.05, 1.0, &mut g),
     )
     .unwrap();
-    let config = LqrConfig {
-        inertia: Weight::Full(random_spd(d, 0.5, 2.0, &mut g)),
-        damping: Weight::Diagonal(vec![0.5, 0.0, 2.0]),
-        control_cost: Weight::Full(random_spd(d, 0.1, 1.0, &mut g)),
-        ..LqrConfig::unit()
-    };
+    let config = LqrConfig::unit()
+        .inertia(Weight::Full(random_spd(d, 0.5, 2.0, &mut g)))
+        .damping(Weight::Diagonal(vec![0.5, 0.0, 2.0]))
+        .control_cost(Weight::Full(random_spd(d, 0.1, 1.0, &mut g)));
     let lqr = RiemannianLqr::new(&target, &config).unwrap();
     assert!(lqr.residual() <= 1e-10);
     let (p0, v0) = (vec![1.5, 0.0, 1.0], vec![0.3, -0.2, 0.1]);
@@ -41,7 +39,7 @@ fn on_rn_the_manifold_loop_is_the_euclidean_sampled_data_loop() {
     let traj = lqr.simulate(&p0, &v0, rate, 400).unwrap();
     // independent: ξ_{k+1} = A_d ξ_k − B_d L ξ_k with ξ = [p − μ; v]
     let (a, b, _) = lqr::plant(d, &config).unwrap();
-    let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 1.0 / rate).unwrap();
+    let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 1.0 / rate, Par::Rayon).unwrap();
     let l = mat(lqr.gain(), d, 2 * d);
     let f = &ad - &bd * &l;
     let mut xi = Mat::from_fn(2 * d, 1, |i, _| {
@@ -103,7 +101,7 @@ fn bimanual_defaults_give_a_24_state_stable_lqr() {
     assert!(lqr.residual() <= 1e-10, "residual {:e}", lqr.residual());
     let (a, b, _) = lqr::plant(12, &config).unwrap();
     let f = &a - &b * mat(lqr.gain(), 12, 24);
-    let abscissa = eigenvalues(&f, "bimanual")
+    let abscissa = eigenvalues(&f, "bimanual", Par::Rayon)
         .unwrap()
         .iter()
         .map(|z| z.0)
@@ -131,7 +129,7 @@ fn bimanual_step_response_follows_the_linear_system() {
     base[9] = -0.5 * 5f64.to_radians();
     base[10] = 0.5 * 3f64.to_radians();
     let (a, b, _) = lqr::plant(12, &config).unwrap();
-    let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 1.0 / BIMANUAL_RATE_HZ).unwrap();
+    let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 1.0 / BIMANUAL_RATE_HZ, Par::Rayon).unwrap();
     let f = &ad - &bd * mat(lqr.gain(), 12, 24);
     let steps = 1000; // 2 s
     let mut deviations = vec![];
@@ -190,10 +188,7 @@ fn s2_x_r2_toy_converges_along_the_covariance_shape() {
         let target = Gaussian::new(m.clone(), mu.to_vec(), cov).unwrap();
         let lqr = RiemannianLqr::new(
             &target,
-            &LqrConfig {
-                regularization: 0.0,
-                ..LqrConfig::unit()
-            },
+            &LqrConfig::unit().regularization(0.0),
         )
         .unwrap();
         let traj = lqr.simulate(&start, &[0.0; 4], 100.0, 1500).unwrap();
@@ -297,10 +292,10 @@ fn bad_input_names_the_value() {
     assert!(
         matches!(
             e,
-            ControlError::InvalidParameter {
+            ControlError::Input(InputError::InvalidParameter {
                 name: "LqrConfig::regularization",
                 ..
-            }
+            })
         ),
         "{e}"
     );
@@ -325,10 +320,10 @@ fn bad_input_names_the_value() {
     ));
     assert!(matches!(
         lqr.simulate(&[0.0, 0.0], &[0.0, 0.0], 0.0, 10),
-        Err(ControlError::InvalidParameter {
+        Err(ControlError::Input(InputError::InvalidParameter {
             name: "rate_hz",
             ..
-        })
+        }))
     ));
 }
 

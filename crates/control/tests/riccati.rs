@@ -7,13 +7,12 @@ use faer::Mat;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use riepbd_control::riccati::{self, RiccatiOptions, eigenvalues, expm, lyapunov, stein};
-use riepbd_control::{ControlError, care, dare, discretize};
+use riepbd_control::{ControlError, StabilityCheck, care, dare, discretize};
+use riepbd_manifold_core::InputError;
+use riepbd_stats::Par;
 
 fn opts() -> RiccatiOptions {
-    RiccatiOptions {
-        report_spectrum: true,
-        ..RiccatiOptions::default()
-    }
+    RiccatiOptions::new().stability(StabilityCheck::Spectrum)
 }
 
 fn m(rows: usize, cols: usize, v: &[f64]) -> Mat<f64> {
@@ -194,7 +193,7 @@ fn random_stabilisable_care_up_to_50_states() {
         let s = care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts()).unwrap();
         assert!(s.residual <= 1e-10, "n={n}: residual {:e}", s.residual);
         let f = &a - &b * &s.gain;
-        let ev = eigenvalues(&f, "test").unwrap();
+        let ev = eigenvalues(&f, "test", Par::Rayon).unwrap();
         let abscissa = ev.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
         assert!(
             abscissa < 0.0,
@@ -224,7 +223,7 @@ fn random_stabilisable_dare_up_to_50_states() {
     for &(n, mi) in &[(3, 1), (8, 2), (20, 3), (50, 6)] {
         let [mut a, b, q, r] = random_system(n, mi, &mut rng);
         // spectral radius around 1.2: some unstable modes
-        let rho = eigenvalues(&a, "test")
+        let rho = eigenvalues(&a, "test", Par::Rayon)
             .unwrap()
             .iter()
             .map(|z| z.0.hypot(z.1))
@@ -233,7 +232,7 @@ fn random_stabilisable_dare_up_to_50_states() {
         let s = dare(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts()).unwrap();
         assert!(s.residual <= 1e-10, "n={n}: residual {:e}", s.residual);
         let f = &a - &b * &s.gain;
-        let radius = eigenvalues(&f, "test")
+        let radius = eigenvalues(&f, "test", Par::Rayon)
             .unwrap()
             .iter()
             .map(|z| z.0.hypot(z.1))
@@ -335,7 +334,7 @@ fn random_care_matches_kleinman_with_kronecker_lyapunov_solves() {
     let [a0, b, q, r] = random_system(n, 2, &mut rng);
     // shift A so that K = 0 is stabilising for Kleinman's start, but keep one
     // marginal (zero) eigenvalue direction by adding a zero-eigenvalue block
-    let abscissa = eigenvalues(&a0, "t")
+    let abscissa = eigenvalues(&a0, "t", Par::Rayon)
         .unwrap()
         .iter()
         .map(|z| z.0)
@@ -360,7 +359,7 @@ fn random_care_matches_kleinman_with_kronecker_lyapunov_solves() {
 #[test]
 fn dare_matches_the_riccati_difference_recursion() {
     let (a, b) = mass_damper(&[1.0, 2.0], &[0.3, 0.0]);
-    let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 0.05).unwrap();
+    let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 0.05, Par::Rayon).unwrap();
     let q = Mat::from_fn(
         4,
         4,
@@ -389,7 +388,7 @@ fn lyapunov_and_stein_match_kronecker_solutions() {
     let mut rng = StdRng::seed_from_u64(5);
     let n = 5;
     let f0 = random(n, n, &mut rng);
-    let ab = eigenvalues(&f0, "t")
+    let ab = eigenvalues(&f0, "t", Par::Rayon)
         .unwrap()
         .iter()
         .map(|z| z.0)
@@ -399,7 +398,7 @@ fn lyapunov_and_stein_match_kronecker_solutions() {
     let y = lyapunov(f.as_ref(), w.as_ref(), &opts()).unwrap();
     assert!(rel_diff(&y, &lyapunov_kron(&f, &w)) < 1e-10);
     // Stein: Fdᵀ Y Fd − Y + W = 0 with Fd = F/ρ·0.9
-    let rho = eigenvalues(&f0, "t")
+    let rho = eigenvalues(&f0, "t", Par::Rayon)
         .unwrap()
         .iter()
         .map(|z| z.0.hypot(z.1))
@@ -414,21 +413,21 @@ fn lyapunov_and_stein_match_kronecker_solutions() {
 fn discretisation_of_the_double_integrator_and_expm_of_a_rotation() {
     let (a, b) = mass_damper(&[2.0], &[0.0]);
     let dt = 0.01;
-    let (ad, bd) = discretize(a.as_ref(), b.as_ref(), dt).unwrap();
+    let (ad, bd) = discretize(a.as_ref(), b.as_ref(), dt, Par::Rayon).unwrap();
     assert!(max_diff(&ad, &m(2, 2, &[1.0, dt, 0.0, 1.0])) < 1e-16);
     assert!(max_diff(&bd, &m(2, 1, &[dt * dt / 4.0, dt / 2.0])) < 1e-17);
     // damped: v̇ = −(c/m) v: A_d[1][1] = e^{−c dt/m}
     let (a, b) = mass_damper(&[0.5], &[3.0]);
-    let (ad, _) = discretize(a.as_ref(), b.as_ref(), 0.2).unwrap();
+    let (ad, _) = discretize(a.as_ref(), b.as_ref(), 0.2, Par::Rayon).unwrap();
     assert!((ad[(1, 1)] - (-1.2_f64).exp()).abs() < 1e-15);
     assert!((ad[(0, 1)] - (1.0 - (-1.2_f64).exp()) / 6.0).abs() < 1e-15);
     // a large rotation generator exercises scaling and squaring
     let th = 7.3;
-    let e = expm(&m(2, 2, &[0.0, -th, th, 0.0]));
+    let e = expm(&m(2, 2, &[0.0, -th, th, 0.0]), Par::Rayon);
     assert!(max_diff(&e, &m(2, 2, &[th.cos(), -th.sin(), th.sin(), th.cos()])) < 1e-13);
     assert!(matches!(
-        discretize(a.as_ref(), b.as_ref(), 0.0),
-        Err(ControlError::InvalidParameter { name: "dt", .. })
+        discretize(a.as_ref(), b.as_ref(), 0.0, Par::Rayon),
+        Err(ControlError::Input(InputError::InvalidParameter { name: "dt", .. }))
     ));
 }
 
@@ -496,7 +495,7 @@ fn bad_input_gives_structured_errors() {
             &o,
         )
         .unwrap_err();
-        assert!(matches!(e, ControlError::NotSymmetric { .. }), "{e}");
+        assert!(matches!(e, ControlError::Input(InputError::NotSymmetric { .. })), "{e}");
     }
     // an unstable mode that B does not reach
     let e = care(

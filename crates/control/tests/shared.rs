@@ -11,8 +11,8 @@ use riepbd_control::shared::{
     OperatorScript, TeleopReport, hsc, operator_intention, ssc, teleoperation, with_variant,
 };
 use riepbd_control::{ControlError, LqrConfig, Weight};
-use riepbd_manifold_core::{ManifoldExt, rotation};
-use riepbd_stats::{GaussNewton, Gaussian, Gmm, Gmr, GmrOptions};
+use riepbd_manifold_core::{InputError, ManifoldExt, rotation};
+use riepbd_stats::{GaussNewton, Gaussian, Gmm, Gmr, GmrOptions, Par};
 
 #[test]
 fn ssc_on_rn_is_the_information_weighted_average() {
@@ -24,7 +24,7 @@ fn ssc_on_rn_is_the_information_weighted_average() {
         (Weight::Diagonal(vec![0.4, 0.01]), None),
     ] {
         let op = operator_intention(m.clone(), vec![-1.0, 0.5], &conf).unwrap();
-        let s = ssc(&assist, &op, &GaussNewton::default()).unwrap();
+        let s = ssc(&assist, &op, &GaussNewton::default(), Par::Rayon).unwrap();
         // closed form (Λ_A + Λ_H)⁻¹ (Λ_A μ_A + Λ_H μ_H)
         let (la, lh) = (assist.precision(), op.precision());
         let info = [la[0] + lh[0], la[1] + lh[1], la[2] + lh[2], la[3] + lh[3]];
@@ -73,7 +73,7 @@ fn ssc_with_equal_confidence_on_quaternions_is_the_geodesic_midpoint() {
     let qh = rotation::quat_from_rotation_vector(&[0.3, 0.0, 0.0]).to_vec();
     let assist = operator_intention(q.clone(), qa.clone(), &Weight::Isotropic(0.01)).unwrap();
     let op = operator_intention(q.clone(), qh.clone(), &Weight::Isotropic(0.01)).unwrap();
-    let s = ssc(&assist, &op, &GaussNewton::default()).unwrap();
+    let s = ssc(&assist, &op, &GaussNewton::default(), Par::Rayon).unwrap();
     let half: Vec<f64> = q.log(&qh, &qa).unwrap().iter().map(|x| 0.5 * x).collect();
     assert_close(
         &q.log(&qh, s.fused.mean()).unwrap(),
@@ -85,7 +85,7 @@ fn ssc_with_equal_confidence_on_quaternions_is_the_geodesic_midpoint() {
     // more confident assistance → more automation
     let sharp = operator_intention(q.clone(), qa, &Weight::Isotropic(0.001)).unwrap();
     assert!(
-        ssc(&sharp, &op, &GaussNewton::default())
+        ssc(&sharp, &op, &GaussNewton::default(), Par::Rayon)
             .unwrap()
             .level_of_automation
             > 0.9
@@ -97,11 +97,9 @@ fn hsc_stiffness_grows_with_assistance_confidence_and_falls_with_r() {
     let m = r(1);
     let stiffness = |var: f64, rr: f64| {
         let a = Gaussian::new(m.clone(), vec![0.0], vec![var]).unwrap();
-        let cfg = LqrConfig {
-            control_cost: Weight::Isotropic(rr),
-            regularization: 0.0,
-            ..LqrConfig::unit()
-        };
+        let cfg = LqrConfig::unit()
+            .control_cost(Weight::Isotropic(rr))
+            .regularization(0.0);
         hsc(&a, &cfg).unwrap().gain()[0]
     };
     // double integrator, unit mass: L = [√(q/r), √(2√(q/r))]: stiffness √(1/(var r))
@@ -148,7 +146,7 @@ fn variant_prior_makes_the_assistance_wide_outside_the_demonstrations() {
             &Weight::Isotropic(10.0),
             1.0
         ),
-        Err(ControlError::InvalidParameter { .. })
+        Err(ControlError::Input(InputError::InvalidParameter { .. }))
     ));
 }
 
@@ -169,22 +167,19 @@ fn teleoperation_gives_authority_inside_the_demonstrated_region_only() {
     // skill's orientation nor the variant's (the identity)
     let q_op = rotation::quat_from_rotation_vector(&[0.3, 0.0, 0.0]);
     let intentions: Vec<f64> = (0..inside + outside).flat_map(|_| q_op).collect();
-    let script = OperatorScript {
-        inputs,
-        intentions,
-        confidence: Weight::Isotropic(0.1),
-        noise: 0.005,
-        stiffness: 5.0,
-        damping: 0.2,
-        seed: 3,
-    };
-    let interface = LqrConfig {
-        inertia: Weight::Isotropic(0.01),
-        damping: Weight::Isotropic(0.1),
-        control_cost: Weight::Isotropic(1.0),
-        regularization: 0.0,
-        ..LqrConfig::unit()
-    };
+    let script = OperatorScript::new()
+        .inputs(inputs)
+        .intentions(intentions)
+        .confidence(Weight::Isotropic(0.1))
+        .noise(0.005)
+        .stiffness(5.0)
+        .damping(0.2)
+        .seed(3);
+    let interface = LqrConfig::unit()
+        .inertia(Weight::Isotropic(0.01))
+        .damping(Weight::Isotropic(0.1))
+        .control_cost(Weight::Isotropic(1.0))
+        .regularization(0.0);
     let rep = teleoperation(&gmr, &script, &interface, 500.0).unwrap();
     let ssc_in = TeleopReport::mean(&rep.ssc_authority, 200..inside).unwrap();
     let ssc_out = TeleopReport::mean(&rep.ssc_authority, inside + 200..inside + outside).unwrap();
@@ -223,12 +218,22 @@ fn teleoperation_gives_authority_inside_the_demonstrated_region_only() {
             );
         }
     }
-    let bad = OperatorScript {
-        intentions: vec![1.0, 0.0, 0.0],
-        ..script
-    };
+    let bad = script.clone().intentions(vec![1.0, 0.0, 0.0]);
     assert!(matches!(
         teleoperation(&gmr, &bad, &interface, 500.0),
         Err(ControlError::Dimension { .. })
     ));
+    // an empty script is an error, not a panic
+    assert!(matches!(
+        teleoperation(&gmr, &OperatorScript::new(), &interface, 500.0),
+        Err(ControlError::Input(InputError::InvalidParameter {
+            name: "operator script samples",
+            ..
+        }))
+    ));
+    let e = teleoperation(&gmr, &script.clone().damping(-1.0), &interface, 500.0).unwrap_err();
+    assert!(
+        matches!(e, ControlError::Input(InputError::InvalidParameter { name: "OperatorScript", .. })),
+        "{e}"
+    );
 }

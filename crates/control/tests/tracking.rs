@@ -10,17 +10,16 @@ use riepbd_control::lqr::plant;
 use riepbd_control::riccati::{RiccatiOptions, dare, discretize};
 use riepbd_control::tracking::TrackingLqr;
 use riepbd_control::{ControlError, LqrConfig, Weight};
-use riepbd_manifold_core::{Manifold, ManifoldExt};
-use riepbd_stats::{Gaussian, Gmm, Gmr, GmrOptions};
+use riepbd_manifold_core::{InputError, Manifold, ManifoldExt};
+use riepbd_stats::{Gaussian, Gmm, Gmr, GmrOptions, Par};
 
 fn config() -> LqrConfig {
-    LqrConfig {
-        inertia: Weight::Isotropic(0.8),
-        damping: Weight::Isotropic(0.3),
-        control_cost: Weight::Isotropic(0.05),
-        regularization: 0.0,
-        riccati: RiccatiOptions::default(),
-    }
+    LqrConfig::new()
+        .inertia(Weight::Isotropic(0.8))
+        .damping(Weight::Isotropic(0.3))
+        .control_cost(Weight::Isotropic(0.05))
+        .regularization(0.0)
+        .riccati(RiccatiOptions::default())
 }
 
 #[test]
@@ -44,7 +43,7 @@ fn tracking_matches_the_batch_least_squares_solution_on_r1() {
     // roll the policy out from x0
     let x0 = [1.0, -0.5];
     let (a, b, r) = plant(1, &cfg).unwrap();
-    let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 1.0 / rate).unwrap();
+    let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 1.0 / rate, Par::Rayon).unwrap();
     let mut x = Mat::from_fn(2, 1, |i, _| x0[i]);
     let mut policy = vec![];
     for t in 0..steps - 1 {
@@ -101,8 +100,8 @@ fn constant_target_over_a_long_horizon_gives_the_dare_gain() {
     let rate = 50.0;
     let lqr = TrackingLqr::new(&targets, &cfg, rate).unwrap();
     let (a, b, r) = plant(2, &cfg).unwrap();
-    let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 1.0 / rate).unwrap();
-    let q = riepbd_control::lqr::tracking_cost(targets[0].cov(), 2, 0.0).unwrap();
+    let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 1.0 / rate, Par::Rayon).unwrap();
+    let q = riepbd_control::lqr::tracking_cost(targets[0].cov(), 2, 0.0, Par::Rayon).unwrap();
     let s = dare(
         ad.as_ref(),
         bd.as_ref(),
@@ -193,30 +192,30 @@ fn tracking_bad_input() {
     let g = Gaussian::new(m.clone(), vec![0.0], vec![1.0]).unwrap();
     assert!(matches!(
         TrackingLqr::new(std::slice::from_ref(&g), &config(), 10.0),
-        Err(ControlError::InvalidParameter {
+        Err(ControlError::Input(InputError::InvalidParameter {
             name: "targets",
             ..
-        })
+        }))
     ));
     let other = Gaussian::new(r(2), vec![0.0, 0.0], vec![1.0, 0.0, 0.0, 1.0]).unwrap();
     assert!(matches!(
         TrackingLqr::new(&[g.clone(), other], &config(), 10.0),
-        Err(ControlError::InvalidParameter {
+        Err(ControlError::Input(InputError::InvalidParameter {
             name: "targets",
             ..
-        })
+        }))
     ));
     assert!(matches!(
         TrackingLqr::new(&[g.clone(), g.clone()], &config(), -1.0),
-        Err(ControlError::InvalidParameter {
+        Err(ControlError::Input(InputError::InvalidParameter {
             name: "rate_hz",
             ..
-        })
+        }))
     ));
     let lqr = TrackingLqr::new(&[g.clone(), g], &config(), 10.0).unwrap();
     assert!(matches!(
         lqr.control_into(5, &[0.0], &[0.0], &mut [0.0]),
-        Err(ControlError::InvalidParameter { name: "t", .. })
+        Err(ControlError::Input(InputError::InvalidParameter { name: "t", .. }))
     ));
     let _: &dyn Manifold = &*m;
 }

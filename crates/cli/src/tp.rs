@@ -149,6 +149,7 @@ fn fit(args: &FitArgs) -> Result<()> {
             InitArg::Kmeans => InitMethod::KMeans(a.kmeans()),
         },
         em: a.em()?,
+        par: Default::default(),
     };
     let (model, report) = TpGmm::fit(&task, &demonstrations, &opts).with_context(|| {
         format!(

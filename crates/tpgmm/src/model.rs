@@ -19,7 +19,7 @@ use std::fmt;
 
 use riepbd_manifold_core::{Manifold, Product, SharedManifold};
 use riepbd_stats::mle::{self, MleOptions};
-use riepbd_stats::{EmOptions, EmReport, Gaussian, Gmm, Init, KMeansOptions, la};
+use riepbd_stats::{EmOptions, EmReport, Gaussian, Gmm, Init, KMeansOptions, Par, la};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -97,8 +97,14 @@ pub struct FitOptions {
     pub kind: ModelKind,
     /// Initialisation.
     pub init: InitMethod,
-    /// EM stopping rule and covariance floor.
+    /// EM stopping rule and covariance floor; its `par` is replaced by
+    /// [`par`](Self::par).
     pub em: EmOptions,
+    /// Where every parallel pass of the fit runs: EM's, a K-means
+    /// initialisation's (replacing the `par` of its options) and the
+    /// responsibilities of the state order. The model is the same bit for
+    /// bit either way.
+    pub par: Par,
 }
 
 impl FitOptions {
@@ -110,6 +116,7 @@ impl FitOptions {
             kind: ModelKind::Joint,
             init: InitMethod::KBins,
             em: EmOptions::default(),
+            par: Par::default(),
         }
     }
 }
@@ -219,6 +226,7 @@ impl TpGmm {
             }
             None => Vec::new(),
         };
+        let em = opts.em.par(opts.par);
         let init = match (&opts.init, labels.is_empty()) {
             (InitMethod::KBins, false) => Init::KBins(&labels),
             (InitMethod::KBins, true) => {
@@ -228,17 +236,17 @@ impl TpGmm {
                     reason: "K-bins needs a time part in the task space; use K-means",
                 });
             }
-            (InitMethod::KMeans(o), _) => Init::KMeans(*o),
+            (InitMethod::KMeans(o), _) => Init::KMeans(o.par(opts.par)),
         };
         let (stacked, em) = match opts.kind {
             ModelKind::Joint => {
-                riepbd_stats::fit(layout.manifold.clone(), &data, opts.k, init, &opts.em)
+                riepbd_stats::fit(layout.manifold.clone(), &data, opts.k, init, &em)
                     .map_err(|e| TpGmmError::stats("EM on the stacked frame data", e))?
             }
-            ModelKind::Classic => classic_em(task, &layout, frames, &data, opts.k, init, &opts.em)?,
+            ModelKind::Classic => classic_em(task, &layout, frames, &data, opts.k, init, &em)?,
         };
         let resp = stacked
-            .responsibilities(&data, opts.em.par)
+            .responsibilities(&data, opts.par)
             .map_err(|e| TpGmmError::stats("responsibilities for the state order", e))?;
         let order = StateOrder::estimate(&resp, stacked.len(), &lengths)?;
         let model =

@@ -14,6 +14,7 @@
 use riepbd_manifold_core::rotation;
 use riepbd_manifold_core::{Manifold, ManifoldExt, SharedManifold};
 use riepbd_stats::mle::{self, MleOptions};
+use riepbd_stats::par::map_indices;
 use riepbd_stats::{Gaussian, Regularization, spectrum};
 
 use crate::error::{Result, TpGmmError};
@@ -36,7 +37,8 @@ pub struct Recognition {
 }
 
 /// Recognises which model of `library` produced `data`: context inference
-/// under each model (in parallel), then the maximum likelihood.
+/// under each model (in parallel where [`InferenceOptions::par`] says), then
+/// the maximum likelihood.
 ///
 /// # Errors
 /// An empty library, or the first model whose inference fails.
@@ -53,8 +55,8 @@ pub fn recognize(
             reason: "recognition needs at least one model",
         });
     }
-    let contexts = map_models(library, |(i, m)| {
-        infer(m, data, opts).map_err(|e| TpGmmError::Mismatch {
+    let contexts = map_indices(opts.par, library.len(), |i| {
+        infer(library[i], data, opts).map_err(|e| TpGmmError::Mismatch {
             what: format!("context inference under model {i}"),
             reason: e.to_string(),
         })
@@ -71,24 +73,6 @@ pub fn recognize(
         log_likelihoods,
         contexts,
     })
-}
-
-#[cfg(feature = "parallel")]
-fn map_models<T: Send>(
-    library: &[&TpGmm],
-    f: impl Fn((usize, &TpGmm)) -> T + Sync + Send,
-) -> Vec<T> {
-    use rayon::prelude::*;
-    library
-        .par_iter()
-        .enumerate()
-        .map(|(i, m)| f((i, m)))
-        .collect()
-}
-
-#[cfg(not(feature = "parallel"))]
-fn map_models<T: Send>(library: &[&TpGmm], f: impl Fn((usize, &TpGmm)) -> T + Sync) -> Vec<T> {
-    library.iter().enumerate().map(|(i, m)| f((i, m))).collect()
 }
 
 /// A Riemannian Gaussian over contexts (thesis §4.4.2).

@@ -10,7 +10,8 @@
 
 use riepbd_manifold_core::SharedManifold;
 use riepbd_stats::gauss_newton::GaussNewton;
-use riepbd_stats::{Gaussian, Gmr, GmrOptions, Regularization, product, spectrum};
+use riepbd_stats::par::map_indices;
+use riepbd_stats::{Gaussian, Gmr, GmrOptions, Par, Regularization, product, spectrum};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, TpGmmError};
@@ -24,7 +25,8 @@ use crate::task::Role;
 pub struct SynthesisOptions {
     /// The task parts given as input; by default the time parts.
     pub inputs: Option<Vec<usize>>,
-    /// GMR options (output covariance by moment matching by default).
+    /// GMR options (output covariance by moment matching by default); their
+    /// `par` is replaced by [`par`](Self::par).
     pub gmr: GmrOptions,
     /// λ of the covariance shrinkage (B.1) applied to each frame's GMR output
     /// before the product; 0 (the default) keeps all correlations.
@@ -33,6 +35,10 @@ pub struct SynthesisOptions {
     pub product: GaussNewton,
     /// Discrete context constraints (§6.2.1); off by default.
     pub constraints: Option<Constraints>,
+    /// Where the queries of a trajectory run (not saved with the options);
+    /// the result is the same bit for bit either way.
+    #[serde(skip)]
+    pub par: Par,
 }
 
 impl Default for SynthesisOptions {
@@ -43,6 +49,7 @@ impl Default for SynthesisOptions {
             shrinkage: 0.0,
             product: GaussNewton::default(),
             constraints: None,
+            par: Par::default(),
         }
     }
 }
@@ -170,6 +177,8 @@ pub struct Synthesizer {
     constraints: Option<Constraints>,
     /// For each input coordinate that is time: (coordinate, contextualised range).
     ranges: Vec<(usize, [f64; 2])>,
+    /// Where the queries of a trajectory run.
+    par: Par,
 }
 
 impl TpGmm {
@@ -213,7 +222,7 @@ impl TpGmm {
             .enumerate()
             .map(|(p, f)| {
                 let g = f.gmm(self.frame_model(p))?;
-                Gmr::new(&g, &inputs, opts.gmr)
+                Gmr::new(&g, &inputs, opts.gmr.par(opts.par))
                     .map_err(|e| TpGmmError::stats(format!("GMR in frame {p}"), e))
             })
             .collect::<Result<Vec<_>>>()?;
@@ -242,6 +251,7 @@ impl TpGmm {
             product: opts.product,
             constraints: opts.constraints,
             ranges,
+            par: opts.par,
         })
     }
 
@@ -316,8 +326,8 @@ impl Synthesizer {
     }
 
     /// Predictions for every row of `inputs` (N × input dim), in parallel
-    /// with the `parallel` feature; inputs outside the modelled time range are
-    /// listed as warnings.
+    /// where [`SynthesisOptions::par`] said; inputs outside the modelled time
+    /// range are listed as warnings.
     ///
     /// # Errors
     /// A length that is not a whole number of inputs, or the first failing query.
@@ -331,15 +341,17 @@ impl Synthesizer {
             });
         }
         let rows: Vec<&[f64]> = inputs.chunks_exact(w).collect();
-        let steps = map_rows(&rows, |i, x| {
-            self.predict(x).map_err(|e| match e {
+        let steps = map_indices(self.par, rows.len(), |i| {
+            self.predict(rows[i]).map_err(|e| match e {
                 TpGmmError::Stats { context, source } => TpGmmError::Stats {
                     context: format!("query {i}: {context}"),
                     source,
                 },
                 other => other,
             })
-        })?;
+        })
+        .into_iter()
+        .collect::<Result<Vec<_>>>()?;
         let mut warnings = Vec::new();
         for (step, x) in rows.iter().enumerate() {
             for &(input, [lo, hi]) in &self.ranges {
@@ -357,21 +369,4 @@ impl Synthesizer {
         }
         Ok(Trajectory { steps, warnings })
     }
-}
-
-#[cfg(feature = "parallel")]
-fn map_rows<T: Send>(
-    rows: &[&[f64]],
-    f: impl Fn(usize, &[f64]) -> Result<T> + Sync + Send,
-) -> Result<Vec<T>> {
-    use rayon::prelude::*;
-    rows.par_iter().enumerate().map(|(i, x)| f(i, x)).collect()
-}
-
-#[cfg(not(feature = "parallel"))]
-fn map_rows<T: Send>(
-    rows: &[&[f64]],
-    f: impl Fn(usize, &[f64]) -> Result<T> + Sync,
-) -> Result<Vec<T>> {
-    rows.iter().enumerate().map(|(i, x)| f(i, x)).collect()
 }

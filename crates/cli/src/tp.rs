@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
 use riepbd::io::{ContextFile, FrameSpec, FramesFile, Table, write_csv};
-use riepbd::manifold::{Product, SharedManifold};
+use riepbd::manifold::{Kind, Product, SharedManifold};
 use riepbd::tpgmm::{
     Demonstration, FitOptions, Frame, Group, InferenceOptions, InitMethod, ModelKind, Role,
     SynthesisOptions, TaskSpace, TpGmm, infer, recognize,
@@ -79,10 +79,10 @@ fn default_roles(product: &Product) -> Vec<Role> {
         .parts()
         .iter()
         .enumerate()
-        .map(|(i, part)| match part.label().as_str() {
-            "R^1" if i == 0 => Role::Time,
-            "R^2" | "R^3" => Role::Position,
-            "Quat" => Role::Orientation,
+        .map(|(i, part)| match part.kind() {
+            Some(Kind::Euclidean(1)) if i == 0 => Role::Time,
+            Some(Kind::Euclidean(2 | 3)) => Role::Position,
+            Some(Kind::UnitQuaternion) => Role::Orientation,
             _ => Role::Extra,
         })
         .collect()

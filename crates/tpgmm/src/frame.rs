@@ -40,7 +40,7 @@ impl fmt::Debug for Frame {
 
 impl PartialEq for Frame {
     fn eq(&self, other: &Self) -> bool {
-        self.manifold.label() == other.manifold.label() && self.a == other.a && self.b == other.b
+        *self.manifold == *other.manifold && self.a == other.a && self.b == other.b
     }
 }
 
@@ -229,7 +229,7 @@ impl Frame {
     }
 
     fn same_manifold(&self, m: &SharedManifold) -> Result<()> {
-        if m.label() != self.manifold.label() || m.dim() != self.manifold.dim() {
+        if **m != *self.manifold {
             return Err(TpGmmError::Mismatch {
                 what: "frame and model".into(),
                 reason: format!(

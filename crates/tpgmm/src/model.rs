@@ -274,7 +274,7 @@ impl TpGmm {
             });
         }
         let layout = Layout::new(&task, frames, kind)?;
-        if stacked.manifold().label() != layout.manifold.label() {
+        if **stacked.manifold() != *layout.manifold {
             return Err(TpGmmError::Mismatch {
                 what: "stacked mixture".into(),
                 reason: format!(
@@ -559,7 +559,7 @@ fn project_demos(
 }
 
 fn check_frame(task: &TaskSpace, f: &Frame, demo: usize, p: usize) -> Result<()> {
-    if f.manifold().label() != task.manifold().label() {
+    if **f.manifold() != **task.manifold() {
         return Err(TpGmmError::Mismatch {
             what: format!("frame {p} of demonstration {demo}"),
             reason: format!(

@@ -12,7 +12,7 @@
 //!   and the active-learning test of §6.2.1.
 
 use riepbd_manifold_core::rotation;
-use riepbd_manifold_core::{Manifold, ManifoldExt, SharedManifold};
+use riepbd_manifold_core::{Kind, Manifold, ManifoldExt, SharedManifold};
 use riepbd_stats::mle::{self, MleOptions};
 use riepbd_stats::par::map_indices;
 use riepbd_stats::{Gaussian, Regularization, spectrum};
@@ -85,19 +85,29 @@ pub struct ContextDistribution {
 }
 
 /// The labels of the context-manifold parts of one frame of `group` on Rⁿ.
-fn frame_labels(group: Group, n: usize) -> Vec<String> {
+fn frame_kinds(group: Group, n: usize) -> Vec<Kind> {
     let rot = if n == 2 {
-        "S^1".to_string()
+        Kind::Sphere(1)
     } else {
-        "Quat".to_string()
+        Kind::UnitQuaternion
     };
-    let tr = format!("R^{n}");
+    let tr = Kind::Euclidean(n);
     match group {
         Group::Translation => vec![tr],
-        Group::UniformScale => vec!["R^1".into()],
+        Group::UniformScale => vec![Kind::Euclidean(1)],
         Group::Rotation => vec![rot],
         Group::Rigid => vec![rot, tr],
-        Group::Affine => vec![format!("R^{}", n * n), tr],
+        Group::Affine => vec![Kind::Euclidean(n * n), tr],
+    }
+}
+
+/// How a context part is named in messages.
+fn kind_name(kind: Kind) -> String {
+    match kind {
+        Kind::Euclidean(n) => format!("R^{n}"),
+        Kind::Sphere(n) => format!("S^{n}"),
+        Kind::UnitQuaternion => "Quat".into(),
+        other => format!("{other:?}"),
     }
 }
 
@@ -214,12 +224,19 @@ impl ContextDistribution {
 }
 
 fn check_manifold(m: &dyn Manifold, group: Group, n: usize, frames: usize) -> Result<()> {
-    let expected: Vec<String> = (0..frames).flat_map(|_| frame_labels(group, n)).collect();
-    let got: Vec<String> = match m.as_product() {
-        Some(p) => p.parts().iter().map(|q| q.label()).collect(),
-        None => vec![m.label()],
+    let expected: Vec<Kind> = (0..frames).flat_map(|_| frame_kinds(group, n)).collect();
+    let parts: Vec<&dyn Manifold> = match m.as_product() {
+        Some(p) => p.parts().iter().map(|q| &**q).collect(),
+        None => vec![m],
     };
-    if got != expected {
+    let matches = parts.len() == expected.len()
+        && parts
+            .iter()
+            .zip(&expected)
+            .all(|(q, &k)| q.kind() == Some(k));
+    if !matches {
+        let expected: Vec<String> = expected.into_iter().map(kind_name).collect();
+        let got: Vec<String> = parts.iter().map(|q| q.label()).collect();
         return Err(TpGmmError::Mismatch {
             what: "context manifold".into(),
             reason: format!(

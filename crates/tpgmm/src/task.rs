@@ -11,11 +11,13 @@
 //! | [`Role::Extra`] | anything | left alone (A = I, b = e), e.g. a gripper |
 //!
 //! The algorithm crates never name a concrete manifold: a part is recognised
-//! as Euclidean or quaternion by the label its plugin reports (`R^n`, `Quat`).
+//! as Euclidean or quaternion by the typed [`Kind`] its plugin claims
+//! ([`Kind::Euclidean`], [`Kind::UnitQuaternion`]); labels only appear in
+//! messages.
 
 use std::fmt;
 
-use riepbd_manifold_core::{Manifold, Product, SharedManifold};
+use riepbd_manifold_core::{Kind, Manifold, Product, SharedManifold};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, TpGmmError};
@@ -132,7 +134,7 @@ impl TaskSpace {
                     }
                 }
                 Role::Orientation => {
-                    if label != "Quat" {
+                    if !is_quaternion(&**part) {
                         return Err(bad(
                             "an orientation must be the unit quaternions (Quat)".into()
                         ));
@@ -191,11 +193,17 @@ impl TaskSpace {
     }
 }
 
-/// n when `m` reports itself as the Euclidean space R^n (label `R^n`, a flat
-/// point of n numbers).
+/// n when `m` claims to be the Euclidean space Rⁿ ([`Kind::Euclidean`]).
 pub(crate) fn euclidean_dim(m: &dyn Manifold) -> Option<usize> {
-    let n = m.dim();
-    (m.ambient_dim() == n && m.label() == format!("R^{n}")).then_some(n)
+    match m.kind() {
+        Some(Kind::Euclidean(n)) => Some(n),
+        _ => None,
+    }
+}
+
+/// Whether `m` claims to be the unit quaternions ([`Kind::UnitQuaternion`]).
+pub(crate) fn is_quaternion(m: &dyn Manifold) -> bool {
+    m.kind() == Some(Kind::UnitQuaternion)
 }
 
 #[derive(Serialize, Deserialize)]

@@ -271,10 +271,7 @@ impl Transform {
     /// log |det Q|: the log-volume change of the positions.
     #[must_use]
     pub fn log_abs_det(&self) -> f64 {
-        DMatrix::from_row_slice(self.n, self.n, &self.linear)
-            .determinant()
-            .abs()
-            .ln()
+        linalg::determinant(&self.linear, self.n).abs().ln()
     }
 
     /// Q embedded in 3×3 (a planar Q turns about z).
@@ -355,12 +352,8 @@ impl Transform {
             }
         }
         if self.group == Group::Affine {
-            let det = DMatrix::from_row_slice(n, n, &linear).determinant();
-            if det.signum()
-                != DMatrix::from_row_slice(n, n, &self.linear)
-                    .determinant()
-                    .signum()
-            {
+            let det = linalg::determinant(&linear, n);
+            if det.signum() != linalg::determinant(&self.linear, n).signum() {
                 return Err(TpGmmError::Singular {
                     what: "affine step (it crosses det Q = 0)".into(),
                     det,
@@ -417,7 +410,7 @@ fn check_rotation(r: &[f64], n: usize) -> Result<()> {
             residual: worst,
         });
     }
-    let det = DMatrix::from_row_slice(n, n, r).determinant();
+    let det = linalg::determinant(r, n);
     if det.is_nan() || (det - 1.0).abs() > ROTATION_TOL {
         return Err(TpGmmError::NotARotation {
             what: "rotation matrix".into(),

@@ -135,11 +135,36 @@ fn polar_rotation_rate(s: &[f64; 9], e: &[f64; 9]) -> [f64; 3] {
             m[3 * i + j] = -s[3 * i + j] + if i == j { tr } else { 0.0 };
         }
     }
-    let inv = nalgebra::Matrix3::from_row_slice(&m).try_inverse();
-    match inv {
-        Some(mi) => std::array::from_fn(|i| (0..3).map(|j| mi[(i, j)] * w[j]).sum()),
+    match inverse3(&m) {
+        Some(mi) => std::array::from_fn(|i| (0..3).map(|j| mi[3 * i + j] * w[j]).sum()),
         None => [0.0; 3],
     }
+}
+
+/// The inverse of a 3×3 row-major matrix by cofactors, M⁻¹ = adj(M) / det M
+/// (det by expansion along the first row, as `linalg::determinant`), or
+/// `None` when det M is exactly 0. Each cofactor is one difference of two
+/// products divided by det M.
+fn inverse3(m: &[f64; 9]) -> Option<[f64; 9]> {
+    let [m11, m12, m13, m21, m22, m23, m31, m32, m33] = *m;
+    let minor_12_23 = m22 * m33 - m32 * m23;
+    let minor_11_23 = m21 * m33 - m31 * m23;
+    let minor_11_22 = m21 * m32 - m31 * m22;
+    let det = m11 * minor_12_23 - m12 * minor_11_23 + m13 * minor_11_22;
+    if det == 0.0 {
+        return None;
+    }
+    Some([
+        minor_12_23 / det,
+        (m13 * m32 - m33 * m12) / det,
+        (m12 * m23 - m22 * m13) / det,
+        -minor_11_23 / det,
+        (m11 * m33 - m31 * m13) / det,
+        (m13 * m21 - m23 * m11) / det,
+        minor_11_22 / det,
+        (m12 * m31 - m32 * m11) / det,
+        (m11 * m22 - m21 * m12) / det,
+    ])
 }
 
 /// The 3×3 differential of y ↦ Log_μ(y) at y, in the manifold's tangent
@@ -167,4 +192,24 @@ fn log_differential(m: &dyn Manifold, mu: &[f64], y: &[f64]) -> Result<[f64; 9]>
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::inverse3;
+
+    #[test]
+    fn inverse3_inverts_and_refuses_a_singular_matrix() {
+        let m = [2.0, -1.0, 0.5, 0.3, 1.5, -0.2, 0.1, 0.4, 3.0];
+        let inv = inverse3(&m).expect("invertible");
+        for i in 0..3 {
+            for j in 0..3 {
+                let p: f64 = (0..3).map(|k| m[3 * i + k] * inv[3 * k + j]).sum();
+                let e = if i == j { 1.0 } else { 0.0 };
+                assert!((p - e).abs() < 1e-14, "({i}, {j}): {p}");
+            }
+        }
+        let singular = [1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 1.0, 1.0];
+        assert!(inverse3(&singular).is_none());
+    }
 }

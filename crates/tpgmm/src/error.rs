@@ -1,6 +1,6 @@
 //! The error type of the task-parameterized layer.
 
-use riepbd_manifold_core::ManifoldError;
+use riepbd_manifold_core::{InputError, ManifoldError};
 use riepbd_stats::StatsError;
 
 /// Everything that can go wrong in `riepbd-tpgmm`. Each variant names the
@@ -38,26 +38,10 @@ pub enum TpGmmError {
         /// Why not.
         reason: String,
     },
-    /// A value has the wrong size.
-    #[error("{what} has {got} numbers but {expected} are expected")]
-    Shape {
-        /// Which value.
-        what: String,
-        /// Expected length.
-        expected: usize,
-        /// Length received.
-        got: usize,
-    },
-    /// A value is NaN or infinite.
-    #[error("{what} holds the non-finite value {value} at index {index}")]
-    NonFinite {
-        /// Which value.
-        what: String,
-        /// Index of the first offending entry.
-        index: usize,
-        /// The entry.
-        value: f64,
-    },
+    /// A value of the wrong size, a non-finite entry or a parameter out of
+    /// its range (the shared leaves of every riepbd crate).
+    #[error(transparent)]
+    Input(#[from] InputError),
     /// A linear map that must be invertible is (numerically) singular.
     #[error("{what} is singular (determinant {det:e}, reciprocal condition {rcond:e})")]
     Singular {
@@ -86,27 +70,6 @@ pub enum TpGmmError {
         /// What differs.
         reason: String,
     },
-    /// A parameter is out of its range.
-    #[error("{name} = {value} is invalid: {reason}")]
-    InvalidParameter {
-        /// The parameter's name.
-        name: &'static str,
-        /// Its value, printed.
-        value: String,
-        /// What it must satisfy.
-        reason: &'static str,
-    },
-    /// A model file has a format this version cannot read.
-    #[error(
-        "TP-GMM file format_version {found} is not supported (this build reads {supported}); \
-         refit the model or use a matching riepbd version"
-    )]
-    FormatVersion {
-        /// Version in the file.
-        found: u32,
-        /// Version this build reads.
-        supported: u32,
-    },
 }
 
 impl TpGmmError {
@@ -131,14 +94,7 @@ impl TpGmmError {
 
 /// Checks that every entry of `v` is finite.
 pub(crate) fn finite(v: &[f64], what: &dyn Fn() -> String) -> Result<()> {
-    match v.iter().position(|x| !x.is_finite()) {
-        None => Ok(()),
-        Some(index) => Err(TpGmmError::NonFinite {
-            what: what(),
-            index,
-            value: v[index],
-        }),
-    }
+    InputError::check_finite(v, what).map_err(TpGmmError::from)
 }
 
 /// Shorthand for results of this crate.

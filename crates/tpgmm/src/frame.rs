@@ -16,6 +16,7 @@ use riepbd_stats::{Gaussian, Gmm};
 use crate::error::{Result, TpGmmError, finite};
 use crate::task::{Role, TaskSpace};
 use crate::transform::{Transform, linear_inverse};
+use riepbd_manifold_core::InputError;
 
 /// The task parameters of one frame: A, a d×d linear map on T_eM (row-major),
 /// and b, a point of the task manifold M.
@@ -53,11 +54,11 @@ impl Frame {
     pub fn new(manifold: SharedManifold, a: Vec<f64>, b: Vec<f64>) -> Result<Self> {
         let d = manifold.dim();
         if a.len() != d * d {
-            return Err(TpGmmError::Shape {
+            return Err(TpGmmError::Input(InputError::Shape {
                 what: format!("task-parameter matrix A on {}", manifold.label()),
                 expected: d * d,
                 got: a.len(),
-            });
+            }));
         }
         finite(&a, &|| "task-parameter matrix A".into())?;
         manifold
@@ -172,11 +173,11 @@ impl Frame {
         let points = Batch::new(data, amb).map_err(err)?;
         let n = points.len();
         if out.len() != data.len() {
-            return Err(TpGmmError::Shape {
+            return Err(TpGmmError::Input(InputError::Shape {
                 what: format!("output of the frame map {what}"),
                 expected: data.len(),
                 got: out.len(),
-            });
+            }));
         }
         let mut logs = vec![0.0; n * d];
         man.log_batch(
@@ -268,11 +269,11 @@ impl TaskSpace {
         time_shift: f64,
     ) -> Result<Frame> {
         if !(time_scale.is_finite() && time_scale != 0.0 && time_shift.is_finite()) {
-            return Err(TpGmmError::InvalidParameter {
+            return Err(TpGmmError::Input(InputError::InvalidParameter {
                 name: "time scale",
                 value: format!("{time_scale} (shift {time_shift})"),
                 reason: "must be finite and non-zero, with a finite shift",
-            });
+            }));
         }
         let n = self.spatial_dim();
         let has_positions = !self.parts_with(Role::Position).is_empty();

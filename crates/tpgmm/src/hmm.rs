@@ -16,6 +16,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, TpGmmError};
+use riepbd_manifold_core::InputError;
 
 /// Added to every count before normalisation.
 pub const FLOOR: f64 = 1e-6;
@@ -38,11 +39,11 @@ impl StateOrder {
     pub fn estimate(resp: &[f64], k: usize, lengths: &[usize]) -> Result<Self> {
         let total: usize = lengths.iter().sum();
         if total * k != resp.len() {
-            return Err(TpGmmError::Shape {
+            return Err(TpGmmError::Input(InputError::Shape {
                 what: "responsibilities for the state order".into(),
                 expected: total * k,
                 got: resp.len(),
-            });
+            }));
         }
         let mut initial = vec![FLOOR; k];
         let mut counts = vec![FLOOR; k * k];

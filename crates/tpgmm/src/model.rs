@@ -14,6 +14,7 @@
 //!   It is stored as the same stacked mixture with every frame's full task
 //!   point and block-diagonal covariances, so inference treats both alike.
 
+use riepbd_manifold_core::format::{FormatVersion, Versioned};
 use riepbd_manifold_core::linalg;
 use std::fmt;
 
@@ -27,6 +28,7 @@ use crate::error::{Result, TpGmmError};
 use crate::frame::Frame;
 use crate::hmm::StateOrder;
 use crate::task::{Role, TaskSpace};
+use riepbd_manifold_core::InputError;
 
 /// Version of the TP-GMM file format written by this build.
 pub const FORMAT_VERSION: u32 = 1;
@@ -230,11 +232,11 @@ impl TpGmm {
         let init = match (&opts.init, labels.is_empty()) {
             (InitMethod::KBins, false) => Init::KBins(&labels),
             (InitMethod::KBins, true) => {
-                return Err(TpGmmError::InvalidParameter {
+                return Err(TpGmmError::Input(InputError::InvalidParameter {
                     name: "initialisation",
                     value: "K-bins".into(),
                     reason: "K-bins needs a time part in the task space; use K-means",
-                });
+                }));
             }
             (InitMethod::KMeans(o), _) => Init::KMeans(o.par(opts.par)),
         };
@@ -456,19 +458,19 @@ fn project_demos(
     kind: ModelKind,
 ) -> Result<(usize, Vec<f64>, Vec<usize>)> {
     let Some(first) = demos.first() else {
-        return Err(TpGmmError::InvalidParameter {
+        return Err(TpGmmError::Input(InputError::InvalidParameter {
             name: "demonstrations",
             value: "0".into(),
             reason: "at least one demonstration is needed",
-        });
+        }));
     };
     let frames = first.frame_count();
     if frames == 0 {
-        return Err(TpGmmError::InvalidParameter {
+        return Err(TpGmmError::Input(InputError::InvalidParameter {
             name: "frames of demonstration 0",
             value: "0".into(),
             reason: "each demonstration needs at least one frame",
-        });
+        }));
     }
     let layout = Layout::new(task, frames, kind)?;
     let m: &dyn Manifold = &**task.manifold();
@@ -487,14 +489,14 @@ fn project_demos(
             });
         }
         if demo.points.is_empty() || !demo.points.len().is_multiple_of(amb) {
-            return Err(TpGmmError::Shape {
+            return Err(TpGmmError::Input(InputError::Shape {
                 what: format!(
                     "points of demonstration {di} (rows of {amb} numbers on {})",
                     m.label()
                 ),
                 expected: (demo.points.len() / amb + 1) * amb,
                 got: demo.points.len(),
-            });
+            }));
         }
         let n = demo.points.len() / amb;
         lengths.push(n);
@@ -520,11 +522,11 @@ fn project_demos(
                 .collect::<Result<_>>()?,
             DemoFrames::PerSample(per) => {
                 if per.len() != n {
-                    return Err(TpGmmError::Shape {
+                    return Err(TpGmmError::Input(InputError::Shape {
                         what: format!("per-sample frames of demonstration {di}"),
                         expected: n,
                         got: per.len(),
-                    });
+                    }));
                 }
                 let mut views = vec![vec![0.0; demo.points.len()]; frames];
                 for (i, (fs, row)) in per.iter().zip(demo.points.chunks_exact(amb)).enumerate() {
@@ -767,9 +769,16 @@ fn block_diagonal(layout: &Layout, frame_models: &[Gmm]) -> Result<Gmm> {
         .map_err(|e| TpGmmError::stats("stacked classic mixture", e))
 }
 
+/// A TP-GMM file carries [`FORMAT_VERSION`]; any other version is refused
+/// when read, naming the version found.
+impl Versioned for TpGmm {
+    const FORMAT_VERSION: u32 = FORMAT_VERSION;
+    const FORMAT_NAME: &'static str = "TP-GMM file";
+}
+
 #[derive(Serialize, Deserialize)]
 struct TpGmmFile {
-    format_version: u32,
+    format_version: FormatVersion<TpGmm>,
     task: TaskSpace,
     kind: ModelKind,
     frames: usize,
@@ -783,7 +792,7 @@ struct TpGmmFile {
 impl From<TpGmm> for TpGmmFile {
     fn from(m: TpGmm) -> Self {
         TpGmmFile {
-            format_version: FORMAT_VERSION,
+            format_version: FormatVersion::new(),
             task: m.task,
             kind: m.kind,
             frames: m.frames,
@@ -797,12 +806,6 @@ impl From<TpGmm> for TpGmmFile {
 impl TryFrom<TpGmmFile> for TpGmm {
     type Error = TpGmmError;
     fn try_from(f: TpGmmFile) -> Result<Self> {
-        if f.format_version != FORMAT_VERSION {
-            return Err(TpGmmError::FormatVersion {
-                found: f.format_version,
-                supported: FORMAT_VERSION,
-            });
-        }
         TpGmm::from_stacked(
             f.task,
             f.kind,

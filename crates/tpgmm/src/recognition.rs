@@ -21,6 +21,7 @@ use crate::error::{Result, TpGmmError};
 use crate::inference::{InferenceOptions, Inferred, infer};
 use crate::model::TpGmm;
 use crate::transform::{Group, Transform};
+use riepbd_manifold_core::InputError;
 
 /// The outcome of [`recognize`].
 #[derive(Debug, Clone)]
@@ -49,11 +50,11 @@ pub fn recognize(
     min_log_likelihood: f64,
 ) -> Result<Recognition> {
     if library.is_empty() {
-        return Err(TpGmmError::InvalidParameter {
+        return Err(TpGmmError::Input(InputError::InvalidParameter {
             name: "model library",
             value: "0 models".into(),
             reason: "recognition needs at least one model",
-        });
+        }));
     }
     let contexts = map_indices(opts.par, library.len(), |i| {
         infer(library[i], data, opts).map_err(|e| TpGmmError::Mismatch {
@@ -122,11 +123,11 @@ impl ContextDistribution {
     /// different groups or frame counts, and the MLE's errors.
     pub fn fit(manifold: SharedManifold, contexts: &[Vec<Transform>], floor: f64) -> Result<Self> {
         let Some(first) = contexts.first().and_then(|c| c.first()) else {
-            return Err(TpGmmError::InvalidParameter {
+            return Err(TpGmmError::Input(InputError::InvalidParameter {
                 name: "contexts",
                 value: "none".into(),
                 reason: "a context distribution needs at least one context of one frame",
-            });
+            }));
         };
         let (group, n, frames) = (first.group(), first.dim(), contexts[0].len());
         check_manifold(&*manifold, group, n, frames)?;
@@ -195,11 +196,11 @@ impl ContextDistribution {
     pub fn contour(&self, sigma: f64, count: usize) -> Result<Vec<Vec<Transform>>> {
         let d = self.gaussian.dim();
         if d < 2 {
-            return Err(TpGmmError::InvalidParameter {
+            return Err(TpGmmError::Input(InputError::InvalidParameter {
                 name: "context dimension",
                 value: d.to_string(),
                 reason: "a contour needs at least two directions",
-            });
+            }));
         }
         let (values, vectors) = spectrum(self.gaussian.cov(), d);
         let m = self.gaussian.manifold();

@@ -18,6 +18,7 @@ use crate::error::{Result, TpGmmError};
 use crate::frame::Frame;
 use crate::model::TpGmm;
 use crate::task::Role;
+use riepbd_manifold_core::InputError;
 
 /// Options of synthesis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -95,11 +96,11 @@ impl Constraints {
         if ok {
             Ok(())
         } else {
-            Err(TpGmmError::InvalidParameter {
+            Err(TpGmmError::Input(InputError::InvalidParameter {
                 name: "constraints",
                 value: format!("{self:?}"),
                 reason: "need 0 < hard_below < drop_above and 0 < stiffness ≤ 1",
-            })
+            }))
         }
     }
 
@@ -210,11 +211,11 @@ impl TpGmm {
         let time_parts = task.parts_with(Role::Time);
         let inputs = opts.inputs.clone().unwrap_or_else(|| time_parts.clone());
         if inputs.is_empty() {
-            return Err(TpGmmError::InvalidParameter {
+            return Err(TpGmmError::Input(InputError::InvalidParameter {
                 name: "synthesis inputs",
                 value: "[]".into(),
                 reason: "the task space has no time part; name the input parts",
-            });
+            }));
         }
         let product = task.product();
         let gmrs = frames
@@ -334,11 +335,11 @@ impl Synthesizer {
     pub fn trajectory(&self, inputs: &[f64]) -> Result<Trajectory> {
         let w = self.input_dim;
         if w == 0 || !inputs.len().is_multiple_of(w) {
-            return Err(TpGmmError::Shape {
+            return Err(TpGmmError::Input(InputError::Shape {
                 what: format!("synthesis inputs (rows of {w} numbers)"),
                 expected: (inputs.len() / w.max(1) + 1) * w,
                 got: inputs.len(),
-            });
+            }));
         }
         let rows: Vec<&[f64]> = inputs.chunks_exact(w).collect();
         let steps = map_indices(self.par, rows.len(), |i| {

@@ -21,6 +21,7 @@ use riepbd_manifold_core::{Kind, Manifold, Product, SharedManifold};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, TpGmmError};
+use riepbd_manifold_core::InputError;
 
 /// What a part of the task manifold is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -90,18 +91,18 @@ impl TaskSpace {
     /// [`TpGmmError::Role`] when a part does not fit its role (time must be
     /// R¹, positions Rⁿ with one n ∈ {2, 3} for all, orientations `Quat`, and
     /// orientations need 3-D positions or a planar (n = 2) task where they turn
-    /// about z), [`TpGmmError::Shape`] for a wrong number of roles.
+    /// about z), [`InputError::Shape`](riepbd_manifold_core::InputError::Shape) for a wrong number of roles.
     pub fn new(manifold: SharedManifold, roles: Vec<Role>) -> Result<Self> {
         let product = match manifold.as_product() {
             Some(p) => p.clone(),
             None => Product::wrap(manifold.clone()),
         };
         if roles.len() != product.len() {
-            return Err(TpGmmError::Shape {
+            return Err(TpGmmError::Input(InputError::Shape {
                 what: format!("the roles of the parts of {}", manifold.label()),
                 expected: product.len(),
                 got: roles.len(),
-            });
+            }));
         }
         let mut spatial_dim = None;
         for (i, (part, &role)) in product.parts().iter().zip(&roles).enumerate() {

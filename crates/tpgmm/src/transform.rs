@@ -14,6 +14,7 @@ use riepbd_manifold_core::rotation::{self, Quat};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, TpGmmError, finite};
+use riepbd_manifold_core::InputError;
 
 /// Tolerance on ‖QQᵀ − I‖_max and |det Q − 1| for a matrix given as a rotation.
 pub const ROTATION_TOL: f64 = 1e-9;
@@ -106,7 +107,7 @@ impl Transform {
     /// The identity of `group` on Rⁿ.
     ///
     /// # Errors
-    /// [`TpGmmError::InvalidParameter`] for n other than 2 or 3.
+    /// [`InputError::InvalidParameter`](riepbd_manifold_core::InputError::InvalidParameter) for n other than 2 or 3.
     pub fn identity(group: Group, n: usize) -> Result<Self> {
         check_n(n)?;
         Ok(Transform {
@@ -131,11 +132,11 @@ impl Transform {
     /// s not finite and positive, or n not 2 or 3.
     pub fn uniform_scale(n: usize, s: f64) -> Result<Self> {
         if !(s.is_finite() && s > 0.0) {
-            return Err(TpGmmError::InvalidParameter {
+            return Err(TpGmmError::Input(InputError::InvalidParameter {
                 name: "uniform scale",
                 value: s.to_string(),
                 reason: "must be finite and positive",
-            });
+            }));
         }
         check_n(n)?;
         let mut q = identity(n);
@@ -189,11 +190,11 @@ impl Transform {
     pub fn se3(q: &Quat, v: [f64; 3]) -> Result<Self> {
         let norm = q.iter().map(|x| x * x).sum::<f64>().sqrt();
         if (norm - 1.0).abs().is_nan() || (norm - 1.0).abs() > 1e-9 {
-            return Err(TpGmmError::InvalidParameter {
+            return Err(TpGmmError::Input(InputError::InvalidParameter {
                 name: "rotation quaternion norm",
                 value: norm.to_string(),
                 reason: "must be 1",
-            });
+            }));
         }
         Self::rigid(&rotation::quat_to_matrix(q), &v)
     }
@@ -202,11 +203,11 @@ impl Transform {
         let n = square_dim(&linear, "linear part")?;
         check_n(n)?;
         if translation.len() != n {
-            return Err(TpGmmError::Shape {
+            return Err(TpGmmError::Input(InputError::Shape {
                 what: "translation".into(),
                 expected: n,
                 got: translation.len(),
-            });
+            }));
         }
         finite(&linear, &|| "linear part of a transform".into())?;
         finite(&translation, &|| "translation of a transform".into())?;
@@ -214,11 +215,11 @@ impl Transform {
             Group::Rotation | Group::Rigid => check_rotation(&linear, n)?,
             Group::Translation => {
                 if linear != identity(n) {
-                    return Err(TpGmmError::InvalidParameter {
+                    return Err(TpGmmError::Input(InputError::InvalidParameter {
                         name: "linear part of a translation",
                         value: format!("{linear:?}"),
                         reason: "must be the identity",
-                    });
+                    }));
                 }
             }
             Group::UniformScale | Group::Affine => {
@@ -313,11 +314,11 @@ impl Transform {
         let n = self.n;
         let nl = self.group.linear_params(n);
         if delta.len() != self.group.params(n) {
-            return Err(TpGmmError::Shape {
+            return Err(TpGmmError::Input(InputError::Shape {
                 what: format!("local coordinates of a {:?} transform", self.group),
                 expected: self.group.params(n),
                 got: delta.len(),
-            });
+            }));
         }
         finite(delta, &|| "step of a transform".into())?;
         let step = match self.group {
@@ -375,22 +376,22 @@ fn check_n(n: usize) -> Result<()> {
     if n == 2 || n == 3 {
         Ok(())
     } else {
-        Err(TpGmmError::InvalidParameter {
+        Err(TpGmmError::Input(InputError::InvalidParameter {
             name: "transform dimension",
             value: n.to_string(),
             reason: "transforms act on R^2 or R^3",
-        })
+        }))
     }
 }
 
 fn square_dim(m: &[f64], what: &str) -> Result<usize> {
     let n = (m.len() as f64).sqrt().round() as usize;
     if n * n != m.len() || n == 0 {
-        return Err(TpGmmError::Shape {
+        return Err(TpGmmError::Input(InputError::Shape {
             what: format!("{what} (a square matrix)"),
             expected: n.max(1) * n.max(1),
             got: m.len(),
-        });
+        }));
     }
     Ok(n)
 }

@@ -20,6 +20,7 @@ use crate::hmm::StateOrder;
 use crate::model::{ModelKind, TpGmm};
 use crate::task::{Role, euclidean_dim};
 use crate::transform::Group;
+use riepbd_manifold_core::InputError;
 
 /// One stacked part of the observed problem: where it comes from in a data
 /// row and where it goes in the stacked point.
@@ -88,14 +89,14 @@ impl<'a> Problem<'a> {
             .map_err(|e| TpGmmError::manifold("observed parts", e))?;
         let width = sub.manifold().ambient_dim();
         if data.is_empty() || !data.len().is_multiple_of(width) {
-            return Err(TpGmmError::Shape {
+            return Err(TpGmmError::Input(InputError::Shape {
                 what: format!(
                     "observed data (rows of {width} numbers on {})",
                     sub.manifold().label()
                 ),
                 expected: (data.len() / width + 1) * width,
                 got: data.len(),
-            });
+            }));
         }
         for (i, row) in data.chunks_exact(width).enumerate() {
             sub.manifold()

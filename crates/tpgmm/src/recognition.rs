@@ -12,14 +12,16 @@
 //!   and the active-learning test of §6.2.1.
 
 use riepbd_manifold_core::rotation;
-use riepbd_manifold_core::{Manifold, ManifoldExt, SharedManifold};
+use riepbd_manifold_core::{Kind, Manifold, ManifoldExt, SharedManifold};
 use riepbd_stats::mle::{self, MleOptions};
+use riepbd_stats::par::map_indices;
 use riepbd_stats::{Gaussian, Regularization, spectrum};
 
 use crate::error::{Result, TpGmmError};
 use crate::inference::{InferenceOptions, Inferred, infer};
 use crate::model::TpGmm;
 use crate::transform::{Group, Transform};
+use riepbd_manifold_core::InputError;
 
 /// The outcome of [`recognize`].
 #[derive(Debug, Clone)]
@@ -36,7 +38,8 @@ pub struct Recognition {
 }
 
 /// Recognises which model of `library` produced `data`: context inference
-/// under each model (in parallel), then the maximum likelihood.
+/// under each model (in parallel where [`InferenceOptions::par`] says), then
+/// the maximum likelihood.
 ///
 /// # Errors
 /// An empty library, or the first model whose inference fails.
@@ -47,14 +50,14 @@ pub fn recognize(
     min_log_likelihood: f64,
 ) -> Result<Recognition> {
     if library.is_empty() {
-        return Err(TpGmmError::InvalidParameter {
+        return Err(TpGmmError::Input(InputError::InvalidParameter {
             name: "model library",
             value: "0 models".into(),
             reason: "recognition needs at least one model",
-        });
+        }));
     }
-    let contexts = map_models(library, |(i, m)| {
-        infer(m, data, opts).map_err(|e| TpGmmError::Mismatch {
+    let contexts = map_indices(opts.par, library.len(), |i| {
+        infer(library[i], data, opts).map_err(|e| TpGmmError::Mismatch {
             what: format!("context inference under model {i}"),
             reason: e.to_string(),
         })
@@ -73,24 +76,6 @@ pub fn recognize(
     })
 }
 
-#[cfg(feature = "parallel")]
-fn map_models<T: Send>(
-    library: &[&TpGmm],
-    f: impl Fn((usize, &TpGmm)) -> T + Sync + Send,
-) -> Vec<T> {
-    use rayon::prelude::*;
-    library
-        .par_iter()
-        .enumerate()
-        .map(|(i, m)| f((i, m)))
-        .collect()
-}
-
-#[cfg(not(feature = "parallel"))]
-fn map_models<T: Send>(library: &[&TpGmm], f: impl Fn((usize, &TpGmm)) -> T + Sync) -> Vec<T> {
-    library.iter().enumerate().map(|(i, m)| f((i, m))).collect()
-}
-
 /// A Riemannian Gaussian over contexts (thesis §4.4.2).
 #[derive(Debug, Clone)]
 pub struct ContextDistribution {
@@ -101,19 +86,29 @@ pub struct ContextDistribution {
 }
 
 /// The labels of the context-manifold parts of one frame of `group` on Rⁿ.
-fn frame_labels(group: Group, n: usize) -> Vec<String> {
+fn frame_kinds(group: Group, n: usize) -> Vec<Kind> {
     let rot = if n == 2 {
-        "S^1".to_string()
+        Kind::Sphere(1)
     } else {
-        "Quat".to_string()
+        Kind::UnitQuaternion
     };
-    let tr = format!("R^{n}");
+    let tr = Kind::Euclidean(n);
     match group {
         Group::Translation => vec![tr],
-        Group::UniformScale => vec!["R^1".into()],
+        Group::UniformScale => vec![Kind::Euclidean(1)],
         Group::Rotation => vec![rot],
         Group::Rigid => vec![rot, tr],
-        Group::Affine => vec![format!("R^{}", n * n), tr],
+        Group::Affine => vec![Kind::Euclidean(n * n), tr],
+    }
+}
+
+/// How a context part is named in messages.
+fn kind_name(kind: Kind) -> String {
+    match kind {
+        Kind::Euclidean(n) => format!("R^{n}"),
+        Kind::Sphere(n) => format!("S^{n}"),
+        Kind::UnitQuaternion => "Quat".into(),
+        other => format!("{other:?}"),
     }
 }
 
@@ -128,11 +123,11 @@ impl ContextDistribution {
     /// different groups or frame counts, and the MLE's errors.
     pub fn fit(manifold: SharedManifold, contexts: &[Vec<Transform>], floor: f64) -> Result<Self> {
         let Some(first) = contexts.first().and_then(|c| c.first()) else {
-            return Err(TpGmmError::InvalidParameter {
+            return Err(TpGmmError::Input(InputError::InvalidParameter {
                 name: "contexts",
                 value: "none".into(),
                 reason: "a context distribution needs at least one context of one frame",
-            });
+            }));
         };
         let (group, n, frames) = (first.group(), first.dim(), contexts[0].len());
         check_manifold(&*manifold, group, n, frames)?;
@@ -201,11 +196,11 @@ impl ContextDistribution {
     pub fn contour(&self, sigma: f64, count: usize) -> Result<Vec<Vec<Transform>>> {
         let d = self.gaussian.dim();
         if d < 2 {
-            return Err(TpGmmError::InvalidParameter {
+            return Err(TpGmmError::Input(InputError::InvalidParameter {
                 name: "context dimension",
                 value: d.to_string(),
                 reason: "a contour needs at least two directions",
-            });
+            }));
         }
         let (values, vectors) = spectrum(self.gaussian.cov(), d);
         let m = self.gaussian.manifold();
@@ -230,12 +225,19 @@ impl ContextDistribution {
 }
 
 fn check_manifold(m: &dyn Manifold, group: Group, n: usize, frames: usize) -> Result<()> {
-    let expected: Vec<String> = (0..frames).flat_map(|_| frame_labels(group, n)).collect();
-    let got: Vec<String> = match m.as_product() {
-        Some(p) => p.parts().iter().map(|q| q.label()).collect(),
-        None => vec![m.label()],
+    let expected: Vec<Kind> = (0..frames).flat_map(|_| frame_kinds(group, n)).collect();
+    let parts: Vec<&dyn Manifold> = match m.as_product() {
+        Some(p) => p.parts().iter().map(|q| &**q).collect(),
+        None => vec![m],
     };
-    if got != expected {
+    let matches = parts.len() == expected.len()
+        && parts
+            .iter()
+            .zip(&expected)
+            .all(|(q, &k)| q.kind() == Some(k));
+    if !matches {
+        let expected: Vec<String> = expected.into_iter().map(kind_name).collect();
+        let got: Vec<String> = parts.iter().map(|q| q.label()).collect();
         return Err(TpGmmError::Mismatch {
             what: "context manifold".into(),
             reason: format!(

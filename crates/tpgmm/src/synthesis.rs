@@ -10,13 +10,15 @@
 
 use riepbd_manifold_core::SharedManifold;
 use riepbd_stats::gauss_newton::GaussNewton;
-use riepbd_stats::{Gaussian, Gmr, GmrOptions, Regularization, product, spectrum};
+use riepbd_stats::par::map_indices;
+use riepbd_stats::{Gaussian, Gmr, GmrOptions, Par, Regularization, product, spectrum};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, TpGmmError};
 use crate::frame::Frame;
 use crate::model::TpGmm;
 use crate::task::Role;
+use riepbd_manifold_core::InputError;
 
 /// Options of synthesis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -24,7 +26,8 @@ use crate::task::Role;
 pub struct SynthesisOptions {
     /// The task parts given as input; by default the time parts.
     pub inputs: Option<Vec<usize>>,
-    /// GMR options (output covariance by moment matching by default).
+    /// GMR options (output covariance by moment matching by default); their
+    /// `par` is replaced by [`par`](Self::par).
     pub gmr: GmrOptions,
     /// λ of the covariance shrinkage (B.1) applied to each frame's GMR output
     /// before the product; 0 (the default) keeps all correlations.
@@ -33,6 +36,10 @@ pub struct SynthesisOptions {
     pub product: GaussNewton,
     /// Discrete context constraints (§6.2.1); off by default.
     pub constraints: Option<Constraints>,
+    /// Where the queries of a trajectory run (not saved with the options);
+    /// the result is the same bit for bit either way.
+    #[serde(skip)]
+    pub par: Par,
 }
 
 impl Default for SynthesisOptions {
@@ -43,6 +50,7 @@ impl Default for SynthesisOptions {
             shrinkage: 0.0,
             product: GaussNewton::default(),
             constraints: None,
+            par: Par::default(),
         }
     }
 }
@@ -88,11 +96,11 @@ impl Constraints {
         if ok {
             Ok(())
         } else {
-            Err(TpGmmError::InvalidParameter {
+            Err(TpGmmError::Input(InputError::InvalidParameter {
                 name: "constraints",
                 value: format!("{self:?}"),
                 reason: "need 0 < hard_below < drop_above and 0 < stiffness ≤ 1",
-            })
+            }))
         }
     }
 
@@ -170,6 +178,8 @@ pub struct Synthesizer {
     constraints: Option<Constraints>,
     /// For each input coordinate that is time: (coordinate, contextualised range).
     ranges: Vec<(usize, [f64; 2])>,
+    /// Where the queries of a trajectory run.
+    par: Par,
 }
 
 impl TpGmm {
@@ -201,11 +211,11 @@ impl TpGmm {
         let time_parts = task.parts_with(Role::Time);
         let inputs = opts.inputs.clone().unwrap_or_else(|| time_parts.clone());
         if inputs.is_empty() {
-            return Err(TpGmmError::InvalidParameter {
+            return Err(TpGmmError::Input(InputError::InvalidParameter {
                 name: "synthesis inputs",
                 value: "[]".into(),
                 reason: "the task space has no time part; name the input parts",
-            });
+            }));
         }
         let product = task.product();
         let gmrs = frames
@@ -213,7 +223,7 @@ impl TpGmm {
             .enumerate()
             .map(|(p, f)| {
                 let g = f.gmm(self.frame_model(p))?;
-                Gmr::new(&g, &inputs, opts.gmr)
+                Gmr::new(&g, &inputs, opts.gmr.par(opts.par))
                     .map_err(|e| TpGmmError::stats(format!("GMR in frame {p}"), e))
             })
             .collect::<Result<Vec<_>>>()?;
@@ -242,6 +252,7 @@ impl TpGmm {
             product: opts.product,
             constraints: opts.constraints,
             ranges,
+            par: opts.par,
         })
     }
 
@@ -316,30 +327,32 @@ impl Synthesizer {
     }
 
     /// Predictions for every row of `inputs` (N × input dim), in parallel
-    /// with the `parallel` feature; inputs outside the modelled time range are
-    /// listed as warnings.
+    /// where [`SynthesisOptions::par`] said; inputs outside the modelled time
+    /// range are listed as warnings.
     ///
     /// # Errors
     /// A length that is not a whole number of inputs, or the first failing query.
     pub fn trajectory(&self, inputs: &[f64]) -> Result<Trajectory> {
         let w = self.input_dim;
         if w == 0 || !inputs.len().is_multiple_of(w) {
-            return Err(TpGmmError::Shape {
+            return Err(TpGmmError::Input(InputError::Shape {
                 what: format!("synthesis inputs (rows of {w} numbers)"),
                 expected: (inputs.len() / w.max(1) + 1) * w,
                 got: inputs.len(),
-            });
+            }));
         }
         let rows: Vec<&[f64]> = inputs.chunks_exact(w).collect();
-        let steps = map_rows(&rows, |i, x| {
-            self.predict(x).map_err(|e| match e {
+        let steps = map_indices(self.par, rows.len(), |i| {
+            self.predict(rows[i]).map_err(|e| match e {
                 TpGmmError::Stats { context, source } => TpGmmError::Stats {
                     context: format!("query {i}: {context}"),
                     source,
                 },
                 other => other,
             })
-        })?;
+        })
+        .into_iter()
+        .collect::<Result<Vec<_>>>()?;
         let mut warnings = Vec::new();
         for (step, x) in rows.iter().enumerate() {
             for &(input, [lo, hi]) in &self.ranges {
@@ -357,21 +370,4 @@ impl Synthesizer {
         }
         Ok(Trajectory { steps, warnings })
     }
-}
-
-#[cfg(feature = "parallel")]
-fn map_rows<T: Send>(
-    rows: &[&[f64]],
-    f: impl Fn(usize, &[f64]) -> Result<T> + Sync + Send,
-) -> Result<Vec<T>> {
-    use rayon::prelude::*;
-    rows.par_iter().enumerate().map(|(i, x)| f(i, x)).collect()
-}
-
-#[cfg(not(feature = "parallel"))]
-fn map_rows<T: Send>(
-    rows: &[&[f64]],
-    f: impl Fn(usize, &[f64]) -> Result<T> + Sync,
-) -> Result<Vec<T>> {
-    rows.iter().enumerate().map(|(i, x)| f(i, x)).collect()
 }

@@ -11,14 +11,17 @@
 //! | [`Role::Extra`] | anything | left alone (A = I, b = e), e.g. a gripper |
 //!
 //! The algorithm crates never name a concrete manifold: a part is recognised
-//! as Euclidean or quaternion by the label its plugin reports (`R^n`, `Quat`).
+//! as Euclidean or quaternion by the typed [`Kind`] its plugin claims
+//! ([`Kind::Euclidean`], [`Kind::UnitQuaternion`]); labels only appear in
+//! messages.
 
 use std::fmt;
 
-use riepbd_manifold_core::{Manifold, Product, SharedManifold};
+use riepbd_manifold_core::{Kind, Manifold, Product, SharedManifold};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, TpGmmError};
+use riepbd_manifold_core::InputError;
 
 /// What a part of the task manifold is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -88,18 +91,18 @@ impl TaskSpace {
     /// [`TpGmmError::Role`] when a part does not fit its role (time must be
     /// R¹, positions Rⁿ with one n ∈ {2, 3} for all, orientations `Quat`, and
     /// orientations need 3-D positions or a planar (n = 2) task where they turn
-    /// about z), [`TpGmmError::Shape`] for a wrong number of roles.
+    /// about z), [`InputError::Shape`](riepbd_manifold_core::InputError::Shape) for a wrong number of roles.
     pub fn new(manifold: SharedManifold, roles: Vec<Role>) -> Result<Self> {
         let product = match manifold.as_product() {
             Some(p) => p.clone(),
             None => Product::wrap(manifold.clone()),
         };
         if roles.len() != product.len() {
-            return Err(TpGmmError::Shape {
+            return Err(TpGmmError::Input(InputError::Shape {
                 what: format!("the roles of the parts of {}", manifold.label()),
                 expected: product.len(),
                 got: roles.len(),
-            });
+            }));
         }
         let mut spatial_dim = None;
         for (i, (part, &role)) in product.parts().iter().zip(&roles).enumerate() {
@@ -132,7 +135,7 @@ impl TaskSpace {
                     }
                 }
                 Role::Orientation => {
-                    if label != "Quat" {
+                    if !is_quaternion(&**part) {
                         return Err(bad(
                             "an orientation must be the unit quaternions (Quat)".into()
                         ));
@@ -191,11 +194,17 @@ impl TaskSpace {
     }
 }
 
-/// n when `m` reports itself as the Euclidean space R^n (label `R^n`, a flat
-/// point of n numbers).
+/// n when `m` claims to be the Euclidean space Rⁿ ([`Kind::Euclidean`]).
 pub(crate) fn euclidean_dim(m: &dyn Manifold) -> Option<usize> {
-    let n = m.dim();
-    (m.ambient_dim() == n && m.label() == format!("R^{n}")).then_some(n)
+    match m.kind() {
+        Some(Kind::Euclidean(n)) => Some(n),
+        _ => None,
+    }
+}
+
+/// Whether `m` claims to be the unit quaternions ([`Kind::UnitQuaternion`]).
+pub(crate) fn is_quaternion(m: &dyn Manifold) -> bool {
+    m.kind() == Some(Kind::UnitQuaternion)
 }
 
 #[derive(Serialize, Deserialize)]

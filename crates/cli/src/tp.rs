@@ -138,19 +138,16 @@ fn fit(args: &FitArgs) -> Result<()> {
         .zip(frames)
         .map(|(d, f)| Demonstration::new(d.points.clone(), f))
         .collect();
-    let opts = FitOptions {
-        k: a.k,
-        kind: match args.kind {
+    let opts = FitOptions::new(a.k)
+        .kind(match args.kind {
             KindArg::Joint => ModelKind::Joint,
             KindArg::Classic => ModelKind::Classic,
-        },
-        init: match a.init {
+        })
+        .init(match a.init {
             InitArg::Kbins => InitMethod::KBins,
             InitArg::Kmeans => InitMethod::KMeans(a.kmeans()),
-        },
-        em: a.em()?,
-        par: Default::default(),
-    };
+        })
+        .em(a.em()?);
     let (model, report) = TpGmm::fit(&task, &demonstrations, &opts).with_context(|| {
         format!(
             "fitting a TP-GMM with {} components to {}",
@@ -267,10 +264,7 @@ fn synth(args: &SynthArgs) -> Result<()> {
     }
     let frames = context_frames(model, &args.frames)?;
     let inputs = parse_grid(&args.grid)?;
-    let opts = SynthesisOptions {
-        shrinkage: args.shrinkage,
-        ..SynthesisOptions::default()
-    };
+    let opts = SynthesisOptions::default().shrinkage(args.shrinkage);
     let synth = model
         .synthesizer(&frames, &opts)
         .context("contextualising the model")?;

@@ -16,11 +16,11 @@
 //! Element-wise arithmetic (`+`, `−`, [`faer::Scale`]) and the norms run
 //! no parallel work and stay faer's operators.
 
+use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::{cholesky, evd, lu, matmul, qr};
 use faer::mat::AsMatRef;
 use faer::perm::Perm;
-use faer::diag::Diag;
 use faer::{Accum, Conj, Mat, MatRef};
 use riepbd_stats::Par;
 
@@ -75,8 +75,12 @@ impl Dense {
         let mut lu = a.as_mat_ref().to_owned();
         let n = lu.nrows();
         let (mut fwd, mut bwd) = (vec![0usize; n], vec![0usize; n]);
-        let scratch =
-            lu::partial_pivoting::factor::lu_in_place_scratch::<usize, f64>(n, n, self.0, Default::default());
+        let scratch = lu::partial_pivoting::factor::lu_in_place_scratch::<usize, f64>(
+            n,
+            n,
+            self.0,
+            Default::default(),
+        );
         lu::partial_pivoting::factor::lu_in_place(
             lu.as_mut(),
             &mut fwd,
@@ -134,8 +138,13 @@ impl Dense {
         let (m, n) = qr.shape();
         let block = qr::no_pivoting::factor::recommended_block_size::<f64>(m, n);
         let mut coeff = Mat::zeros(block, n.min(m));
-        let scratch =
-            qr::no_pivoting::factor::qr_in_place_scratch::<f64>(m, n, block, self.0, Default::default());
+        let scratch = qr::no_pivoting::factor::qr_in_place_scratch::<f64>(
+            m,
+            n,
+            block,
+            self.0,
+            Default::default(),
+        );
         qr::no_pivoting::factor::qr_in_place(
             qr.as_mut(),
             coeff.as_mut(),
@@ -240,7 +249,8 @@ impl Lu {
     pub(crate) fn solve(&self, b: impl View) -> Mat<f64> {
         let mut x = copy(b);
         let (n, k) = (self.l.nrows(), x.ncols());
-        let scratch = lu::partial_pivoting::solve::solve_in_place_scratch::<usize, f64>(n, k, self.par);
+        let scratch =
+            lu::partial_pivoting::solve::solve_in_place_scratch::<usize, f64>(n, k, self.par);
         lu::partial_pivoting::solve::solve_in_place_with_conj(
             self.l.as_ref(),
             self.u.as_ref(),

@@ -31,12 +31,9 @@ pub fn discretize(
     check_matrix(a, "A", n, n)?;
     check_matrix(b, "B", n, m)?;
     if !(dt > 0.0 && dt.is_finite()) {
-        return Err(InputError::invalid(
-            "dt",
-            dt,
-            "the time step must be positive and finite",
-        )
-        .into());
+        return Err(
+            InputError::invalid("dt", dt, "the time step must be positive and finite").into(),
+        );
     }
     let big = Mat::from_fn(n + m, n + m, |i, j| match (i < n, j < n) {
         (true, true) => a[(i, j)] * dt,

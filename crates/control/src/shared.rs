@@ -109,7 +109,9 @@ pub fn hsc(assist: &Gaussian, config: &LqrConfig) -> Result<RiemannianLqr> {
 /// A weight outside (0, 1), or an invalid variant Gaussian.
 pub fn with_variant(task: &Gmm, mean: Vec<f64>, cov: &Weight, weight: f64) -> Result<Gmm> {
     if !(weight > 0.0 && weight < 1.0) {
-        return Err(InputError::invalid("variant prior weight", weight, "must lie in (0, 1)").into());
+        return Err(
+            InputError::invalid("variant prior weight", weight, "must lie in (0, 1)").into(),
+        );
     }
     let m = task.manifold().clone();
     let d = m.dim();

@@ -75,7 +75,11 @@ impl TrackingLqr {
             if **gm != *manifold {
                 return Err(InputError::invalid(
                     "targets",
-                    format_args!("target {t} on {} (the first is on {})", gm.label(), m.label()),
+                    format_args!(
+                        "target {t} on {} (the first is on {})",
+                        gm.label(),
+                        m.label()
+                    ),
                     "all targets must live on one manifold",
                 )
                 .into());

@@ -186,11 +186,7 @@ fn s2_x_r2_toy_converges_along_the_covariance_shape() {
             cov[i * 4 + i] = if i == long_axis { 1.0 } else { 0.01 };
         }
         let target = Gaussian::new(m.clone(), mu.to_vec(), cov).unwrap();
-        let lqr = RiemannianLqr::new(
-            &target,
-            &LqrConfig::unit().regularization(0.0),
-        )
-        .unwrap();
+        let lqr = RiemannianLqr::new(&target, &LqrConfig::unit().regularization(0.0)).unwrap();
         let traj = lqr.simulate(&start, &[0.0; 4], 100.0, 1500).unwrap();
         for w in traj.lyapunov.windows(2) {
             assert!(

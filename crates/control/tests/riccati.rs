@@ -427,7 +427,10 @@ fn discretisation_of_the_double_integrator_and_expm_of_a_rotation() {
     assert!(max_diff(&e, &m(2, 2, &[th.cos(), -th.sin(), th.sin(), th.cos()])) < 1e-13);
     assert!(matches!(
         discretize(a.as_ref(), b.as_ref(), 0.0, Par::Rayon),
-        Err(ControlError::Input(InputError::InvalidParameter { name: "dt", .. }))
+        Err(ControlError::Input(InputError::InvalidParameter {
+            name: "dt",
+            ..
+        }))
     ));
 }
 
@@ -495,7 +498,10 @@ fn bad_input_gives_structured_errors() {
             &o,
         )
         .unwrap_err();
-        assert!(matches!(e, ControlError::Input(InputError::NotSymmetric { .. })), "{e}");
+        assert!(
+            matches!(e, ControlError::Input(InputError::NotSymmetric { .. })),
+            "{e}"
+        );
     }
     // an unstable mode that B does not reach
     let e = care(

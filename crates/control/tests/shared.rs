@@ -233,7 +233,13 @@ fn teleoperation_gives_authority_inside_the_demonstrated_region_only() {
     ));
     let e = teleoperation(&gmr, &script.clone().damping(-1.0), &interface, 500.0).unwrap_err();
     assert!(
-        matches!(e, ControlError::Input(InputError::InvalidParameter { name: "OperatorScript", .. })),
+        matches!(
+            e,
+            ControlError::Input(InputError::InvalidParameter {
+                name: "OperatorScript",
+                ..
+            })
+        ),
         "{e}"
     );
 }

@@ -215,7 +215,10 @@ fn tracking_bad_input() {
     let lqr = TrackingLqr::new(&[g.clone(), g], &config(), 10.0).unwrap();
     assert!(matches!(
         lqr.control_into(5, &[0.0], &[0.0], &mut [0.0]),
-        Err(ControlError::Input(InputError::InvalidParameter { name: "t", .. }))
+        Err(ControlError::Input(InputError::InvalidParameter {
+            name: "t",
+            ..
+        }))
     ));
     let _: &dyn Manifold = &*m;
 }

@@ -88,10 +88,7 @@ pub(crate) fn run(run: &mut Run) -> Result<()> {
     let task = planar_task()?;
     let n = run.size(100, 60);
     let (demos, contexts, paths) = demonstrations(&task, run.size(8, 6), n, run.seed())?;
-    let classic = FitOptions {
-        kind: ModelKind::Classic,
-        ..FitOptions::new(K)
-    };
+    let classic = FitOptions::new(K).kind(ModelKind::Classic);
     let (model, _) = TpGmm::fit(&task, &demos, &classic)?;
     let (joint, _) = TpGmm::fit(&task, &demos, &FitOptions::new(K))?;
     let dist = ContextDistribution::fit(context_manifold()?, &contexts, 1e-4)?;
@@ -249,17 +246,12 @@ fn evaluate(
     times: &[f64],
 ) -> Result<(Level, Vec<Case>)> {
     let task = model.task();
-    let constrained = SynthesisOptions {
-        constraints: Some(Constraints::new(1e-2, 0.5)),
-        ..SynthesisOptions::default()
-    };
-    let opts = InferenceOptions {
-        observed: Some(vec![1]),
-        lambda: 0.1,
-        regularized_steps: 3,
-        starts: Starts::Given(vec![mean.to_vec()]),
-        ..InferenceOptions::new(Group::Rigid)
-    };
+    let constrained = SynthesisOptions::default().constraints(Some(Constraints::new(1e-2, 0.5)));
+    let opts = InferenceOptions::new(Group::Rigid)
+        .observed(Some(vec![1]))
+        .lambda(0.1)
+        .regularized_steps(3)
+        .starts(Starts::Given(vec![mean.to_vec()]));
     let mut cases = Vec::new();
     let (mut angle, mut translation, mut joint_translation) = (0.0, 0.0, 0.0);
     let (mut plain_dev, mut hard_dev) = (0.0f64, 0.0f64);

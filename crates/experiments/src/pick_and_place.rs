@@ -93,10 +93,7 @@ pub(crate) fn run(run: &mut Run) -> Result<()> {
         .map(|_| random_context(&mut g))
         .collect::<Result<_>>()?;
     let plain = SynthesisOptions::default();
-    let shrunk = SynthesisOptions {
-        shrinkage: LAMBDA,
-        ..SynthesisOptions::default()
-    };
+    let shrunk = SynthesisOptions::default().shrinkage(LAMBDA);
     let mut excursions = Vec::new();
     for (i, ctx) in unseen.iter().enumerate() {
         let f = frames(&task, ctx)?;

@@ -57,7 +57,7 @@ use riepbd_manifold_core::rotation::{self, Quat};
 use riepbd_manifold_core::{Manifold, ManifoldExt, Product, SharedManifold};
 use riepbd_quaternion::Quaternion;
 use riepbd_stats::mle::{self, MleOptions};
-use riepbd_stats::{GaussNewton, Gaussian, Gmm, Gmr, GmrOptions};
+use riepbd_stats::{GaussNewton, Gaussian, Gmm, Gmr, GmrOptions, Par};
 use serde::Serialize;
 
 use crate::motion_profiles::{lerp, min_jerk, normal, uniform, yaw_then};
@@ -281,16 +281,14 @@ struct Interface {
 
 impl Interface {
     fn new() -> Result<Self> {
-        let config = LqrConfig {
-            inertia: Weight::Isotropic(0.01),
-            damping: Weight::Isotropic(0.1),
-            control_cost: Weight::Diagonal(R_HSC.to_vec()),
-            regularization: 0.0,
-            ..LqrConfig::unit()
-        };
+        let config = LqrConfig::unit()
+            .inertia(Weight::Isotropic(0.01))
+            .damping(Weight::Isotropic(0.1))
+            .control_cost(Weight::Diagonal(R_HSC.to_vec()))
+            .regularization(0.0);
         let d = 3;
         let (a, b, _) = lqr::plant(d, &config)?;
-        let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 1.0 / RATE_HZ)?;
+        let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 1.0 / RATE_HZ, Par::Seq)?;
         Ok(Interface {
             config,
             ad_v: (0..2 * d)
@@ -362,7 +360,7 @@ fn execute(gmr: &Gmr, tr: &Trial, iface: &Interface) -> Result<Executed> {
     for (p, q) in tr.positions.iter().zip(&tr.intentions) {
         let assist = gmr.predict(p)?;
         let operator = operator_intention(m_out.clone(), q.to_vec(), &confidence)?;
-        let fused = ssc(&assist, &operator, &gn)?.fused;
+        let fused = ssc(&assist, &operator, &gn, Par::Seq)?.fused;
         ex.ssc_authority
             .push(authority(m, q, assist.mean(), fused.mean())?);
         ex.ssc.push(quat_of(fused.mean()));
@@ -382,15 +380,14 @@ fn execute(gmr: &Gmr, tr: &Trial, iface: &Interface) -> Result<Executed> {
 
 /// The library's teleoperation loop on the same (already noisy) operator.
 fn library_report(gmr: &Gmr, tr: &Trial, iface: &Interface, seed: u64) -> Result<TeleopReport> {
-    let script = OperatorScript {
-        inputs: tr.positions.iter().flatten().copied().collect(),
-        intentions: tr.intentions.iter().flatten().copied().collect(),
-        confidence: Weight::Diagonal(SIGMA_H.to_vec()),
-        noise: 0.0,
-        stiffness: HAND.0,
-        damping: HAND.1,
-        seed,
-    };
+    let script = OperatorScript::new()
+        .inputs(tr.positions.iter().flatten().copied().collect())
+        .intentions(tr.intentions.iter().flatten().copied().collect())
+        .confidence(Weight::Diagonal(SIGMA_H.to_vec()))
+        .noise(0.0)
+        .stiffness(HAND.0)
+        .damping(HAND.1)
+        .seed(seed);
     Ok(teleoperation(gmr, &script, &iface.config, RATE_HZ)?)
 }
 

@@ -41,7 +41,7 @@ use riepbd_kinematics::ik::{self, IkOptions, IkTarget};
 use riepbd_kinematics::{Chain, Pose, robots};
 use riepbd_manifold_core::{Manifold, ManifoldExt, SharedManifold, rotation};
 use riepbd_stats::mle::{self, MleOptions};
-use riepbd_stats::{Gaussian, Regularization, correlation};
+use riepbd_stats::{Gaussian, Par, Regularization, correlation};
 use serde::Serialize;
 
 use crate::bimanual_pouring::data::{WIDTH, two_hands};
@@ -350,7 +350,7 @@ fn offset_start(m: &dyn Manifold, mean: &[f64]) -> Result<Vec<f64>> {
 fn linear_response(lqr: &RiemannianLqr, xi0: &[f64], steps: usize) -> Result<Vec<f64>> {
     let d = lqr.dim();
     let (a, b, _) = lqr::plant(d, lqr.config())?;
-    let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 1.0 / BIMANUAL_RATE_HZ)?;
+    let (ad, bd) = discretize(a.as_ref(), b.as_ref(), 1.0 / BIMANUAL_RATE_HZ, Par::Seq)?;
     let gain = Mat::from_fn(d, 2 * d, |i, j| lqr.gain()[i * 2 * d + j]);
     let closed = &ad - &bd * &gain;
     let mut xi = Mat::from_fn(2 * d, 1, |i, _| xi0[i]);

@@ -7,7 +7,7 @@ mod common;
 
 use common::{max_abs_diff, rng, serial_chains};
 use k::nalgebra::Matrix4;
-use riepbd_kinematics::{Robot, Transform, robots};
+use riepbd_kinematics::{Transform, robots};
 
 /// The standard DH transform Rz(θ) Tz(d) Tx(a) Rx(α), with nalgebra.
 fn dh(theta: f64, d: f64, a: f64, alpha: f64) -> Matrix4<f64> {

@@ -2,7 +2,7 @@
 //! `params().check()`: `#[non_exhaustive]` fields with their defaults,
 //! `new()`, one builder-style setter per field with the field's name, and a
 //! `check()` that returns the options or an
-//! [`InputError::InvalidOption`](crate::InputError::InvalidOption) naming the
+//! [`InputError::InvalidParameter`](crate::InputError::InvalidParameter) naming the
 //! field and its value. [`option_setters!`](crate::option_setters) writes the
 //! first two; `check()` is each struct's own.
 
@@ -23,6 +23,9 @@
 /// let stop = Stop::new().tol(1e-9).max_iter(50);
 /// assert_eq!((stop.tol, stop.max_iter), (1e-9, 50));
 /// ```
+///
+/// Options with a required argument write their own constructor and take
+/// only the setters, `option_setters!(setters Fit { em: EmOptions })`.
 #[macro_export]
 macro_rules! option_setters {
     ($options:ident { $($field:ident: $ty:ty),* $(,)? }) => {
@@ -32,6 +35,11 @@ macro_rules! option_setters {
             pub fn new() -> Self {
                 <Self as ::core::default::Default>::default()
             }
+        }
+        $crate::option_setters!(setters $options { $($field: $ty),* });
+    };
+    (setters $options:ident { $($field:ident: $ty:ty),* $(,)? }) => {
+        impl $options {
             $(
                 #[doc = concat!("Sets [`", stringify!($field), "`](Self::", stringify!($field), ").")]
                 #[must_use]

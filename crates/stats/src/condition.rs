@@ -42,7 +42,9 @@ pub struct ConditionOptions {
     pub gauss_newton: GaussNewton,
 }
 
-riepbd_manifold_core::option_setters!(ConditionOptions { gauss_newton: GaussNewton });
+riepbd_manifold_core::option_setters!(ConditionOptions {
+    gauss_newton: GaussNewton
+});
 
 impl ConditionOptions {
     /// The checked form of these options.

@@ -35,7 +35,10 @@ impl Default for Regularization {
     }
 }
 
-riepbd_manifold_core::option_setters!(Regularization { diagonal: f64, shrinkage: f64 });
+riepbd_manifold_core::option_setters!(Regularization {
+    diagonal: f64,
+    shrinkage: f64
+});
 
 impl Regularization {
     /// Only the additive floor r·I.
@@ -50,7 +53,7 @@ impl Regularization {
     /// Checks the ranges.
     ///
     /// # Errors
-    /// [`StatsError::InvalidParameter`] for a negative or non-finite floor or a
+    /// [`InputError::InvalidParameter`] for a negative or non-finite floor or a
     /// shrinkage outside [0, 1].
     pub fn validate(&self) -> Result<()> {
         if !(self.diagonal >= 0.0 && self.diagonal.is_finite()) {
@@ -104,7 +107,7 @@ impl Regularization {
 /// The correlation matrix Σᵢⱼ / √(Σᵢᵢ Σⱼⱼ) of an n×n covariance.
 ///
 /// # Errors
-/// [`StatsError::InvalidParameter`] if a variance is not positive.
+/// [`InputError::InvalidParameter`] if a variance is not positive.
 pub fn correlation(cov: &[f64], n: usize) -> Result<Vec<f64>> {
     let sd: Vec<f64> = (0..n).map(|i| cov[i * n + i].sqrt()).collect();
     if let Some(i) = sd.iter().position(|s| s.is_nan() || *s <= 0.0) {

@@ -77,13 +77,20 @@ impl Default for EmOptions {
     }
 }
 
-riepbd_manifold_core::option_setters!(EmOptions { tol: f64, max_iter: usize, regularization: Regularization, mean: GaussNewton, residual_cache_bytes: usize, par: Par });
+riepbd_manifold_core::option_setters!(EmOptions {
+    tol: f64,
+    max_iter: usize,
+    regularization: Regularization,
+    mean: GaussNewton,
+    residual_cache_bytes: usize,
+    par: Par
+});
 
 impl EmOptions {
     /// Checks the ranges.
     ///
     /// # Errors
-    /// [`StatsError::InvalidParameter`].
+    /// [`InputError::InvalidParameter`].
     pub fn validate(&self) -> Result<()> {
         if !(self.tol >= 0.0 && self.tol.is_finite()) {
             return Err(StatsError::Input(InputError::InvalidParameter {

@@ -39,13 +39,16 @@ impl Default for GaussNewton {
     }
 }
 
-riepbd_manifold_core::option_setters!(GaussNewton { tol: f64, max_iter: usize });
+riepbd_manifold_core::option_setters!(GaussNewton {
+    tol: f64,
+    max_iter: usize
+});
 
 impl GaussNewton {
     /// Checks the options.
     ///
     /// # Errors
-    /// [`StatsError::InvalidParameter`] for a non-positive tolerance or a zero cap.
+    /// [`InputError::InvalidParameter`] for a non-positive tolerance or a zero cap.
     pub fn validate(&self) -> Result<()> {
         if !(self.tol > 0.0 && self.tol.is_finite()) {
             return Err(StatsError::Input(InputError::InvalidParameter {

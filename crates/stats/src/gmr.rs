@@ -86,7 +86,11 @@ impl Default for GmrOptions {
     }
 }
 
-riepbd_manifold_core::option_setters!(GmrOptions { covariance: GmrCovariance, mean: GaussNewton, par: Par });
+riepbd_manifold_core::option_setters!(GmrOptions {
+    covariance: GmrCovariance,
+    mean: GaussNewton,
+    par: Par
+});
 
 /// A mixture prepared for regression from some parts to the others.
 #[derive(Debug, Clone)]

@@ -52,7 +52,14 @@ impl Default for KMeansOptions {
     }
 }
 
-riepbd_manifold_core::option_setters!(KMeansOptions { restarts: usize, max_iter: usize, seed: u64, mean: GaussNewton, regularization: Regularization, par: Par });
+riepbd_manifold_core::option_setters!(KMeansOptions {
+    restarts: usize,
+    max_iter: usize,
+    seed: u64,
+    mean: GaussNewton,
+    regularization: Regularization,
+    par: Par
+});
 
 /// The outcome of [`kmeans`].
 #[derive(Debug, Clone)]
@@ -407,7 +414,7 @@ pub enum Init<'a> {
 /// Initialises a K-component mixture on the rows of `data` and runs EM.
 ///
 /// # Errors
-/// As the initialisation and [`em`]; a given model with another K or manifold.
+/// As the initialisation and [`em`](crate::em::em); a given model with another K or manifold.
 pub fn fit(
     manifold: SharedManifold,
     data: &(impl AsRows + ?Sized),

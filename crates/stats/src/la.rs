@@ -28,7 +28,7 @@ impl Cholesky {
     ///
     /// # Errors
     /// [`StatsError::NotPositiveDefinite`] naming `what` and the failing pivot,
-    /// or [`StatsError::Shape`] unless `a` has n² entries.
+    /// or [`InputError::Shape`] unless `a` has n² entries.
     pub fn new(a: &[f64], n: usize, what: impl FnOnce() -> String) -> Result<Self> {
         let mut c = Cholesky {
             n,
@@ -225,7 +225,7 @@ fn outer(acc: &mut [f64], u: &[f64], w: f64, n: usize) {
 /// most [`SYMMETRY_TOL`]) and returns it exactly symmetrised.
 ///
 /// # Errors
-/// [`StatsError::Shape`], [`StatsError::NonFinite`] or [`StatsError::NotSymmetric`]
+/// [`InputError::Shape`], [`InputError::NonFinite`] or [`InputError::NotSymmetric`]
 /// naming `what`.
 pub fn checked_symmetric(a: &[f64], n: usize, what: &dyn Fn() -> String) -> Result<Vec<f64>> {
     if a.len() != n * n {
@@ -262,7 +262,7 @@ pub fn checked_symmetric(a: &[f64], n: usize, what: &dyn Fn() -> String) -> Resu
 /// Checks that every entry of `v` is finite.
 ///
 /// # Errors
-/// [`StatsError::NonFinite`] naming `what` and the first bad entry.
+/// [`InputError::NonFinite`] naming `what` and the first bad entry.
 pub fn finite(v: &[f64], what: &dyn Fn() -> String) -> Result<()> {
     match v.iter().position(|x| !x.is_finite()) {
         None => Ok(()),

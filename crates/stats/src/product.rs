@@ -49,7 +49,9 @@ pub struct ProductOptions {
     pub gauss_newton: GaussNewton,
 }
 
-riepbd_manifold_core::option_setters!(ProductOptions { gauss_newton: GaussNewton });
+riepbd_manifold_core::option_setters!(ProductOptions {
+    gauss_newton: GaussNewton
+});
 
 impl ProductOptions {
     /// The checked form of these options.

@@ -231,7 +231,7 @@ mod tests {
         assert_eq!(missing.looked_at.len(), 1);
         assert_eq!(missing.looked_at[0].source, SHARED_ENV);
         // Nothing under `elsewhere` exists: it is watched itself.
-        assert_eq!(missing.watch(), [elsewhere.clone()]);
+        assert_eq!(missing.watch(), std::slice::from_ref(&elsewhere));
         // RIEPBD_LETTERS names the letters folder and comes first.
         let letters = top.join("shared/data/letters");
         let env = |name: &str| match name {

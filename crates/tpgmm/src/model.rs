@@ -91,7 +91,17 @@ pub enum InitMethod {
 }
 
 /// Options of [`TpGmm::fit`].
+///
+/// ```
+/// use riepbd_tpgmm::{FitOptions, ModelKind};
+///
+/// let opts = FitOptions::new(6).kind(ModelKind::Classic).check()?;
+/// assert_eq!(opts.k, 6);
+/// assert!(FitOptions::new(0).check().is_err());
+/// # Ok::<(), riepbd_tpgmm::TpGmmError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct FitOptions {
     /// Number of components K.
     pub k: usize,
@@ -121,7 +131,43 @@ impl FitOptions {
             par: Par::default(),
         }
     }
+
+    /// Checks K and the EM options (the initialisation is checked against
+    /// the task space when fitting).
+    ///
+    /// # Errors
+    /// [`InputError::InvalidParameter`] for K = 0, or the EM options' error.
+    pub fn validate(&self) -> Result<()> {
+        if self.k == 0 {
+            return Err(InputError::invalid(
+                "FitOptions::k",
+                0,
+                "at least one component is needed",
+            )
+            .into());
+        }
+        self.em
+            .validate()
+            .map_err(|e| TpGmmError::stats("fit options", e))
+    }
+
+    /// The checked form: `self` if [`validate`](Self::validate) accepts it.
+    ///
+    /// # Errors
+    /// As [`validate`](Self::validate).
+    pub fn check(self) -> Result<Self> {
+        self.validate()?;
+        Ok(self)
+    }
 }
+
+riepbd_manifold_core::option_setters!(setters FitOptions {
+    k: usize,
+    kind: ModelKind,
+    init: InitMethod,
+    em: EmOptions,
+    par: Par,
+});
 
 /// Where each part of each frame sits in the stacked manifold.
 #[derive(Debug, Clone)]
@@ -215,6 +261,7 @@ impl TpGmm {
         demos: &[Demonstration],
         opts: &FitOptions,
     ) -> Result<(Self, FitReport)> {
+        opts.validate()?;
         let (frames, data, lengths) = project_demos(task, demos, opts.kind)?;
         let layout = Layout::new(task, frames, opts.kind)?;
         let amb = layout.manifold.ambient_dim();

@@ -23,6 +23,7 @@ use riepbd_manifold_core::InputError;
 /// Options of synthesis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[non_exhaustive]
 pub struct SynthesisOptions {
     /// The task parts given as input; by default the time parts.
     pub inputs: Option<Vec<usize>>,
@@ -52,6 +53,46 @@ impl Default for SynthesisOptions {
             constraints: None,
             par: Par::default(),
         }
+    }
+}
+
+riepbd_manifold_core::option_setters!(SynthesisOptions {
+    inputs: Option<Vec<usize>>,
+    gmr: GmrOptions,
+    shrinkage: f64,
+    product: GaussNewton,
+    constraints: Option<Constraints>,
+    par: Par,
+});
+
+impl SynthesisOptions {
+    /// Checks the shrinkage and the constraints (the inputs are checked
+    /// against the model when a synthesizer is built).
+    ///
+    /// # Errors
+    /// [`InputError::InvalidParameter`] naming the value, or the shrinkage's
+    /// error from statistics.
+    pub fn validate(&self) -> Result<()> {
+        Regularization::new()
+            .shrinkage(self.shrinkage)
+            .validate()
+            .map_err(|e| TpGmmError::stats("synthesis shrinkage", e))?;
+        self.product
+            .validate()
+            .map_err(|e| TpGmmError::stats("synthesis product", e))?;
+        match &self.constraints {
+            Some(c) => c.validate(),
+            None => Ok(()),
+        }
+    }
+
+    /// The checked form: `self` if [`validate`](Self::validate) accepts it.
+    ///
+    /// # Errors
+    /// As [`validate`](Self::validate).
+    pub fn check(self) -> Result<Self> {
+        self.validate()?;
+        Ok(self)
     }
 }
 
@@ -200,13 +241,8 @@ impl TpGmm {
                 ),
             });
         }
+        opts.validate()?;
         let shrink = Regularization::new().shrinkage(opts.shrinkage);
-        shrink
-            .validate()
-            .map_err(|e| TpGmmError::stats("synthesis shrinkage", e))?;
-        if let Some(c) = &opts.constraints {
-            c.validate()?;
-        }
         let task = self.task();
         let time_parts = task.parts_with(Role::Time);
         let inputs = opts.inputs.clone().unwrap_or_else(|| time_parts.clone());

@@ -91,7 +91,7 @@ impl TaskSpace {
     /// [`TpGmmError::Role`] when a part does not fit its role (time must be
     /// R¹, positions Rⁿ with one n ∈ {2, 3} for all, orientations `Quat`, and
     /// orientations need 3-D positions or a planar (n = 2) task where they turn
-    /// about z), [`InputError::Shape`](riepbd_manifold_core::InputError::Shape) for a wrong number of roles.
+    /// about z), [`InputError::Shape`] for a wrong number of roles.
     pub fn new(manifold: SharedManifold, roles: Vec<Role>) -> Result<Self> {
         let product = match manifold.as_product() {
             Some(p) => p.clone(),

@@ -107,7 +107,7 @@ impl Transform {
     /// The identity of `group` on Rⁿ.
     ///
     /// # Errors
-    /// [`InputError::InvalidParameter`](riepbd_manifold_core::InputError::InvalidParameter) for n other than 2 or 3.
+    /// [`InputError::InvalidParameter`] for n other than 2 or 3.
     pub fn identity(group: Group, n: usize) -> Result<Self> {
         check_n(n)?;
         Ok(Transform {

@@ -160,7 +160,9 @@ impl RiccatiOptions {
     /// [`InputError::InvalidParameter`] naming the option.
     pub fn validate(&self) -> Result<()> {
         if !(self.tol > 0.0 && self.tol < 1.0) {
-            return Err(InputError::invalid("RiccatiOptions::tol", self.tol, "must lie in (0, 1)").into());
+            return Err(
+                InputError::invalid("RiccatiOptions::tol", self.tol, "must lie in (0, 1)").into(),
+            );
         }
         if self.max_iter == 0 {
             return Err(InputError::invalid(

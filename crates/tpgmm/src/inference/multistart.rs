@@ -23,7 +23,6 @@ use crate::error::{Result, TpGmmError};
 use crate::frame::Frame;
 use crate::model::TpGmm;
 use crate::transform::Transform;
-use riepbd_manifold_core::InputError;
 
 /// The inferred context.
 #[derive(Debug, Clone)]
@@ -126,20 +125,7 @@ impl Problem<'_> {
 /// match the positions, invalid options or starts; a start that fails is
 /// skipped unless all fail.
 pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inferred> {
-    if opts.prune_gap.is_nan() || opts.prune_gap <= 0.0 {
-        return Err(TpGmmError::Input(InputError::InvalidParameter {
-            name: "prune_gap",
-            value: opts.prune_gap.to_string(),
-            reason: "must be positive (infinity disables pruning)",
-        }));
-    }
-    if !(opts.lambda >= 0.0 && opts.lambda.is_finite()) {
-        return Err(TpGmmError::Input(InputError::InvalidParameter {
-            name: "lambda",
-            value: opts.lambda.to_string(),
-            reason: "must be finite and non-negative",
-        }));
-    }
+    opts.validate()?;
     let problem = Problem::new(model, data, opts)?;
     let inflated = if opts.lambda > 0.0 && opts.regularized_steps > 0 {
         Some(inflate(&problem.gmm, opts.lambda)?)

@@ -2,8 +2,10 @@
 //! context, the observed parts, the E-step regularisation λ of (4.15), the
 //! initial contexts, the stopping rules and where the starts run.
 
+use riepbd_manifold_core::InputError;
 use riepbd_stats::Par;
 
+use crate::error::Result;
 use crate::transform::{Group, Transform};
 
 /// Where inference starts.
@@ -22,7 +24,17 @@ pub enum Starts {
 }
 
 /// Options of [`infer`](super::infer).
+///
+/// ```
+/// use riepbd_tpgmm::{Group, InferenceOptions};
+///
+/// let opts = InferenceOptions::new(Group::Rigid).lambda(0.1).regularized_steps(3).check()?;
+/// assert_eq!(opts.max_iter, 100);
+/// assert!(InferenceOptions::new(Group::Rigid).prune_gap(0.0).check().is_err());
+/// # Ok::<(), riepbd_tpgmm::TpGmmError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct InferenceOptions {
     /// The group every frame's context is searched in.
     pub group: Group,
@@ -84,4 +96,52 @@ impl InferenceOptions {
             ..InferenceOptions::new(group)
         }
     }
+
+    /// Checks λ and the pruning gap (the observed parts and the starts are
+    /// checked against the model when inference runs).
+    ///
+    /// # Errors
+    /// [`InputError::InvalidParameter`] naming the value.
+    pub fn validate(&self) -> Result<()> {
+        if self.prune_gap.is_nan() || self.prune_gap <= 0.0 {
+            return Err(InputError::invalid(
+                "prune_gap",
+                self.prune_gap,
+                "must be positive (infinity disables pruning)",
+            )
+            .into());
+        }
+        if !(self.lambda >= 0.0 && self.lambda.is_finite()) {
+            return Err(InputError::invalid(
+                "lambda",
+                self.lambda,
+                "must be finite and non-negative",
+            )
+            .into());
+        }
+        Ok(())
+    }
+
+    /// The checked form: `self` if [`validate`](Self::validate) accepts it.
+    ///
+    /// # Errors
+    /// As [`validate`](Self::validate).
+    pub fn check(self) -> Result<Self> {
+        self.validate()?;
+        Ok(self)
+    }
 }
+
+riepbd_manifold_core::option_setters!(setters InferenceOptions {
+    group: Group,
+    observed: Option<Vec<usize>>,
+    lambda: f64,
+    regularized_steps: usize,
+    starts: Starts,
+    max_iter: usize,
+    tol: f64,
+    m_step_iterations: usize,
+    hmm: bool,
+    prune_gap: f64,
+    par: Par,
+});

@@ -112,11 +112,9 @@ fn hmm_inference_from_an_untimed_partial_motion() {
         .flat_map(|g| [g.mean()[0], g.mean()[1]])
         .collect();
     let run = |hmm: bool| {
-        let opts = InferenceOptions {
-            observed: Some(vec![1]),
-            hmm,
-            ..InferenceOptions::new(Group::Rigid)
-        };
+        let opts = InferenceOptions::new(Group::Rigid)
+            .observed(Some(vec![1]))
+            .hmm(hmm);
         let got = infer(&model, &data, &opts).unwrap();
         let t = &got.transforms[0];
         let dv = ((t.translation_part()[0] - 3.0).powi(2)

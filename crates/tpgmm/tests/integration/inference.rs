@@ -141,10 +141,7 @@ fn m_step_gradient_matches_finite_differences() {
     );
     // Spatial data only (no time).
     let spatial: Vec<f64> = data.chunks_exact(3).flat_map(|r| [r[1], r[2]]).collect();
-    let opts = InferenceOptions {
-        observed: Some(vec![1]),
-        ..InferenceOptions::new(Group::Rigid)
-    };
+    let opts = InferenceOptions::new(Group::Rigid).observed(Some(vec![1]));
     check_gradient(&model, &spatial, &opts, &theta, 4);
 }
 
@@ -229,11 +226,9 @@ fn inference_recovers_a_two_frame_rigid_context_from_the_synthesised_motion() {
     let at_truth = infer(
         &model,
         &data,
-        &InferenceOptions {
-            starts: Starts::Given(vec![truth.to_vec()]),
-            max_iter: 1,
-            ..InferenceOptions::new(Group::Rigid)
-        },
+        &InferenceOptions::new(Group::Rigid)
+            .starts(Starts::Given(vec![truth.to_vec()]))
+            .max_iter(1),
     )
     .unwrap();
     // Plain maximum likelihood from 8 rotations.
@@ -258,12 +253,10 @@ fn inference_recovers_a_two_frame_rigid_context_from_the_synthesised_motion() {
     // E-step regularisation (4.15) leads EM to a likelihood at least that of
     // the truth (thesis Fig. 4.2).
     let single = |lambda: f64| {
-        let o = InferenceOptions {
-            starts: Starts::Given(vec![contexts[0].clone()]),
-            lambda,
-            regularized_steps: 3,
-            ..InferenceOptions::new(Group::Rigid)
-        };
+        let o = InferenceOptions::new(Group::Rigid)
+            .starts(Starts::Given(vec![contexts[0].clone()]))
+            .lambda(lambda)
+            .regularized_steps(3);
         infer(&model, &data, &o).unwrap().log_likelihood
     };
     let (plain, regularised) = (single(0.0), single(1.0));
@@ -286,16 +279,12 @@ fn bad_inference_input_is_an_error() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("sample 0"), "{e}");
-    let opts = InferenceOptions {
-        starts: Starts::Given(vec![vec![Transform::identity(Group::Affine, 2).unwrap()]]),
-        ..InferenceOptions::new(Group::Rigid)
-    };
+    let opts = InferenceOptions::new(Group::Rigid).starts(Starts::Given(vec![vec![
+        Transform::identity(Group::Affine, 2).unwrap(),
+    ]]));
     let e = infer(&model, &[0.0, 1.0, 2.0], &opts).unwrap_err();
     assert!(e.to_string().contains("start 0"), "{e}");
-    let opts = InferenceOptions {
-        lambda: -1.0,
-        ..InferenceOptions::new(Group::Rigid)
-    };
+    let opts = InferenceOptions::new(Group::Rigid).lambda(-1.0);
     assert!(infer(&model, &[0.0, 1.0, 2.0], &opts).is_err());
 }
 
@@ -315,10 +304,7 @@ fn merging_and_pruning_starts_keep_the_best_start() {
     let full = infer(
         &model,
         &data,
-        &InferenceOptions {
-            prune_gap: f64::INFINITY,
-            ..InferenceOptions::new(Group::Rigid)
-        },
+        &InferenceOptions::new(Group::Rigid).prune_gap(f64::INFINITY),
     )
     .unwrap();
     assert!((fast.log_likelihood - full.log_likelihood).abs() < 1e-6);
@@ -326,9 +312,6 @@ fn merging_and_pruning_starts_keep_the_best_start() {
         let (da, dv) = rigid_error(a, b);
         assert!(da < 1e-4 && dv < 1e-3, "{da} {dv}");
     }
-    let bad = InferenceOptions {
-        prune_gap: 0.0,
-        ..InferenceOptions::new(Group::Rigid)
-    };
+    let bad = InferenceOptions::new(Group::Rigid).prune_gap(0.0);
     assert!(infer(&model, &data, &bad).is_err());
 }

@@ -146,10 +146,7 @@ fn two_frame_synthesis_on_rn_is_the_information_fusion_of_the_frame_views() {
         })
         .collect();
     for kind in [ModelKind::Joint, ModelKind::Classic] {
-        let opts = FitOptions {
-            kind,
-            ..FitOptions::new(3)
-        };
+        let opts = FitOptions::new(3).kind(kind);
         let (model, _) = TpGmm::fit(&task, &demos, &opts).unwrap();
         let ctx = [
             task.frame(&Transform::se2(0.5, [1.0, 1.0]).unwrap())
@@ -294,10 +291,7 @@ fn shrinkage_removes_the_correlations_of_each_view() {
         .frame(&Transform::se2(0.7, [0.0, 0.0]).unwrap())
         .unwrap()];
     let plain = model.synthesizer(&f, &SynthesisOptions::default()).unwrap();
-    let opts = SynthesisOptions {
-        shrinkage: 1.0,
-        ..SynthesisOptions::default()
-    };
+    let opts = SynthesisOptions::default().shrinkage(1.0);
     let shrunk = model.synthesizer(&f, &opts).unwrap();
     let a = plain.predict(&[0.4]).unwrap();
     let b = shrunk.predict(&[0.4]).unwrap();

@@ -29,10 +29,7 @@ fn inference_error_grows_with_the_sigma_distance_of_the_context() {
     // The classic TP-GMM (independent frames): the joint model of Alg. 4.1
     // also learns how the demonstrated contexts correlate the frames, which
     // biases the inference of a context outside them (reported below).
-    let classic = FitOptions {
-        kind: ModelKind::Classic,
-        ..FitOptions::new(6)
-    };
+    let classic = FitOptions::new(6).kind(ModelKind::Classic);
     let (model, _) = TpGmm::fit(&task, &demos, &classic).unwrap();
     let (joint, _) = TpGmm::fit(&task, &demos, &FitOptions::new(6)).unwrap();
     let dist = ContextDistribution::fit(context_manifold(), &contexts, 1e-4).unwrap();
@@ -63,13 +60,11 @@ fn inference_error_grows_with_the_sigma_distance_of_the_context() {
                 .collect();
             // The thesis's procedure: spatial data only, from the mean
             // context, λ = 0.1 for the first three steps.
-            let opts = InferenceOptions {
-                observed: Some(vec![1]),
-                lambda: 0.1,
-                regularized_steps: 3,
-                starts: Starts::Given(vec![mean.clone()]),
-                ..InferenceOptions::new(Group::Rigid)
-            };
+            let opts = InferenceOptions::new(Group::Rigid)
+                .observed(Some(vec![1]))
+                .lambda(0.1)
+                .regularized_steps(3)
+                .starts(Starts::Given(vec![mean.clone()]));
             let got = infer(&model, &spatial, &opts).unwrap();
             errs.push(context_error(truth, &got.transforms));
             let j = infer(&joint, &spatial, &opts).unwrap();
@@ -134,10 +129,7 @@ fn discrete_constraints_keep_the_motion_on_the_hole_axes_at_3_sigma() {
     let (model, _) = TpGmm::fit(&task, &demos, &FitOptions::new(6)).unwrap();
     let dist = ContextDistribution::fit(context_manifold(), &contexts, 1e-4).unwrap();
     let grid: Vec<f64> = (0..100).map(|i| i as f64 / 99.0).collect();
-    let constrained = SynthesisOptions {
-        constraints: Some(Constraints::new(1e-2, 0.5)),
-        ..SynthesisOptions::default()
-    };
+    let constrained = SynthesisOptions::default().constraints(Some(Constraints::new(1e-2, 0.5)));
     let (mut plain_dev, mut hard_dev) = (0.0f64, 0.0f64);
     for ctx in dist.contour(3.0, 6).unwrap() {
         let frames: Vec<Frame> = ctx.iter().map(|t| task.frame(t).unwrap()).collect();
@@ -153,10 +145,7 @@ fn discrete_constraints_keep_the_motion_on_the_hole_axes_at_3_sigma() {
     );
     assert!(hard_dev < 0.5 * plain_dev, "{hard_dev} vs {plain_dev}");
     // Bad thresholds are refused.
-    let bad = SynthesisOptions {
-        constraints: Some(Constraints::new(1.0, 0.5)),
-        ..SynthesisOptions::default()
-    };
+    let bad = SynthesisOptions::default().constraints(Some(Constraints::new(1.0, 0.5)));
     let f: Vec<Frame> = contexts[0].iter().map(|t| task.frame(t).unwrap()).collect();
     assert!(model.synthesizer(&f, &bad).is_err());
 }

@@ -134,41 +134,6 @@ impl LqrConfig {
         }
     }
 
-    /// Sets [`inertia`](Self::inertia).
-    #[must_use]
-    pub fn inertia(mut self, inertia: Weight) -> Self {
-        self.inertia = inertia;
-        self
-    }
-
-    /// Sets [`damping`](Self::damping).
-    #[must_use]
-    pub fn damping(mut self, damping: Weight) -> Self {
-        self.damping = damping;
-        self
-    }
-
-    /// Sets [`control_cost`](Self::control_cost).
-    #[must_use]
-    pub fn control_cost(mut self, control_cost: Weight) -> Self {
-        self.control_cost = control_cost;
-        self
-    }
-
-    /// Sets [`regularization`](Self::regularization).
-    #[must_use]
-    pub fn regularization(mut self, regularization: f64) -> Self {
-        self.regularization = regularization;
-        self
-    }
-
-    /// Sets [`riccati`](Self::riccati).
-    #[must_use]
-    pub fn riccati(mut self, riccati: RiccatiOptions) -> Self {
-        self.riccati = riccati;
-        self
-    }
-
     /// Checks the regularisation and the Riccati options.
     ///
     /// # Errors
@@ -188,6 +153,14 @@ impl LqrConfig {
         Ok(self)
     }
 }
+
+riepbd_manifold_core::option_setters!(setters LqrConfig {
+    inertia: Weight,
+    damping: Weight,
+    control_cost: Weight,
+    regularization: f64,
+    riccati: RiccatiOptions,
+});
 
 /// The r of Σ̃ = Σ + r I must be finite and non-negative.
 fn check_regularization(r: f64) -> Result<()> {

@@ -185,55 +185,6 @@ impl OperatorScript {
         Self::default()
     }
 
-    /// Sets [`inputs`](Self::inputs).
-    #[must_use]
-    pub fn inputs(mut self, inputs: Vec<f64>) -> Self {
-        self.inputs = inputs;
-        self
-    }
-
-    /// Sets [`intentions`](Self::intentions).
-    #[must_use]
-    pub fn intentions(mut self, intentions: Vec<f64>) -> Self {
-        self.intentions = intentions;
-        self
-    }
-
-    /// Sets [`confidence`](Self::confidence).
-    #[must_use]
-    pub fn confidence(mut self, confidence: Weight) -> Self {
-        self.confidence = confidence;
-        self
-    }
-
-    /// Sets [`noise`](Self::noise).
-    #[must_use]
-    pub fn noise(mut self, noise: f64) -> Self {
-        self.noise = noise;
-        self
-    }
-
-    /// Sets [`stiffness`](Self::stiffness).
-    #[must_use]
-    pub fn stiffness(mut self, stiffness: f64) -> Self {
-        self.stiffness = stiffness;
-        self
-    }
-
-    /// Sets [`damping`](Self::damping).
-    #[must_use]
-    pub fn damping(mut self, damping: f64) -> Self {
-        self.damping = damping;
-        self
-    }
-
-    /// Sets [`seed`](Self::seed).
-    #[must_use]
-    pub fn seed(mut self, seed: u64) -> Self {
-        self.seed = seed;
-        self
-    }
-
     /// Checks that noise, stiffness and damping are non-negative (the sizes
     /// of the samples are checked against the GMR by [`teleoperation`]).
     ///
@@ -264,6 +215,16 @@ impl OperatorScript {
         Ok(self)
     }
 }
+
+riepbd_manifold_core::option_setters!(setters OperatorScript {
+    inputs: Vec<f64>,
+    intentions: Vec<f64>,
+    confidence: Weight,
+    noise: f64,
+    stiffness: f64,
+    damping: f64,
+    seed: u64,
+});
 
 /// What the simulated teleoperation measured at each sample.
 #[derive(Debug, Clone, PartialEq)]

@@ -365,48 +365,6 @@ impl IkOptions {
         Self::default()
     }
 
-    /// Sets [`max_iterations`](Self::max_iterations).
-    #[must_use]
-    pub fn max_iterations(mut self, max_iterations: usize) -> Self {
-        self.max_iterations = max_iterations;
-        self
-    }
-
-    /// Sets [`tolerance`](Self::tolerance).
-    #[must_use]
-    pub fn tolerance(mut self, tolerance: f64) -> Self {
-        self.tolerance = tolerance;
-        self
-    }
-
-    /// Sets [`initial_damping`](Self::initial_damping).
-    #[must_use]
-    pub fn initial_damping(mut self, initial_damping: f64) -> Self {
-        self.initial_damping = initial_damping;
-        self
-    }
-
-    /// Sets [`max_step`](Self::max_step).
-    #[must_use]
-    pub fn max_step(mut self, max_step: f64) -> Self {
-        self.max_step = max_step;
-        self
-    }
-
-    /// Sets [`restarts`](Self::restarts).
-    #[must_use]
-    pub fn restarts(mut self, restarts: usize) -> Self {
-        self.restarts = restarts;
-        self
-    }
-
-    /// Sets [`rest_posture`](Self::rest_posture).
-    #[must_use]
-    pub fn rest_posture(mut self, rest_posture: Option<RestPosture>) -> Self {
-        self.rest_posture = rest_posture;
-        self
-    }
-
     /// Checks the ranges: a positive, finite tolerance, initial damping and
     /// step limit, and a rest posture of finite numbers with its gain in
     /// (0, 1]. Its length is checked against the chain by the solvers.
@@ -454,6 +412,15 @@ impl IkOptions {
         Ok(self)
     }
 }
+
+riepbd_manifold_core::option_setters!(setters IkOptions {
+    max_iterations: usize,
+    tolerance: f64,
+    initial_damping: f64,
+    max_step: f64,
+    restarts: usize,
+    rest_posture: Option<RestPosture>,
+});
 
 /// The result of [`solve`].
 #[derive(Debug, Clone, PartialEq)]

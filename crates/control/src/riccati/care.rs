@@ -13,7 +13,7 @@
 
 use faer::{Mat, MatRef};
 
-use super::checks::{Checked, check_inputs};
+use super::checks::{Checked, accept_residual, check_inputs};
 use super::lyapunov::lyapunov;
 use super::sign::sign_iteration;
 use super::spectrum::spectral_abscissa;
@@ -146,13 +146,7 @@ pub fn care(
     } else {
         None
     };
-    if !(rel <= opts.accept_residual) {
-        return Err(ControlError::Residual {
-            equation: "CARE",
-            residual: rel,
-            bound: opts.accept_residual,
-        });
-    }
+    accept_residual("CARE", rel, opts)?;
     Ok(RiccatiSolution {
         x,
         gain,

@@ -13,6 +13,7 @@ use riepbd_manifold_core::InputError;
 use riepbd_manifold_core::linalg::factor_kernel;
 use riepbd_stats::Par;
 
+use super::RiccatiOptions;
 use crate::dense::{Dense, sym_in_place};
 use crate::error::{ControlError, Result};
 
@@ -186,4 +187,22 @@ pub(super) fn check_inputs(
         g,
         rinv_bt,
     })
+}
+
+/// The relative residual `rel` of `equation` is at most
+/// [`RiccatiOptions::accept_residual`].
+pub(super) fn accept_residual(
+    equation: &'static str,
+    rel: f64,
+    opts: &RiccatiOptions,
+) -> Result<()> {
+    if rel <= opts.accept_residual {
+        Ok(())
+    } else {
+        Err(ControlError::Residual {
+            equation,
+            residual: rel,
+            bound: opts.accept_residual,
+        })
+    }
 }

@@ -12,7 +12,7 @@
 
 use faer::{Mat, MatRef};
 
-use super::checks::{Checked, check_inputs};
+use super::checks::{Checked, accept_residual, check_inputs};
 use super::lyapunov::stein;
 use super::spectrum::spectral_radius;
 use super::{RiccatiOptions, RiccatiSolution};
@@ -126,13 +126,7 @@ pub fn dare(
     } else {
         None
     };
-    if !(rel <= opts.accept_residual) {
-        return Err(ControlError::Residual {
-            equation: "DARE",
-            residual: rel,
-            bound: opts.accept_residual,
-        });
-    }
+    accept_residual("DARE", rel, opts)?;
     Ok(RiccatiSolution {
         x,
         gain: k,

@@ -105,55 +105,6 @@ impl RiccatiOptions {
         Self::default()
     }
 
-    /// Sets [`tol`](Self::tol).
-    #[must_use]
-    pub fn tol(mut self, tol: f64) -> Self {
-        self.tol = tol;
-        self
-    }
-
-    /// Sets [`max_iter`](Self::max_iter).
-    #[must_use]
-    pub fn max_iter(mut self, max_iter: usize) -> Self {
-        self.max_iter = max_iter;
-        self
-    }
-
-    /// Sets [`max_refine`](Self::max_refine).
-    #[must_use]
-    pub fn max_refine(mut self, max_refine: usize) -> Self {
-        self.max_refine = max_refine;
-        self
-    }
-
-    /// Sets [`refine_below`](Self::refine_below).
-    #[must_use]
-    pub fn refine_below(mut self, refine_below: f64) -> Self {
-        self.refine_below = refine_below;
-        self
-    }
-
-    /// Sets [`accept_residual`](Self::accept_residual).
-    #[must_use]
-    pub fn accept_residual(mut self, accept_residual: f64) -> Self {
-        self.accept_residual = accept_residual;
-        self
-    }
-
-    /// Sets [`stability`](Self::stability).
-    #[must_use]
-    pub fn stability(mut self, stability: StabilityCheck) -> Self {
-        self.stability = stability;
-        self
-    }
-
-    /// Sets [`par`](Self::par).
-    #[must_use]
-    pub fn par(mut self, par: Par) -> Self {
-        self.par = par;
-        self
-    }
-
     /// Checks the ranges.
     ///
     /// # Errors
@@ -198,3 +149,13 @@ impl RiccatiOptions {
         Ok(self)
     }
 }
+
+riepbd_manifold_core::option_setters!(setters RiccatiOptions {
+    tol: f64,
+    max_iter: usize,
+    max_refine: usize,
+    refine_below: f64,
+    accept_residual: f64,
+    stability: StabilityCheck,
+    par: Par,
+});

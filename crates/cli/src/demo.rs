@@ -34,15 +34,16 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         }
         return Ok(());
     }
-    let opts = Options {
-        out: args.out.clone(),
-        quick: args.quick,
-        data: args.data.clone(),
-        seed: args.seed,
-        png: args.png,
-        progress: true,
-        verbose: true,
-    };
+    let opts = if args.quick {
+        Options::quick(&args.out)
+    } else {
+        Options::new(&args.out)
+    }
+    .data(args.data.clone())
+    .seed(args.seed)
+    .png(args.png)
+    .progress(true)
+    .verbose(true);
     let names: Vec<&str> = if args.name == "all" {
         DEMOS.iter().map(|d| d.name).collect()
     } else {

@@ -37,18 +37,15 @@ fn time_and_two_poses_pass_the_laws() {
         p
     };
     let minus = |q: [f64; 4]| q.map(|c| -c);
-    let cfg = LawConfig {
-        edge_cases: vec![
-            Case::new("origin", m.origin(), m.origin(), vec![0.0; 13]),
-            Case::new(
-                "antipodal and near-π quaternions",
-                point(0.0, id, id),
-                point(1.0, minus(id), near_pi),
-                vec![0.1; 13],
-            ),
-        ],
-        ..LawConfig::default()
-    };
+    let cfg = LawConfig::new().edge_cases(vec![
+        Case::new("origin", m.origin(), m.origin(), vec![0.0; 13]),
+        Case::new(
+            "antipodal and near-π quaternions",
+            point(0.0, id, id),
+            point(1.0, minus(id), near_pi),
+            vec![0.1; 13],
+        ),
+    ]);
     check_all(&m, &cfg).unwrap_or_else(|v| panic!("{v}"));
 }
 
@@ -198,14 +195,12 @@ fn schild_ladder_converges_to_the_sphere_transport() {
     );
     assert!(e64 < 1e-2);
     // And the law passes with it, at a tolerance matching its first-order error.
-    let cfg = LawConfig {
-        ladder: Ladder::Schild {
+    let cfg = LawConfig::new()
+        .ladder(Ladder::Schild {
             rungs: 200,
             tol: 5e-2,
-        },
-        cases: 32,
-        ..LawConfig::default()
-    };
+        })
+        .cases(32);
     check_all(&s2, &cfg).unwrap_or_else(|v| panic!("{v}"));
 }
 

@@ -27,8 +27,10 @@ mod tp_common;
 pub use error::{ExperimentError, Result};
 pub use report::{Metric, Report};
 
-/// How to run a demo.
+/// How to run a demo: [`Options::new`] or [`Options::quick`], then a setter
+/// per field (`quick` is set by the constructor).
 #[derive(Debug, Clone)]
+#[non_exhaustive]
 pub struct Options {
     /// The folder the demo writes `<name>/` into.
     pub out: PathBuf,
@@ -69,6 +71,15 @@ impl Options {
         }
     }
 }
+
+riepbd_manifold_core::option_setters!(setters Options {
+    out: PathBuf,
+    data: Option<PathBuf>,
+    seed: u64,
+    png: bool,
+    progress: bool,
+    verbose: bool,
+});
 
 /// The `main` of the root package's example for demo `name`: runs it with
 /// the command-line flags `--quick`, `--out DIR` (default `target/demos`),

@@ -167,7 +167,15 @@ impl Case {
 }
 
 /// Settings of [`check_all`].
+///
+/// ```
+/// use riepbd_manifold_core::laws::{LawConfig, Ladder};
+///
+/// let cfg = LawConfig::new().cases(32).ladder(Ladder::Schild { rungs: 200, tol: 5e-2 });
+/// assert_eq!((cfg.cases, cfg.tol), (32, 1e-9));
+/// ```
 #[derive(Debug, Clone)]
+#[non_exhaustive]
 pub struct LawConfig {
     /// Random cases (default 256, or `PROPTEST_CASES` if that is larger).
     pub cases: u32,
@@ -201,6 +209,15 @@ impl Default for LawConfig {
         }
     }
 }
+
+crate::option_setters!(LawConfig {
+    cases: u32,
+    tol: f64,
+    max_tangent_norm: f64,
+    ladder: Ladder,
+    edge_cases: Vec<Case>,
+    seed: u64,
+});
 
 /// A broken law, with the case that breaks it.
 #[derive(Debug, Clone)]

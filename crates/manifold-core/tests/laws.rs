@@ -398,15 +398,12 @@ fn rejected(m: &dyn Manifold) -> (LawViolation, Case) {
 fn flat_spaces_pass_the_laws() {
     for n in [1, 3] {
         let m = Flat::new(n);
-        let cfg = LawConfig {
-            edge_cases: vec![Case::new(
-                "far apart",
-                m.origin(),
-                vec![1e6; n],
-                vec![-3.0; n],
-            )],
-            ..LawConfig::default()
-        };
+        let cfg = LawConfig::new().edge_cases(vec![Case::new(
+            "far apart",
+            m.origin(),
+            vec![1e6; n],
+            vec![-3.0; n],
+        )]);
         pass(&m, &cfg);
     }
 }
@@ -414,18 +411,15 @@ fn flat_spaces_pass_the_laws() {
 #[test]
 fn the_circle_passes_the_laws_up_to_its_cut_locus() {
     let near_antipode = Circle.exp(&[1.0, 0.0], &[PI - 1e-7]).unwrap();
-    let cfg = LawConfig {
-        edge_cases: vec![
-            Case::new("antipodes", vec![1.0, 0.0], vec![-1.0, 0.0], vec![0.5]),
-            Case::new(
-                "just inside the cut locus",
-                vec![1.0, 0.0],
-                near_antipode,
-                vec![-(PI - 1e-7)],
-            ),
-        ],
-        ..LawConfig::default()
-    };
+    let cfg = LawConfig::new().edge_cases(vec![
+        Case::new("antipodes", vec![1.0, 0.0], vec![-1.0, 0.0], vec![0.5]),
+        Case::new(
+            "just inside the cut locus",
+            vec![1.0, 0.0],
+            near_antipode,
+            vec![-(PI - 1e-7)],
+        ),
+    ]);
     pass(&Circle, &cfg);
 }
 
@@ -490,10 +484,7 @@ fn the_same_seed_checks_and_reports_the_same_cases() {
     let (_, a) = rejected(&m);
     let (_, b) = rejected(&m);
     assert_eq!(a, b);
-    let cfg = LawConfig {
-        seed: 7,
-        ..LawConfig::default()
-    };
+    let cfg = LawConfig::new().seed(7);
     let c = check_all(&m, &cfg).unwrap_err().case.unwrap();
     assert_ne!(c.x, a.x, "another seed, other cases");
 }

@@ -196,10 +196,7 @@ fn ill_conditioned_cases(m: &Spd) -> Vec<(Case, f64)> {
 fn spd_spaces_pass_the_laws() {
     for n in [1, 2, 3, 5] {
         let m = Spd::new(n).unwrap();
-        let cfg = LawConfig {
-            edge_cases: well_conditioned_cases(&m),
-            ..LawConfig::default()
-        };
+        let cfg = LawConfig::new().edge_cases(well_conditioned_cases(&m));
         assert_eq!(cfg.tol, 1e-9);
         let report = check_all(&m, &cfg).unwrap_or_else(|v| panic!("{v}"));
         assert_eq!(report.edge_cases, cfg.edge_cases.len());
@@ -214,12 +211,7 @@ fn ill_conditioned_edge_cases_pass_at_their_conditioning_tolerance() {
         for (case, kappa) in ill_conditioned_cases(&m) {
             let tol = (kappa * f64::EPSILON).max(1e-9);
             assert!(tol < 1e-3, "{}: κ = {kappa:e}", case.label);
-            let cfg = LawConfig {
-                cases: 0,
-                tol,
-                edge_cases: vec![case],
-                ..LawConfig::default()
-            };
+            let cfg = LawConfig::new().cases(0).tol(tol).edge_cases(vec![case]);
             check_all(&m, &cfg).unwrap_or_else(|v| panic!("tol {tol:e}: {v}"));
         }
     }

@@ -98,10 +98,7 @@ fn edge_cases(m: &Sphere) -> Vec<Case> {
 fn spheres_pass_the_laws() {
     for n in [1, 2, 3, 5] {
         let m = Sphere::new(n).unwrap();
-        let cfg = LawConfig {
-            edge_cases: edge_cases(&m),
-            ..LawConfig::default()
-        };
+        let cfg = LawConfig::new().edge_cases(edge_cases(&m));
         let report = check_all(&m, &cfg).unwrap_or_else(|v| panic!("{v}"));
         assert_eq!(report.edge_cases, 13);
     }
@@ -114,12 +111,10 @@ fn spheres_pass_the_laws() {
 fn spheres_pass_the_laws_at_1e_minus_12() {
     for n in [1, 2, 3, 5] {
         let m = Sphere::new(n).unwrap();
-        let cfg = LawConfig {
-            edge_cases: edge_cases(&m),
-            tol: 1e-12,
-            seed: 0x0005_9ee2,
-            ..LawConfig::default()
-        };
+        let cfg = LawConfig::new()
+            .edge_cases(edge_cases(&m))
+            .tol(1e-12)
+            .seed(0x0005_9ee2);
         check_all(&m, &cfg).unwrap_or_else(|v| panic!("{v}"));
     }
 }

@@ -17,12 +17,7 @@ pub fn fresh_dir(name: &str) -> PathBuf {
 
 /// Quick options writing into `dir`, without progress bars or printing.
 pub fn quick(dir: &Path) -> Options {
-    Options {
-        quick: true,
-        progress: false,
-        verbose: false,
-        ..Options::quick(dir)
-    }
+    Options::quick(dir).progress(false).verbose(false)
 }
 
 /// What a quick run produced.

@@ -13,7 +13,7 @@
 //! | what | here |
 //! |---|---|
 //! | Cholesky A = L Lᵀ, triangular solves, L⁻¹, A⁻¹ = L⁻ᵀL⁻¹, ln det | [`cholesky`] |
-//! | A B, T S Tᵀ, R T R, (A + Aᵀ)/2, sub-matrices, Newton–Schulz | [`products`] |
+//! | A B, L B for lower-triangular L, T S Tᵀ, R T R, (A + Aᵀ)/2, sub-matrices, Newton–Schulz | [`products`] |
 //! | symmetric eigendecomposition (cyclic Jacobi) | [`eigen`] |
 //! | general inverse (Gauss–Jordan with partial pivoting), determinant | [`inverse`] |
 //!
@@ -33,5 +33,5 @@ pub use cholesky::{
 pub use eigen::{Buf, SymEig, eigenvalues_into, jacobi_pair, symmetric_eigen, weighted_gram};
 pub use inverse::{determinant, invert_in_place};
 pub use products::{
-    congruence, mat_mul, matmul_kernel, sandwich, square_mul, sub_matrix, symmetrize,
+    congruence, lower_mul, mat_mul, matmul_kernel, sandwich, square_mul, sub_matrix, symmetrize,
 };

@@ -28,6 +28,25 @@ pub fn mat_mul(a: &[f64], b: &[f64], m: usize, k: usize, n: usize, out: &mut [f6
     }
 }
 
+/// out = L B for a lower-triangular m×m L and an m×n B, row-major: entry
+/// (i, j) is Σ_{k ≤ i} l_ik b_kj, so the upper triangle of L is never read
+/// (the whitening r = L⁻¹ u of a residual, or of a Jacobian, by the inverse
+/// Cholesky factor). Half the work of [`mat_mul`], and the same bits when the
+/// upper triangle is zero.
+#[inline]
+pub fn lower_mul(l: &[f64], b: &[f64], m: usize, n: usize, out: &mut [f64]) {
+    let (l, b, out) = (&l[..m * m], &b[..m * n], &mut out[..m * n]);
+    for i in 0..m {
+        for j in 0..n {
+            let mut acc = 0.0;
+            for k in 0..=i {
+                acc += l[i * m + k] * b[k * n + j];
+            }
+            out[i * n + j] = acc;
+        }
+    }
+}
+
 /// out = A B for n×n matrices, row-major. Sizes up to 8 (every manifold
 /// dimension of robotics data) run [`matmul_kernel`] compiled for their
 /// constant size; larger ones [`mat_mul`].
@@ -189,6 +208,37 @@ mod tests {
             }
         }
         out
+    }
+
+    #[test]
+    fn the_lower_triangular_product_reads_only_the_lower_triangle() {
+        let (m, n) = (4, 3);
+        let b: Vec<f64> = (0..m * n).map(|i| (i as f64 * 0.61).cos()).collect();
+        let lower: Vec<f64> = (0..m * m)
+            .map(|i| {
+                if i % m <= i / m {
+                    (i as f64 * 0.29).sin() + 1.0
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        // The same L with garbage above the diagonal.
+        let noisy: Vec<f64> = lower
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| if i % m > i / m { 1e3 * i as f64 } else { v })
+            .collect();
+        let (mut want, mut got) = (vec![0.0; m * n], vec![0.0; m * n]);
+        mat_mul(&lower, &b, m, m, n, &mut want);
+        lower_mul(&noisy, &b, m, n, &mut got);
+        assert_eq!(got, want);
+        // A column: the whitening of one residual.
+        let mut col = vec![0.0; m];
+        lower_mul(&noisy, &b[..m], m, 1, &mut col);
+        let mut col_want = vec![0.0; m];
+        mat_mul(&lower, &b[..m], m, m, 1, &mut col_want);
+        assert_eq!(col, col_want);
     }
 
     #[test]

@@ -98,7 +98,7 @@ impl Problem<'_> {
                 self.log_jacobian(sm, parts, mu, yi, &dy, &mut dlog)?;
                 r.copy_from_slice(&ev.white[(c * ns + i) * d..(c * ns + i + 1) * d]);
                 // J = L⁻¹ dLog (lower-triangular L⁻¹).
-                linalg::mat_mul(&self.whiten[c], &dlog, d, d, g_total, &mut jac);
+                linalg::lower_mul(&self.whiten[c], &dlog, d, g_total, &mut jac);
                 for a in 0..g_total {
                     let mut s = 0.0;
                     for row in 0..d {

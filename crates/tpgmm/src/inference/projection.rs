@@ -176,7 +176,7 @@ impl Problem<'_> {
             let base = self.ln_priors[c] + self.gmm.components()[c].log_normalizer();
             for i in 0..ns {
                 let o = (c * ns + i) * d;
-                linalg::mat_mul(p, &res[o..o + d], d, d, 1, &mut white[o..o + d]);
+                linalg::lower_mul(p, &res[o..o + d], d, 1, &mut white[o..o + d]);
                 let q: f64 = white[o..o + d].iter().map(|x| x * x).sum();
                 lp[i * k + c] = base - 0.5 * q;
             }

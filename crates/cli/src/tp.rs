@@ -194,7 +194,7 @@ pub(crate) struct SynthArgs {
     /// The new context: `{"frames": [...]}` with one frame per model frame.
     #[arg(long)]
     frames: PathBuf,
-    /// Time queries start:stop:count, e.g. 0:1:200.
+    /// Time queries start:stop:count, e.g. 0:1:200 (count at most 10⁶).
     #[arg(long, default_value = "0:1:200")]
     grid: String,
     /// λ of the covariance shrinkage (B.1) of each frame's prediction.
@@ -206,7 +206,12 @@ pub(crate) struct SynthArgs {
     out: PathBuf,
 }
 
-/// Parses `start:stop:count` into `count` evenly spaced values.
+/// The most time queries one `tp synth` takes: its rows are held in memory
+/// until the output is written (about 10⁶ × the row width × 8 bytes).
+pub(crate) const MAX_GRID_POINTS: usize = 1_000_000;
+
+/// Parses `start:stop:count` into `count` evenly spaced values, with
+/// 1 ≤ count ≤ [`MAX_GRID_POINTS`] checked before anything is allocated.
 fn parse_grid(grid: &str) -> Result<Vec<f64>> {
     let fields: Vec<&str> = grid.split(':').collect();
     let bad = || format!("--grid `{grid}`: expected start:stop:count, e.g. 0:1:200");
@@ -218,6 +223,9 @@ fn parse_grid(grid: &str) -> Result<Vec<f64>> {
     let count: usize = count.trim().parse().with_context(bad)?;
     if !(start.is_finite() && stop.is_finite()) || count == 0 {
         bail!("{}: finite bounds and a count of at least 1", bad());
+    }
+    if count > MAX_GRID_POINTS {
+        bail!("--grid `{grid}`: {count} time queries, at most {MAX_GRID_POINTS} are supported");
     }
     Ok((0..count)
         .map(|i| {
@@ -445,10 +453,10 @@ pub(crate) struct ClassifyArgs {
     /// The result is reliable when the best average log-likelihood per
     /// sample is at least this (default: the best model's training
     /// average minus --tolerance).
-    #[arg(long = "min-log-likelihood")]
+    #[arg(long = "min-log-likelihood", value_parser = finite)]
     min_log_likelihood: Option<f64>,
     /// Nats per sample below the training average still called reliable.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, value_parser = finite)]
     tolerance: f64,
 }
 
@@ -509,4 +517,14 @@ fn classify(args: &ClassifyArgs) -> Result<()> {
     });
     println!("{json}");
     Ok(())
+}
+
+/// A finite number, for the thresholds whose NaN or infinity would make
+/// every comparison meaningless (refused as a usage error, exit code 2).
+fn finite(arg: &str) -> std::result::Result<f64, String> {
+    match arg.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(x) => Err(format!("`{arg}` is {x}, a finite number is needed")),
+        Err(e) => Err(format!("`{arg}` is not a number: {e}")),
+    }
 }

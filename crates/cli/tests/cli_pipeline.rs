@@ -262,6 +262,32 @@ fn tp_fit_synth_infer_and_classify_recover_the_context() {
     assert_eq!(&header[..3], ["t", "x", "y"]);
     assert_eq!(header.len(), 3 + 4);
     assert_eq!(rows.len(), 50);
+    // Grid counts beyond the documented limit are refused before anything
+    // is allocated (they used to overflow the capacity or abort).
+    let huge = dir.join("huge.csv");
+    for grid in [
+        "0:1:18446744073709551615",
+        "0:1:100000000000",
+        "0:1:1000001",
+    ] {
+        let count = grid.rsplit(':').next().unwrap();
+        refused(
+            &[
+                "tp",
+                "synth",
+                "--model",
+                s(&models[0]),
+                "--frames",
+                s(&context),
+                "--grid",
+                grid,
+                "--out",
+                s(&huge),
+            ],
+            &[&format!("{count} time queries"), "at most 1000000"],
+            &huge,
+        );
+    }
     let worst = rows
         .iter()
         .map(|r| {
@@ -377,6 +403,29 @@ fn refused(args: &[&str], needles: &[&str], out: &Path) {
         .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
         .collect();
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+}
+
+#[test]
+fn non_finite_classification_thresholds_are_usage_errors() {
+    for (flag, value) in [
+        ("--tolerance", "NaN"),
+        ("--tolerance", "inf"),
+        ("--min-log-likelihood", "NaN"),
+        ("--min-log-likelihood", "-inf"),
+    ] {
+        let arg = format!("{flag}={value}");
+        let r = riepbd(&[
+            "tp", "classify", "--models", "a.json", "--data", "b.csv", "--group", "se2", &arg,
+        ]);
+        // Refused while parsing the command line, before any file is read.
+        assert_eq!(r.code, Some(2), "{arg}: {}", r.stderr);
+        assert!(
+            r.stderr.contains(flag) && r.stderr.contains("a finite number is needed"),
+            "{arg}: {}",
+            r.stderr
+        );
+        assert!(!r.stderr.contains("a.json"), "{}", r.stderr);
+    }
 }
 
 #[test]

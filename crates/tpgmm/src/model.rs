@@ -322,6 +322,26 @@ impl TpGmm {
                 ),
             });
         }
+        let time_parts = task.parts_with(Role::Time).len();
+        if time_range.len() != time_parts {
+            return Err(TpGmmError::Mismatch {
+                what: "time range".into(),
+                reason: format!(
+                    "{} ranges for {time_parts} time part(s) of the task space",
+                    time_range.len()
+                ),
+            });
+        }
+        if let Some((t, [lo, hi])) = time_range
+            .iter()
+            .enumerate()
+            .find(|(_, [lo, hi])| !(lo.is_finite() && hi.is_finite() && lo <= hi))
+        {
+            return Err(TpGmmError::Mismatch {
+                what: "time range".into(),
+                reason: format!("range {t} is [{lo}, {hi}], not finite bounds lo ≤ hi"),
+            });
+        }
         let layout = Layout::new(&task, frames, kind)?;
         if **stacked.manifold() != *layout.manifold {
             return Err(TpGmmError::Mismatch {

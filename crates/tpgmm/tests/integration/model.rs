@@ -208,6 +208,26 @@ fn serde_round_trip_of_a_bimanual_two_frame_model() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("format_version 99"), "{err}");
+    // A time range that does not match the task's time parts, or is not an
+    // interval, is refused on loading instead of failing in synthesis.
+    let value: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let ranges = value["time_range"].clone();
+    assert_eq!(ranges.as_array().map(Vec::len), Some(1), "{ranges}");
+    for (bad, needle) in [
+        (serde_json::json!([]), "0 ranges for 1 time part"),
+        (
+            serde_json::json!([[0.0, 1.0], [0.0, 1.0]]),
+            "2 ranges for 1 time part",
+        ),
+        (serde_json::json!([[1.0, 0.0]]), "range 0 is [1, 0]"),
+    ] {
+        let mut edited = value.clone();
+        edited["time_range"] = bad;
+        let err = serde_json::from_value::<TpGmm>(edited)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("time range") && err.contains(needle), "{err}");
+    }
 }
 
 #[test]

@@ -89,22 +89,16 @@ pub(crate) struct ModelFile {
 
 impl ModelFile {
     pub(crate) fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| IoError::File {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = riepbd::io::read_text(path)?;
         let version: serde_json::Value =
             serde_json::from_str(&text).map_err(|source| IoError::Json {
                 path: path.to_path_buf(),
                 source,
             })?;
-        match version
-            .get("format_version")
-            .and_then(serde_json::Value::as_u64)
-        {
-            Some(v) if v == u64::from(FORMAT_VERSION) => {}
+        match version.get("format_version") {
+            Some(v) if v.as_u64() == Some(u64::from(FORMAT_VERSION)) => {}
             Some(v) => bail!(
-                "{}: model file format_version {v}; this riepbd reads version {FORMAT_VERSION}",
+                "{}: model file format_version {v}; this riepbd reads version {FORMAT_VERSION} (a whole number)",
                 path.display()
             ),
             None => bail!(

@@ -406,6 +406,57 @@ fn refused(args: &[&str], needles: &[&str], out: &Path) {
 }
 
 #[test]
+fn model_files_with_a_bom_load_and_bad_format_versions_are_named() {
+    let dir = scratch("versions");
+    let data = dir.join("line.csv");
+    let rows: String = (0..20)
+        .map(|i| format!("{},{}\n", i as f64 / 19.0, 2.0 * i as f64 / 19.0 + noise(i)))
+        .collect();
+    std::fs::write(&data, format!("t,x\n{rows}")).unwrap();
+    let model = dir.join("model.json");
+    ok(&[
+        "fit",
+        "--data",
+        s(&data),
+        "--manifold",
+        "R1*R1",
+        "--components",
+        "2",
+        "--out",
+        s(&model),
+    ]);
+    let json = std::fs::read_to_string(&model).unwrap();
+    // Saved by an editor that writes a byte-order mark: read as before.
+    let bom = dir.join("bom.json");
+    std::fs::write(&bom, format!("\u{feff}{json}")).unwrap();
+    // The same report but for its first line, the file's name.
+    let body = |out: String| out.split_once('\n').unwrap().1.to_string();
+    let plain = body(ok(&["inspect", s(&model)]));
+    assert!(plain.contains("K = 2"), "{plain}");
+    assert_eq!(body(ok(&["inspect", s(&bom)])), plain);
+    // A format_version that is there but not the supported whole number is
+    // named as it is, not reported missing.
+    let value: serde_json::Value = serde_json::from_str(&json).unwrap();
+    for (version, shown) in [
+        (serde_json::json!(-1), "format_version -1"),
+        (serde_json::json!("1"), "format_version \"1\""),
+        (serde_json::json!(2), "format_version 2"),
+    ] {
+        let mut edited = value.clone();
+        edited["format_version"] = version;
+        let path = dir.join("edited.json");
+        std::fs::write(&path, edited.to_string()).unwrap();
+        let r = riepbd(&["inspect", s(&path)]);
+        assert_eq!(r.code, Some(1), "{}", r.stderr);
+        assert!(
+            r.stderr.contains(shown) && r.stderr.contains("reads version 1"),
+            "{}",
+            r.stderr
+        );
+    }
+}
+
+#[test]
 fn non_finite_classification_thresholds_are_usage_errors() {
     for (flag, value) in [
         ("--tolerance", "NaN"),

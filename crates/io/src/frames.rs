@@ -43,6 +43,7 @@ use serde_json::Value;
 
 use self::doc::{ContextDoc, DemoId, Finite, FrameDoc, FramesDoc, Obj, numbers};
 use crate::error::{IoError, Result};
+use crate::text::read_text;
 
 /// One frame as written in a file.
 #[derive(Debug, Clone, PartialEq)]
@@ -299,13 +300,6 @@ impl ContextFile {
             frames: frame_list(doc.frames, "frames", path)?,
         })
     }
-}
-
-fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|source| IoError::File {
-        path: path.to_path_buf(),
-        source,
-    })
 }
 
 /// `text` (the contents of `path`) as a `T`. A value of the wrong type or

@@ -5,10 +5,12 @@ mod error;
 #[cfg(feature = "tpgmm")]
 pub mod frames;
 pub mod table;
+pub mod text;
 pub mod write;
 
 pub use error::{IoError, Result};
 #[cfg(feature = "tpgmm")]
 pub use frames::{ContextFile, FrameSpec, FramesFile};
 pub use table::{Demonstrations, Table};
+pub use text::read_text;
 pub use write::{write_atomic, write_csv, write_json};

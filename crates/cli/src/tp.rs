@@ -429,6 +429,14 @@ fn infer_cmd(args: &InferArgs) -> Result<()> {
     let (parts, points) = args.inference.observed(model, &file.columns, &file.spec)?;
     let opts = args.inference.options(model, parts)?;
     let result = infer(model, &points, &opts).context("context inference")?;
+    if !result.log_likelihood.is_finite() {
+        bail!(
+            "{}: context inference ended with log-likelihood {} (a sample far outside the model, \
+             or an overflow); no context is reported",
+            args.inference.data.display(),
+            result.log_likelihood
+        );
+    }
     let first = &result.transforms[0];
     let n = first.dim();
     let json = serde_json::json!({

@@ -312,6 +312,36 @@ fn tp_fit_synth_infer_and_classify_recover_the_context() {
         "se2",
     ]);
     let v_json: serde_json::Value = serde_json::from_str(json.trim()).unwrap();
+    // One sample at 1e300 makes the likelihood overflow: an error naming the
+    // file, not a `"log_likelihood": null` with exit 0.
+    let far = dir.join("far.csv");
+    let mut text = std::fs::read_to_string(&traj).unwrap();
+    let header_end = text.find('\n').unwrap() + 1;
+    let first_row_end = header_end + text[header_end..].find('\n').unwrap();
+    let mut fields: Vec<String> = text[header_end..first_row_end]
+        .split(',')
+        .map(String::from)
+        .collect();
+    fields[1] = "1e300".into();
+    text.replace_range(header_end..first_row_end, &fields.join(","));
+    std::fs::write(&far, text).unwrap();
+    let r = riepbd(&[
+        "tp",
+        "infer",
+        "--model",
+        s(&models[0]),
+        "--data",
+        s(&far),
+        "--group",
+        "se2",
+    ]);
+    assert_eq!(r.code, Some(1), "{}\n{}", r.stdout, r.stderr);
+    assert!(r.stdout.is_empty(), "{}", r.stdout);
+    assert!(
+        r.stderr.contains("far.csv") && r.stderr.contains("log-likelihood -inf"),
+        "{}",
+        r.stderr
+    );
     let a = &v_json["A"];
     let angle = a[1][0].as_f64().unwrap().atan2(a[0][0].as_f64().unwrap());
     let b: Vec<f64> = v_json["b"]

@@ -123,6 +123,8 @@ impl Transform {
     /// # Errors
     /// A wrong length or a non-finite v.
     pub fn translation(v: &[f64]) -> Result<Self> {
+        // The dimension first: the identity is n², and n comes from the input.
+        check_n(v.len())?;
         Self::checked(Group::Translation, identity(v.len()), v.to_vec())
     }
 

@@ -91,6 +91,13 @@ fn bad_transforms_and_frames_are_errors() {
     ));
     let t3 = Transform::translation(&[1.0, 2.0, 3.0]).unwrap();
     assert!(matches!(task.frame(&t3), Err(TpGmmError::Mismatch { .. })));
+    // A translation of 10⁶ numbers (a 2 MB context file) is refused by its
+    // dimension before the n² identity is built (it used to abort).
+    let e = Transform::translation(&vec![0.0; 1_000_000]).unwrap_err();
+    assert!(
+        e.to_string().contains("transform dimension") && e.to_string().contains("1000000"),
+        "{e}"
+    );
     // Roles that do not fit the parts.
     let e = TaskSpace::new(prod(vec![r(2), r(2)]), vec![Role::Time, Role::Position]).unwrap_err();
     assert!(e.to_string().contains("time must be R^1"), "{e}");

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use riepbd::io::{Demonstrations, Table, write_csv};
+use riepbd::io::{Demonstrations, Table, refuse_input_as_output, write_csv};
 use riepbd::manifold::{Manifold, Product, SharedManifold};
 use riepbd::stats::{self, EmOptions, Gmr, GmrOptions, Init, KMeansOptions, Regularization};
 
@@ -119,6 +119,7 @@ fn kbins_labels(m: &dyn Manifold, demos: &Demonstrations) -> Vec<f64> {
 
 pub(crate) fn fit(args: &FitArgs) -> Result<()> {
     let a = &args.data;
+    refuse_input_as_output(&args.out, &[&a.data])?;
     let m = a.manifold()?;
     let demos = a.demonstrations(&*m)?;
     let data = demos.all_points();
@@ -205,6 +206,7 @@ pub(crate) fn check_parts(parts: &[usize], len: usize, model: &Path, spec: &str)
 }
 
 pub(crate) fn regress(args: &RegressArgs) -> Result<()> {
+    refuse_input_as_output(&args.out, &[&args.model, &args.data])?;
     let file = ModelFile::read(&args.model)?;
     let gmm = file.gmm(&args.model)?;
     let Some(product) = gmm.manifold().as_product() else {

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
-use riepbd::io::{ContextFile, FrameSpec, FramesFile, Table, write_csv};
+use riepbd::io::{ContextFile, FrameSpec, FramesFile, Table, refuse_input_as_output, write_csv};
 use riepbd::manifold::{Kind, Product, SharedManifold};
 use riepbd::tpgmm::{
     Demonstration, FitOptions, Frame, Group, InferenceOptions, InitMethod, ModelKind, Role,
@@ -90,6 +90,9 @@ fn default_roles(product: &Product) -> Vec<Role> {
 
 fn fit(args: &FitArgs) -> Result<()> {
     let a = &args.data;
+    let mut inputs = vec![a.data.as_path()];
+    inputs.extend(args.frames.as_deref());
+    refuse_input_as_output(&args.out, &inputs)?;
     let m = a.manifold()?;
     let product = m
         .as_product()
@@ -260,6 +263,7 @@ fn context_frames(model: &TpGmm, path: &std::path::Path) -> Result<Vec<Frame>> {
 }
 
 fn synth(args: &SynthArgs) -> Result<()> {
+    refuse_input_as_output(&args.out, &[&args.model, &args.frames])?;
     let file = ModelFile::read(&args.model)?;
     let model = file.tpgmm(&args.model)?;
     let time = model.task().parts_with(Role::Time);

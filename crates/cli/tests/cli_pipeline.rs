@@ -487,6 +487,71 @@ fn model_files_with_a_bom_load_and_bad_format_versions_are_named() {
 }
 
 #[test]
+#[cfg(unix)]
+fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
+    let dir = scratch("same");
+    let data = dir.join("line.csv");
+    let rows: String = (0..20)
+        .map(|i| format!("{},{}\n", i as f64 / 19.0, 2.0 * i as f64 / 19.0 + noise(i)))
+        .collect();
+    let csv = format!("t,x\n{rows}");
+    std::fs::write(&data, &csv).unwrap();
+    let model = dir.join("model.json");
+    let fit = |out: &Path| {
+        riepbd(&[
+            "fit",
+            "--data",
+            s(&data),
+            "--manifold",
+            "R1*R1",
+            "--components",
+            "2",
+            "--out",
+            s(out),
+        ])
+    };
+    assert!(fit(&model).ok);
+    let json = std::fs::read_to_string(&model).unwrap();
+    let link = dir.join("link.csv");
+    std::os::unix::fs::symlink(&data, &link).unwrap();
+    let hard = dir.join("hard.json");
+    std::fs::hard_link(&model, &hard).unwrap();
+    let regress = |out: &Path| {
+        riepbd(&[
+            "regress",
+            "--model",
+            s(&model),
+            "--in",
+            "0",
+            "--data",
+            s(&data),
+            "--out",
+            s(out),
+        ])
+    };
+    // The data file itself, through a symbolic link, the model, and a hard
+    // link to the model.
+    for r in [
+        fit(&data),
+        fit(&link),
+        regress(&model),
+        regress(&data),
+        regress(&hard),
+    ] {
+        assert_eq!(r.code, Some(1), "{}", r.stderr);
+        assert!(
+            r.stderr.contains("this output is the input file"),
+            "{}",
+            r.stderr
+        );
+    }
+    assert_eq!(std::fs::read_to_string(&data).unwrap(), csv);
+    assert_eq!(std::fs::read_to_string(&model).unwrap(), json);
+    // Another output next to them is fine.
+    assert!(regress(&dir.join("out.csv")).ok);
+}
+
+#[test]
 fn non_finite_classification_thresholds_are_usage_errors() {
     for (flag, value) in [
         ("--tolerance", "NaN"),

@@ -97,6 +97,15 @@ pub enum IoError {
         /// What is wrong.
         reason: String,
     },
+    /// An output path that is one of the command's input files (the same
+    /// file, through any link): writing it would destroy the input.
+    #[error("{output}: this output is the input file {input}; write it somewhere else")]
+    OutputIsInput {
+        /// The output path as given.
+        output: PathBuf,
+        /// The input path as given.
+        input: PathBuf,
+    },
 }
 
 /// Result with [`IoError`].

@@ -13,4 +13,4 @@ pub use error::{IoError, Result};
 pub use frames::{ContextFile, FrameSpec, FramesFile};
 pub use table::{Demonstrations, Table};
 pub use text::read_text;
-pub use write::{write_atomic, write_csv, write_json};
+pub use write::{refuse_input_as_output, write_atomic, write_csv, write_json};

@@ -9,6 +9,40 @@ use std::path::Path;
 
 use crate::error::{IoError, Result};
 
+/// Refuses an output path that names the same file as one of `inputs`
+/// (the same device and inode on Unix, so hard and symbolic links count;
+/// the same canonical path elsewhere). Paths that do not exist yet are never
+/// an input. Call it before the work, so that nothing is computed for an
+/// output that would destroy its input.
+///
+/// # Errors
+/// [`IoError::OutputIsInput`] naming both paths.
+pub fn refuse_input_as_output(output: &Path, inputs: &[&Path]) -> Result<()> {
+    let Ok(out) = std::fs::metadata(output) else {
+        return Ok(());
+    };
+    for &input in inputs {
+        if std::fs::metadata(input).is_ok_and(|inp| same_file(&out, &inp, output, input)) {
+            return Err(IoError::OutputIsInput {
+                output: output.to_path_buf(),
+                input: input.to_path_buf(),
+            });
+        }
+    }
+    Ok(())
+}
+
+#[cfg(unix)]
+fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata, _: &Path, _: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    (a.dev(), a.ino()) == (b.dev(), b.ino())
+}
+
+#[cfg(not(unix))]
+fn same_file(_: &std::fs::Metadata, _: &std::fs::Metadata, a: &Path, b: &Path) -> bool {
+    matches!((a.canonicalize(), b.canonicalize()), (Ok(x), Ok(y)) if x == y)
+}
+
 /// Writes the bytes `produce` emits to `path`, atomically.
 ///
 /// # Errors

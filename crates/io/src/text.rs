@@ -1,6 +1,6 @@
 //! Reading a text input file: its contents as UTF-8, with a leading
-//! byte-order mark (U+FEFF, which some editors write at the start of JSON as
-//! of CSV) dropped, so that a BOM is accepted in JSON as it is in CSV.
+//! byte-order mark dropped (U+FEFF, which some editors write at the start of
+//! JSON and CSV files), so JSON with a BOM is accepted as CSV with one is.
 
 use std::path::Path;
 

@@ -7,6 +7,7 @@
 //! demonstration. The point coordinates follow the ambient order of the
 //! manifold (for example `t, x, y, z, qw, qx, qy, qz` on R¹ × R³ × Quat).
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use riepbd_manifold_core::Manifold;
@@ -324,19 +325,19 @@ impl Demonstrations {
         } else {
             vec!["0"; table.len()]
         };
+        // Demonstrations in the order of their first row; the index by id
+        // keeps the grouping linear in the number of rows.
         let mut demos: Vec<Demo> = Vec::new();
-        for (i, id) in ids.iter().enumerate() {
-            let k = match demos.iter().position(|d| d.id == *id) {
-                Some(k) => k,
-                None => {
-                    demos.push(Demo {
-                        id: (*id).to_string(),
-                        points: Vec::new(),
-                        lines: Vec::new(),
-                    });
-                    demos.len() - 1
-                }
-            };
+        let mut index: HashMap<&str, usize> = HashMap::new();
+        for (i, &id) in ids.iter().enumerate() {
+            let k = *index.entry(id).or_insert_with(|| {
+                demos.push(Demo {
+                    id: id.to_string(),
+                    points: Vec::new(),
+                    lines: Vec::new(),
+                });
+                demos.len() - 1
+            });
             demos[k]
                 .points
                 .extend_from_slice(&points[i * a..(i + 1) * a]);
@@ -387,6 +388,26 @@ mod tests {
         assert_eq!(d.demos[0].points, [0.0, 1.0, 2.0, 1.0, 5.0, 6.0]);
         assert_eq!(d.demos[0].lines, [2, 4]);
         assert_eq!(d.demos[1].points, [0.0, 3.0, 4.0]);
+    }
+
+    #[test]
+    fn many_interleaved_demonstrations_are_grouped_row_by_row() {
+        let m = parse_spec("R1").unwrap();
+        let (demos, rows) = (5_000, 4);
+        let mut text = String::from("demo,t\n");
+        for r in 0..rows {
+            for d in 0..demos {
+                text.push_str(&format!("d{d},{r}\n"));
+            }
+        }
+        let g = Demonstrations::from_table(&table(&text), &*m, None, "demo").unwrap();
+        assert_eq!(g.demos.len(), demos);
+        for (d, demo) in g.demos.iter().enumerate() {
+            assert_eq!(demo.id, format!("d{d}"));
+            assert_eq!(demo.points, [0.0, 1.0, 2.0, 3.0]);
+            let lines: Vec<u64> = (0..rows).map(|r| (r * demos + d + 2) as u64).collect();
+            assert_eq!(demo.lines, lines);
+        }
     }
 
     #[test]

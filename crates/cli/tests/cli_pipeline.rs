@@ -435,26 +435,37 @@ fn refused(args: &[&str], needles: &[&str], out: &Path) {
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
 }
 
-#[test]
-fn model_files_with_a_bom_load_and_bad_format_versions_are_named() {
-    let dir = scratch("versions");
+/// `dir/line.csv`, 20 noisy samples of x = 2t, and the path `dir/model.json`
+/// for a model of it.
+fn line_data(dir: &Path) -> (PathBuf, PathBuf) {
     let data = dir.join("line.csv");
     let rows: String = (0..20)
         .map(|i| format!("{},{}\n", i as f64 / 19.0, 2.0 * i as f64 / 19.0 + noise(i)))
         .collect();
     std::fs::write(&data, format!("t,x\n{rows}")).unwrap();
-    let model = dir.join("model.json");
-    ok(&[
+    (data, dir.join("model.json"))
+}
+
+/// `riepbd fit` of a two-component GMM on R1*R1 to `dir/line.csv`, written to `out`.
+fn fit_line(dir: &Path, out: &Path) -> Out {
+    riepbd(&[
         "fit",
         "--data",
-        s(&data),
+        s(&dir.join("line.csv")),
         "--manifold",
         "R1*R1",
         "--components",
         "2",
         "--out",
-        s(&model),
-    ]);
+        s(out),
+    ])
+}
+
+#[test]
+fn model_files_with_a_bom_load_and_bad_format_versions_are_named() {
+    let dir = scratch("versions");
+    let (_, model) = line_data(&dir);
+    assert!(fit_line(&dir, &model).ok);
     let json = std::fs::read_to_string(&model).unwrap();
     // Saved by an editor that writes a byte-order mark: read as before.
     let bom = dir.join("bom.json");
@@ -490,26 +501,9 @@ fn model_files_with_a_bom_load_and_bad_format_versions_are_named() {
 #[cfg(unix)]
 fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
     let dir = scratch("same");
-    let data = dir.join("line.csv");
-    let rows: String = (0..20)
-        .map(|i| format!("{},{}\n", i as f64 / 19.0, 2.0 * i as f64 / 19.0 + noise(i)))
-        .collect();
-    let csv = format!("t,x\n{rows}");
-    std::fs::write(&data, &csv).unwrap();
-    let model = dir.join("model.json");
-    let fit = |out: &Path| {
-        riepbd(&[
-            "fit",
-            "--data",
-            s(&data),
-            "--manifold",
-            "R1*R1",
-            "--components",
-            "2",
-            "--out",
-            s(out),
-        ])
-    };
+    let (data, model) = line_data(&dir);
+    let csv = std::fs::read_to_string(&data).unwrap();
+    let fit = |out: &Path| fit_line(&dir, out);
     assert!(fit(&model).ok);
     let json = std::fs::read_to_string(&model).unwrap();
     let link = dir.join("link.csv");

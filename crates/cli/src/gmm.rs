@@ -5,10 +5,11 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use riepbd::io::{Demonstrations, Table, refuse_input_as_output, write_csv};
+use riepbd::io::{Demonstrations, Table, refuse_input_as_output, write_csv_rows};
 use riepbd::manifold::{Manifold, Product, SharedManifold};
 use riepbd::stats::{self, EmOptions, Gmr, GmrOptions, Init, KMeansOptions, Regularization};
 
+use crate::located;
 use crate::model_file::{Model, ModelFile};
 
 /// How EM starts.
@@ -133,6 +134,7 @@ pub(crate) fn fit(args: &FitArgs) -> Result<()> {
         InitArg::Kmeans => Init::KMeans(a.kmeans()),
     };
     let (gmm, report) = stats::fit(m.clone(), &data, a.k, init, &a.em()?)
+        .map_err(|e| located::in_demonstrations(e.into(), &demos))
         .with_context(|| format!("fitting {} components to {}", a.k, a.data.display()))?;
     let params = gmm.parameter_count();
     let file = ModelFile::fitted(
@@ -220,32 +222,39 @@ pub(crate) fn regress(args: &RegressArgs) -> Result<()> {
     let gmr = Gmr::new(gmm, &args.input, GmrOptions::default())
         .with_context(|| format!("preparing regression from parts {:?}", args.input))?;
     let input_columns = part_columns(product, &file.columns, &args.input);
-    let query = Table::read(&args.data)?;
-    let cols = query.select(Some(&input_columns), &[])?;
-    let inputs = query.points(&**gmr.input_manifold(), &cols)?;
-    let predictions = gmr
-        .predict_batch(&inputs)
-        .with_context(|| format!("regression on {}", args.data.display()))?;
     let out_m = gmr.output_manifold();
     let (m, d) = (out_m.ambient_dim(), out_m.dim());
     let mut header = input_columns.clone();
     header.extend((0..m).map(|i| format!("mean_{i}")));
     header.extend((0..d).flat_map(|i| (0..d).map(move |j| format!("cov_{i}_{j}"))));
     let w = input_columns.len();
-    let rows: Vec<Vec<f64>> = predictions
-        .iter()
-        .zip(inputs.chunks_exact(w))
-        .map(|(g, x)| {
-            let mut row = x.to_vec();
-            row.extend_from_slice(g.mean());
-            row.extend_from_slice(g.cov());
-            row
-        })
-        .collect();
-    write_csv(&args.out, &header, &rows)?;
+    let (mut count, mut means, mut covs) = (0, Vec::new(), Vec::new());
+    // The queries are read, predicted and written a chunk at a time, so
+    // memory does not grow with the file.
+    write_csv_rows(&args.out, &header, |out| {
+        count = Table::read_chunks(&args.data, crate::STREAM_CHUNK, |query| -> Result<()> {
+            let cols = query.select(Some(&input_columns), &[])?;
+            let inputs = query.points(&**gmr.input_manifold(), &cols)?;
+            let n = query.len();
+            means.resize(n * m, 0.0);
+            covs.resize(n * d * d, 0.0);
+            gmr.predict_batch_into(&inputs, &mut means, &mut covs)
+                .map_err(|e| located::in_table(e.into(), query))
+                .with_context(|| format!("regression on {}", args.data.display()))?;
+            let mut row = Vec::with_capacity(header.len());
+            for i in 0..n {
+                row.clear();
+                row.extend_from_slice(&inputs[i * w..(i + 1) * w]);
+                row.extend_from_slice(&means[i * m..(i + 1) * m]);
+                row.extend_from_slice(&covs[i * d * d..(i + 1) * d * d]);
+                out.push(&row)?;
+            }
+            Ok(())
+        })?;
+        Ok::<(), anyhow::Error>(())
+    })?;
     println!(
-        "{} predictions of {} from {} written to {}",
-        rows.len(),
+        "{count} predictions of {} from {} written to {}",
         out_m.label(),
         gmr.input_manifold().label(),
         args.out.display()

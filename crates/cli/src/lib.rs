@@ -7,9 +7,14 @@ use clap::{Parser, Subcommand};
 mod demo;
 mod gmm;
 mod inspect;
+mod located;
 mod manifolds;
 mod model_file;
 mod tp;
+
+/// Rows read, computed and written at a time by the commands that stream
+/// (`regress`, `tp synth`): their memory does not grow with the file.
+const STREAM_CHUNK: usize = 8192;
 
 /// Programming by demonstration on Riemannian manifolds.
 #[derive(Debug, Parser)]

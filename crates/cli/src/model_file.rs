@@ -110,10 +110,23 @@ impl ModelFile {
             path: path.to_path_buf(),
             source,
         })?;
-        let ambient = match &file.model {
-            Model::Gmm(g) => g.manifold().ambient_dim(),
-            Model::TpGmm(t) => t.task().manifold().ambient_dim(),
+        let manifold = match &file.model {
+            Model::Gmm(g) => g.manifold(),
+            Model::TpGmm(t) => t.task().manifold(),
         };
+        let from_spec = riepbd::manifold::spec::parse(&file.spec).with_context(|| {
+            format!("{}: the model file's spec `{}`", path.display(), file.spec)
+        })?;
+        if *from_spec != **manifold {
+            bail!(
+                "{}: the spec `{}` is {}, but the model is on {}; the file was edited or is damaged",
+                path.display(),
+                file.spec,
+                from_spec.label(),
+                manifold.label()
+            );
+        }
+        let ambient = manifold.ambient_dim();
         if file.columns.len() != ambient {
             bail!(
                 "{}: {} column names for a manifold with {ambient} coordinates",

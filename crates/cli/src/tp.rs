@@ -6,7 +6,9 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
-use riepbd::io::{ContextFile, FrameSpec, FramesFile, Table, refuse_input_as_output, write_csv};
+use riepbd::io::{
+    ContextFile, FrameSpec, FramesFile, Table, refuse_input_as_output, write_csv_rows,
+};
 use riepbd::manifold::{Kind, Product, SharedManifold};
 use riepbd::tpgmm::{
     Demonstration, FitOptions, Frame, Group, InferenceOptions, InitMethod, ModelKind, Role,
@@ -151,7 +153,9 @@ fn fit(args: &FitArgs) -> Result<()> {
             InitArg::Kmeans => InitMethod::KMeans(a.kmeans()),
         })
         .em(a.em()?);
-    let (model, report) = TpGmm::fit(&task, &demonstrations, &opts).with_context(|| {
+    let fitted = TpGmm::fit(&task, &demonstrations, &opts)
+        .map_err(|e| crate::located::in_demonstrations(e.into(), &demos));
+    let (model, report) = fitted.with_context(|| {
         format!(
             "fitting a TP-GMM with {} components to {}",
             a.k,
@@ -209,36 +213,47 @@ pub(crate) struct SynthArgs {
     out: PathBuf,
 }
 
-/// The most time queries one `tp synth` takes: its rows are held in memory
-/// until the output is written (about 10⁶ × the row width × 8 bytes).
+/// The most time queries one `tp synth` takes (the rows are written as they
+/// are computed, so this bounds the run time and the output's size, about
+/// 10⁶ × the row width × 20 bytes, not the memory).
 pub(crate) const MAX_GRID_POINTS: usize = 1_000_000;
 
-/// Parses `start:stop:count` into `count` evenly spaced values, with
-/// 1 ≤ count ≤ [`MAX_GRID_POINTS`] checked before anything is allocated.
-fn parse_grid(grid: &str) -> Result<Vec<f64>> {
-    let fields: Vec<&str> = grid.split(':').collect();
-    let bad = || format!("--grid `{grid}`: expected start:stop:count, e.g. 0:1:200");
-    let [start, stop, count] = fields.as_slice() else {
-        bail!(bad());
-    };
-    let start: f64 = start.trim().parse().with_context(bad)?;
-    let stop: f64 = stop.trim().parse().with_context(bad)?;
-    let count: usize = count.trim().parse().with_context(bad)?;
-    if !(start.is_finite() && stop.is_finite()) || count == 0 {
-        bail!("{}: finite bounds and a count of at least 1", bad());
+/// `count` evenly spaced times from `start` to `stop`.
+#[derive(Debug, Clone, Copy)]
+struct Grid {
+    start: f64,
+    stop: f64,
+    count: usize,
+}
+
+impl Grid {
+    /// Parses `start:stop:count`, with 1 ≤ count ≤ [`MAX_GRID_POINTS`].
+    fn parse(grid: &str) -> Result<Self> {
+        let fields: Vec<&str> = grid.split(':').collect();
+        let bad = || format!("--grid `{grid}`: expected start:stop:count, e.g. 0:1:200");
+        let [start, stop, count] = fields.as_slice() else {
+            bail!(bad());
+        };
+        let start: f64 = start.trim().parse().with_context(bad)?;
+        let stop: f64 = stop.trim().parse().with_context(bad)?;
+        let count: usize = count.trim().parse().with_context(bad)?;
+        if !(start.is_finite() && stop.is_finite()) || count == 0 {
+            bail!("{}: finite bounds and a count of at least 1", bad());
+        }
+        if count > MAX_GRID_POINTS {
+            bail!("--grid `{grid}`: {count} time queries, at most {MAX_GRID_POINTS} are supported");
+        }
+        Ok(Grid { start, stop, count })
     }
-    if count > MAX_GRID_POINTS {
-        bail!("--grid `{grid}`: {count} time queries, at most {MAX_GRID_POINTS} are supported");
+
+    /// Time `i`.
+    fn at(&self, i: usize) -> f64 {
+        if self.count == 1 {
+            self.start
+        } else {
+            self.start + (self.stop - self.start) * i as f64 / (self.count - 1) as f64
+        }
     }
-    Ok((0..count)
-        .map(|i| {
-            if count == 1 {
-                start
-            } else {
-                start + (stop - start) * i as f64 / (count - 1) as f64
-            }
-        })
-        .collect())
 }
 
 /// The frames of a context file on the model's task space.
@@ -275,43 +290,52 @@ fn synth(args: &SynthArgs) -> Result<()> {
         );
     }
     let frames = context_frames(model, &args.frames)?;
-    let inputs = parse_grid(&args.grid)?;
+    let grid = Grid::parse(&args.grid)?;
     let opts = SynthesisOptions::default().shrinkage(args.shrinkage);
     let synth = model
         .synthesizer(&frames, &opts)
         .context("contextualising the model")?;
-    let traj = synth.trajectory(&inputs).context("synthesis")?;
     let product = model.task().product();
     let outputs: Vec<usize> = (0..product.len()).filter(|i| !time.contains(i)).collect();
     let mut header = part_columns(product, &file.columns, &time);
     header.extend(part_columns(product, &file.columns, &outputs));
     let d = synth.output_manifold().dim();
     header.extend((0..d).flat_map(|i| (0..d).map(move |j| format!("cov_{i}_{j}"))));
-    let rows: Vec<Vec<f64>> = traj
-        .steps
-        .iter()
-        .zip(&inputs)
-        .map(|(g, &t)| {
-            let mut row = vec![t];
-            row.extend_from_slice(g.mean());
-            row.extend_from_slice(g.cov());
-            row
-        })
-        .collect();
-    write_csv(&args.out, &header, &rows)?;
-    if let Some(w) = traj.warnings.first() {
+    // Outside the modelled time range: how many, and the first.
+    let (mut outside, mut first_outside) = (0, None);
+    // The steps are computed and written a chunk at a time.
+    write_csv_rows(&args.out, &header, |out| {
+        let mut row = Vec::with_capacity(header.len());
+        for first in (0..grid.count).step_by(crate::STREAM_CHUNK) {
+            let times: Vec<f64> = (first..grid.count.min(first + crate::STREAM_CHUNK))
+                .map(|i| grid.at(i))
+                .collect();
+            let traj = synth
+                .trajectory(&times)
+                .with_context(|| format!("synthesis from time query {first} on"))?;
+            outside += traj.warnings.len();
+            if first_outside.is_none() {
+                first_outside = traj.warnings.first().cloned();
+            }
+            for (g, &t) in traj.steps.iter().zip(&times) {
+                row.clear();
+                row.push(t);
+                row.extend_from_slice(g.mean());
+                row.extend_from_slice(g.cov());
+                out.push(&row)?;
+            }
+        }
+        Ok::<(), anyhow::Error>(())
+    })?;
+    if let Some(w) = first_outside {
         eprintln!(
-            "warning: {} of {} queries lie outside the modelled time range [{}, {}] (first: {})",
-            traj.warnings.len(),
-            inputs.len(),
-            w.range[0],
-            w.range[1],
-            w.value
+            "warning: {outside} of {} queries lie outside the modelled time range [{}, {}] (first: {})",
+            grid.count, w.range[0], w.range[1], w.value
         );
     }
     println!(
         "{} steps of {} written to {}",
-        rows.len(),
+        grid.count,
         synth.output_manifold().label(),
         args.out.display()
     );
@@ -451,8 +475,7 @@ fn infer_cmd(args: &InferArgs) -> Result<()> {
         "converged": result.converged,
         "frames": result.transforms.iter().map(FrameSpec::transform_json).collect::<Vec<_>>(),
     });
-    println!("{json}");
-    Ok(())
+    print_json(&json, "context inference")
 }
 
 #[derive(Debug, clap::Args)]
@@ -527,7 +550,15 @@ fn classify(args: &ClassifyArgs) -> Result<()> {
         "reliable": best_ll >= threshold,
         "threshold": threshold,
     });
-    println!("{json}");
+    print_json(&json, "recognition")
+}
+
+/// Prints a JSON result on one line, refusing a NaN or an infinity in it
+/// (which JSON would show as `null`): `what` names the result.
+fn print_json(value: &serde_json::Value, what: &str) -> Result<()> {
+    let text = riepbd::io::to_json(value, false)
+        .map_err(|e| anyhow::anyhow!("{what}: {e}; nothing is printed"))?;
+    println!("{text}");
     Ok(())
 }
 

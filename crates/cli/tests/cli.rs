@@ -1,23 +1,13 @@
 //! The `riepbd` binary: its registry is populated and the demo runs.
 
-use std::process::Command;
-
-fn riepbd(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_riepbd"))
-        .args(args)
-        .output()
-        .expect("the riepbd binary runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::riepbd;
 
 #[test]
 fn the_binary_registers_every_enabled_manifold() {
-    let (ok, stdout, stderr) = riepbd(&["manifolds"]);
-    assert!(ok, "{stderr}");
+    let out = riepbd(&["manifolds"]);
+    let stdout = out.stdout;
+    assert!(out.ok, "{}", out.stderr);
     // The binary links every plugin of the workspace, each with its token
     // and wire form.
     for (token, json) in [
@@ -37,7 +27,7 @@ fn the_binary_registers_every_enabled_manifold() {
 
 #[test]
 fn an_unknown_command_is_refused() {
-    let (ok, _, stderr) = riepbd(&["learn-everything"]);
-    assert!(!ok);
-    assert!(stderr.contains("learn-everything"), "{stderr}");
+    let out = riepbd(&["learn-everything"]);
+    assert!(!out.ok);
+    assert!(out.stderr.contains("learn-everything"), "{}", out.stderr);
 }

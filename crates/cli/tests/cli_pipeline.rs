@@ -7,45 +7,9 @@
 //! line prints can be checked against the truth.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-struct Out {
-    ok: bool,
-    code: Option<i32>,
-    stdout: String,
-    stderr: String,
-}
-
-fn riepbd(args: &[&str]) -> Out {
-    let out = Command::new(env!("CARGO_BIN_EXE_riepbd"))
-        .args(args)
-        .output()
-        .expect("the riepbd binary runs");
-    Out {
-        ok: out.status.success(),
-        code: out.status.code(),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = riepbd(args);
-    assert!(out.ok, "riepbd {args:?} failed:\n{}", out.stderr);
-    out.stdout
-}
-
-/// A fresh folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("riepbd-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+mod common;
+use common::*;
 
 /// The two strokes, in their own frame.
 fn stroke(shape: usize, t: f64) -> [f64; 2] {
@@ -68,11 +32,6 @@ fn stroke(shape: usize, t: f64) -> [f64; 2] {
 fn rigid(theta: f64, v: [f64; 2], p: [f64; 2]) -> [f64; 2] {
     let (s, c) = theta.sin_cos();
     [c * p[0] - s * p[1] + v[0], s * p[0] + c * p[1] + v[1]]
-}
-
-/// Deterministic noise in [−1, 1].
-fn noise(i: usize) -> f64 {
-    ((i as f64 * 12.9898).sin() * 43758.5453).fract()
 }
 
 const STEPS: usize = 60;
@@ -113,21 +72,6 @@ fn write_demos(dir: &Path, shape: usize) -> (PathBuf, PathBuf) {
     std::fs::write(&data, csv).unwrap();
     std::fs::write(&json, format!(r#"{{"demos": [{}]}}"#, frames.join(","))).unwrap();
     (data, json)
-}
-
-fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
-        .collect();
-    (header, rows)
 }
 
 #[test]
@@ -414,158 +358,6 @@ fn tp_fit_synth_infer_and_classify_recover_the_context() {
             && summary.contains("invariance"),
         "{summary}"
     );
-}
-
-/// Runs a command that must fail: a non-zero exit, a message containing
-/// `needles`, and no file at `out`.
-fn refused(args: &[&str], needles: &[&str], out: &Path) {
-    let r = riepbd(args);
-    assert!(!r.ok, "riepbd {args:?} succeeded:\n{}", r.stdout);
-    assert_eq!(r.code, Some(1), "{}", r.stderr);
-    for n in needles {
-        assert!(r.stderr.contains(n), "`{n}` not in:\n{}", r.stderr);
-    }
-    assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
-    assert!(!out.exists(), "{} was written", out.display());
-    let leftovers: Vec<_> = std::fs::read_dir(out.parent().unwrap())
-        .unwrap()
-        .filter_map(|e| e.ok())
-        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
-        .collect();
-    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
-}
-
-/// `dir/line.csv`, 20 noisy samples of x = 2t, and the path `dir/model.json`
-/// for a model of it.
-fn line_data(dir: &Path) -> (PathBuf, PathBuf) {
-    let data = dir.join("line.csv");
-    let rows: String = (0..20)
-        .map(|i| format!("{},{}\n", i as f64 / 19.0, 2.0 * i as f64 / 19.0 + noise(i)))
-        .collect();
-    std::fs::write(&data, format!("t,x\n{rows}")).unwrap();
-    (data, dir.join("model.json"))
-}
-
-/// `riepbd fit` of a two-component GMM on R1*R1 to `dir/line.csv`, written to `out`.
-fn fit_line(dir: &Path, out: &Path) -> Out {
-    riepbd(&[
-        "fit",
-        "--data",
-        s(&dir.join("line.csv")),
-        "--manifold",
-        "R1*R1",
-        "--components",
-        "2",
-        "--out",
-        s(out),
-    ])
-}
-
-#[test]
-fn model_files_with_a_bom_load_and_bad_format_versions_are_named() {
-    let dir = scratch("versions");
-    let (_, model) = line_data(&dir);
-    assert!(fit_line(&dir, &model).ok);
-    let json = std::fs::read_to_string(&model).unwrap();
-    // Saved by an editor that writes a byte-order mark: read as before.
-    let bom = dir.join("bom.json");
-    std::fs::write(&bom, format!("\u{feff}{json}")).unwrap();
-    // The same report but for its first line, the file's name.
-    let body = |out: String| out.split_once('\n').unwrap().1.to_string();
-    let plain = body(ok(&["inspect", s(&model)]));
-    assert!(plain.contains("K = 2"), "{plain}");
-    assert_eq!(body(ok(&["inspect", s(&bom)])), plain);
-    // A format_version that is there but not the supported whole number is
-    // named as it is, not reported missing.
-    let value: serde_json::Value = serde_json::from_str(&json).unwrap();
-    for (version, shown) in [
-        (serde_json::json!(-1), "format_version -1"),
-        (serde_json::json!("1"), "format_version \"1\""),
-        (serde_json::json!(2), "format_version 2"),
-    ] {
-        let mut edited = value.clone();
-        edited["format_version"] = version;
-        let path = dir.join("edited.json");
-        std::fs::write(&path, edited.to_string()).unwrap();
-        let r = riepbd(&["inspect", s(&path)]);
-        assert_eq!(r.code, Some(1), "{}", r.stderr);
-        assert!(
-            r.stderr.contains(shown) && r.stderr.contains("reads version 1"),
-            "{}",
-            r.stderr
-        );
-    }
-}
-
-#[test]
-#[cfg(unix)]
-fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
-    let dir = scratch("same");
-    let (data, model) = line_data(&dir);
-    let csv = std::fs::read_to_string(&data).unwrap();
-    let fit = |out: &Path| fit_line(&dir, out);
-    assert!(fit(&model).ok);
-    let json = std::fs::read_to_string(&model).unwrap();
-    let link = dir.join("link.csv");
-    std::os::unix::fs::symlink(&data, &link).unwrap();
-    let hard = dir.join("hard.json");
-    std::fs::hard_link(&model, &hard).unwrap();
-    let regress = |out: &Path| {
-        riepbd(&[
-            "regress",
-            "--model",
-            s(&model),
-            "--in",
-            "0",
-            "--data",
-            s(&data),
-            "--out",
-            s(out),
-        ])
-    };
-    // The data file itself, through a symbolic link, the model, and a hard
-    // link to the model.
-    for r in [
-        fit(&data),
-        fit(&link),
-        regress(&model),
-        regress(&data),
-        regress(&hard),
-    ] {
-        assert_eq!(r.code, Some(1), "{}", r.stderr);
-        assert!(
-            r.stderr.contains("this output is the input file"),
-            "{}",
-            r.stderr
-        );
-    }
-    assert_eq!(std::fs::read_to_string(&data).unwrap(), csv);
-    assert_eq!(std::fs::read_to_string(&model).unwrap(), json);
-    // Another output next to them is fine.
-    assert!(regress(&dir.join("out.csv")).ok);
-}
-
-#[test]
-fn non_finite_classification_thresholds_are_usage_errors() {
-    for (flag, value) in [
-        ("--tolerance", "NaN"),
-        ("--tolerance", "inf"),
-        ("--min-log-likelihood", "NaN"),
-        ("--min-log-likelihood", "-inf"),
-    ] {
-        let arg = format!("{flag}={value}");
-        let r = riepbd(&[
-            "tp", "classify", "--models", "a.json", "--data", "b.csv", "--group", "se2", &arg,
-        ]);
-        // Refused while parsing the command line, before any file is read.
-        assert_eq!(r.code, Some(2), "{arg}: {}", r.stderr);
-        assert!(
-            r.stderr.contains(flag) && r.stderr.contains("a finite number is needed"),
-            "{arg}: {}",
-            r.stderr
-        );
-        assert!(!r.stderr.contains("a.json"), "{}", r.stderr);
-    }
 }
 
 #[test]

@@ -106,6 +106,25 @@ pub enum IoError {
         /// The input path as given.
         input: PathBuf,
     },
+    /// An output path that cannot take the output (read-only, a directory,
+    /// a socket, a loop of symbolic links).
+    #[error("{path}: cannot write the output here: {reason}")]
+    Output {
+        /// The output path as given.
+        path: PathBuf,
+        /// Why not.
+        reason: String,
+    },
+    /// A NaN or an infinity that would be written to an output (JSON has no
+    /// such numbers, and a CSV reader would take them for data).
+    #[error("{path}: {at} is not a finite number (NaN or infinite); nothing was written")]
+    NotFinite {
+        /// The output file.
+        path: PathBuf,
+        /// The place: a JSON path such as `model.components[2].cov[4]`, or a
+        /// CSV row and column.
+        at: String,
+    },
 }
 
 /// Result with [`IoError`].

@@ -13,4 +13,7 @@ pub use error::{IoError, Result};
 pub use frames::{ContextFile, FrameSpec, FramesFile};
 pub use table::{Demonstrations, Table};
 pub use text::read_text;
-pub use write::{refuse_input_as_output, write_atomic, write_csv, write_json};
+pub use write::{
+    CsvRows, JsonOutError, refuse_input_as_output, to_json, write_atomic, write_csv,
+    write_csv_rows, write_json,
+};

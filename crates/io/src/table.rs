@@ -44,46 +44,108 @@ impl Table {
     /// # Errors
     /// As [`read`](Self::read).
     pub fn from_reader(path: PathBuf, reader: impl std::io::Read) -> Result<Self> {
-        let csv_error = |source| IoError::Csv {
+        let (mut rdr, header) = Self::open(&path, reader)?;
+        let mut table = Table {
+            path,
+            header,
+            records: Vec::new(),
+            lines: Vec::new(),
+        };
+        table.fill(&mut rdr, usize::MAX)?;
+        Ok(table)
+    }
+
+    /// Reads `path` in chunks of at most `rows` data rows (at least one),
+    /// each a table with the file's header and the rows' own line numbers,
+    /// and hands them to `each` in file order, so that memory holds one
+    /// chunk whatever the length of the file. `each` sees at least one
+    /// chunk, empty for a file without data rows, so that a header missing
+    /// a column is still found. Returns the number of data rows.
+    ///
+    /// # Errors
+    /// As [`read`](Self::read), found chunk by chunk (earlier chunks have
+    /// been handed on by then); what `each` returns.
+    pub fn read_chunks<F, E>(path: impl AsRef<Path>, rows: usize, mut each: F) -> Result<usize, E>
+    where
+        F: FnMut(&Table) -> Result<(), E>,
+        E: From<IoError>,
+    {
+        let path = path.as_ref().to_path_buf();
+        let file = std::fs::File::open(&path).map_err(|source| IoError::File {
             path: path.clone(),
             source,
+        })?;
+        let (mut rdr, header) = Self::open(&path, file)?;
+        let mut chunk = Table {
+            path,
+            header,
+            records: Vec::new(),
+            lines: Vec::new(),
         };
+        let mut total = 0;
+        loop {
+            chunk.records.clear();
+            chunk.lines.clear();
+            let more = chunk.fill(&mut rdr, rows.max(1))?;
+            total += chunk.len();
+            if !chunk.is_empty() || total == 0 {
+                each(&chunk)?;
+            }
+            if !more {
+                return Ok(total);
+            }
+        }
+    }
+
+    /// A CSV reader positioned after the header, and the header, checked.
+    fn open<R: std::io::Read>(path: &Path, reader: R) -> Result<(csv::Reader<R>, Vec<String>)> {
         let mut rdr = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
             .from_reader(reader);
         let header: Vec<String> = rdr
             .headers()
-            .map_err(csv_error)?
+            .map_err(|source| IoError::Csv {
+                path: path.to_path_buf(),
+                source,
+            })?
             .iter()
             .map(str::to_string)
             .collect();
+        let shape = |reason: String| IoError::Shape {
+            path: path.to_path_buf(),
+            reason,
+        };
         if header.iter().all(String::is_empty) {
-            return Err(IoError::Shape {
-                path,
-                reason: "the file is empty; it needs a header row naming the columns".into(),
-            });
+            return Err(shape(
+                "the file is empty; it needs a header row naming the columns".into(),
+            ));
         }
         for (j, name) in header.iter().enumerate() {
             if header[..j].contains(name) {
-                return Err(IoError::Shape {
-                    path,
-                    reason: format!("the header names column `{name}` twice"),
-                });
+                return Err(shape(format!("the header names column `{name}` twice")));
             }
         }
-        let mut records = Vec::new();
-        let mut lines = Vec::new();
-        for record in rdr.records() {
-            let record = record.map_err(csv_error)?;
-            lines.push(record.position().map_or(0, csv::Position::line));
-            records.push(record);
+        Ok((rdr, header))
+    }
+
+    /// Appends up to `rows` records of `rdr`; whether the file may hold more.
+    fn fill(&mut self, rdr: &mut csv::Reader<impl std::io::Read>, rows: usize) -> Result<bool> {
+        let mut record = csv::StringRecord::new();
+        while self.records.len() < rows {
+            let more = rdr
+                .read_record(&mut record)
+                .map_err(|source| IoError::Csv {
+                    path: self.path.clone(),
+                    source,
+                })?;
+            if !more {
+                return Ok(false);
+            }
+            self.lines
+                .push(record.position().map_or(0, csv::Position::line));
+            self.records.push(record.clone());
         }
-        Ok(Table {
-            path,
-            header,
-            records,
-            lines,
-        })
+        Ok(true)
     }
 
     /// The file this table came from.
@@ -184,10 +246,27 @@ impl Table {
     /// is `None`.
     ///
     /// # Errors
-    /// A named column that is missing.
+    /// A named column that is missing, or a name given twice.
     pub fn select(&self, names: Option<&[String]>, except: &[&str]) -> Result<Vec<usize>> {
         match names {
-            Some(names) => names.iter().map(|n| self.column(n)).collect(),
+            Some(names) => {
+                if let Some((j, name)) = names
+                    .iter()
+                    .enumerate()
+                    .find(|(j, n)| names[..*j].contains(n))
+                {
+                    return Err(IoError::Shape {
+                        path: self.path.clone(),
+                        reason: format!(
+                            "column `{name}` is selected twice (at positions {} and {}); each \
+                             coordinate needs its own column",
+                            names.iter().position(|n| n == name).unwrap_or(0) + 1,
+                            j + 1
+                        ),
+                    });
+                }
+                names.iter().map(|n| self.column(n)).collect()
+            }
             None => Ok((0..self.header.len())
                 .filter(|&j| !except.contains(&self.header[j].as_str()))
                 .collect()),
@@ -363,6 +442,19 @@ impl Demonstrations {
     #[must_use]
     pub fn lengths(&self) -> Vec<usize> {
         self.demos.iter().map(Demo::len).collect()
+    }
+
+    /// The demonstration index and sample of row `row` of
+    /// [`all_points`](Self::all_points), or `None` past the end.
+    #[must_use]
+    pub fn locate(&self, mut row: usize) -> Option<(usize, usize)> {
+        for (d, demo) in self.demos.iter().enumerate() {
+            if row < demo.len() {
+                return Some((d, row));
+            }
+            row -= demo.len();
+        }
+        None
     }
 }
 

@@ -273,6 +273,30 @@ impl ManifoldError {
         }
     }
 
+    /// The row of a batched call this error is at (found through the
+    /// product-part wrappers), and the error without that row, for callers
+    /// that name the row in their own terms (a data point, a file line).
+    #[must_use]
+    pub fn split_row(self) -> (Option<usize>, Self) {
+        match self {
+            ManifoldError::InBatch { index, source } => (Some(index), *source),
+            ManifoldError::InPart {
+                part,
+                manifold,
+                source,
+            } => {
+                let (row, inner) = source.split_row();
+                let e = ManifoldError::InPart {
+                    part,
+                    manifold,
+                    source: Box::new(inner),
+                };
+                (row, e)
+            }
+            other => (None, other),
+        }
+    }
+
     /// Adds `offset` to the row index of a batch error (through product-part
     /// wrappers), for errors found in a sub-batch that starts at row `offset`.
     #[must_use]

@@ -504,14 +504,16 @@ fn e_step(
             for (r, row) in g.chunks_exact_mut(k).enumerate() {
                 let lse = normalize_log_row(row);
                 if !lse.is_finite() {
-                    return Err(StatsError::Input(InputError::NonFinite {
-                        what: format!(
-                            "mixture density of data row {} (the point is improbable under every component)",
-                            first + r
-                        ),
-                        index: first + r,
-                        value: lse,
-                    }));
+                    return Err(StatsError::DataPoint {
+                        row: first + r,
+                        source: Box::new(StatsError::Input(InputError::NonFinite {
+                            what: "mixture density (the point is improbable under every \
+                                   component)"
+                                .into(),
+                            index: first + r,
+                            value: lse,
+                        })),
+                    });
                 }
                 s.ll += lse;
                 for (j, &w) in row.iter().enumerate() {

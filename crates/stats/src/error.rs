@@ -92,6 +92,17 @@ pub enum StatsError {
         /// The model's manifold.
         manifold: String,
     },
+    /// An error at one data point: `row` is its index in the data given to
+    /// the call (0-based), so a caller that read the data from a file can
+    /// name the line.
+    #[error("data row {row}: {source}")]
+    DataPoint {
+        /// Row of the data.
+        row: usize,
+        /// What went wrong there.
+        #[source]
+        source: Box<StatsError>,
+    },
     /// A component of a mixture lost all its data.
     #[error(
         "component {component} of the mixture has no responsibility left ({weight:e}); \
@@ -113,6 +124,43 @@ impl StatsError {
         StatsError::Manifold {
             context: context.into(),
             source,
+        }
+    }
+}
+
+impl StatsError {
+    /// Wraps a manifold error met on a batch of data rows (`context` names
+    /// the batch): an error at one row becomes [`StatsError::DataPoint`].
+    #[cold]
+    pub(crate) fn at_data(context: impl Into<String>, source: ManifoldError) -> Self {
+        match source.split_row() {
+            (Some(row), source) => StatsError::DataPoint {
+                row,
+                source: Box::new(StatsError::at(context, source)),
+            },
+            (None, source) => StatsError::at(context, source),
+        }
+    }
+
+    /// The data row this error is at, if it is at one.
+    #[must_use]
+    pub fn data_row(&self) -> Option<usize> {
+        match self {
+            StatsError::DataPoint { row, .. } => Some(*row),
+            _ => None,
+        }
+    }
+
+    /// The same error with its data row `r` renamed `to(r)` (the row in a
+    /// larger data set a subset was taken from).
+    #[must_use]
+    pub(crate) fn map_row(self, to: impl Fn(usize) -> usize) -> Self {
+        match self {
+            StatsError::DataPoint { row, source } => StatsError::DataPoint {
+                row: to(row),
+                source,
+            },
+            e => e,
         }
     }
 }

@@ -252,8 +252,8 @@ pub(crate) fn log_map_rows(
     let base = Batch::broadcast(mean, rows).map_err(|e| StatsError::at("mean", e))?;
     let out = BatchMut::new(&mut logs[..rows * d], d).map_err(|e| StatsError::at("logs", e))?;
     m.log_batch(base, chunk, out).map_err(|e| {
-        StatsError::at(
-            format!("data (against the mean of component {j})"),
+        StatsError::at_data(
+            format!("against the mean of component {j}"),
             e.offset_row(first),
         )
     })

@@ -379,14 +379,14 @@ impl Gmr {
 /// Queries per parallel task of [`Gmr::predict_batch_into`].
 const QUERIES_PER_CHUNK: usize = 16;
 
-/// Prefixes a failing query's error with its input row.
+/// A failing query's error, at its input row.
 fn in_row(e: StatsError, row: usize) -> StatsError {
     match e {
-        StatsError::Manifold { context, source } => StatsError::Manifold {
-            context: format!("GMR input row {row}: {context}"),
-            source,
+        e @ StatsError::DataPoint { .. } => e,
+        e => StatsError::DataPoint {
+            row,
+            source: Box::new(e),
         },
-        e => e,
     }
 }
 

@@ -116,8 +116,10 @@ fn kmeans_points(
     let n = points.len();
     check_k(k, n, "K-means")?;
     for (i, x) in points.rows().enumerate() {
-        m.check(x)
-            .map_err(|e| StatsError::at(format!("data row {i}"), e))?;
+        m.check(x).map_err(|e| StatsError::DataPoint {
+            row: i,
+            source: Box::new(StatsError::at("K-means data", e)),
+        })?;
     }
     let mut best: Option<Run> = None;
     for r in 0..opts.restarts {
@@ -131,7 +133,7 @@ fn kmeans_points(
             for (j, c) in centres.iter_mut().enumerate() {
                 let members = gather(points, &labels, j);
                 let (mean, _) = mle::weighted_mean(m, &members, None, Some(c), &opts.mean)
-                    .map_err(|e| in_cluster(e, j))?;
+                    .map_err(|e| in_cluster(e, j, &labels))?;
                 *c = mean;
             }
             let (new_labels, new_d2) = assign(opts.par, m, &centres, points)?;
@@ -167,7 +169,7 @@ fn kmeans_points(
     for (j, c) in centres.iter().enumerate() {
         let members = gather(points, &labels, j);
         let g = cluster_gaussian(&manifold, &members, c, &opts.mean, &opts.regularization)
-            .map_err(|e| in_cluster(e, j))?;
+            .map_err(|e| in_cluster(e, j, &labels))?;
         priors.push((members.len() / m.ambient_dim()) as f64 / n as f64);
         comps.push(g);
     }
@@ -191,14 +193,28 @@ struct Run {
     repaired: usize,
 }
 
-fn in_cluster(e: StatsError, j: usize) -> StatsError {
-    match e {
+fn in_cluster(e: StatsError, j: usize, labels: &[usize]) -> StatsError {
+    match e.map_row(|r| member_row(labels, j, r)) {
         StatsError::Manifold { context, source } => StatsError::Manifold {
             context: format!("{context} of cluster {j}"),
             source,
         },
+        StatsError::DataPoint { row, source } => StatsError::DataPoint {
+            row,
+            source: Box::new(in_cluster(*source, j, labels)),
+        },
         e => e,
     }
+}
+
+/// The data row of member `r` of group `j` (the rows [`gather`] takes).
+fn member_row(labels: &[usize], j: usize, r: usize) -> usize {
+    labels
+        .iter()
+        .enumerate()
+        .filter(|&(_, &l)| l == j)
+        .nth(r)
+        .map_or(r, |(i, _)| i)
 }
 
 /// The Gaussian of one cluster: its mean (warm-started) and covariance.
@@ -384,7 +400,8 @@ fn kbins_points(
             regularization: *reg,
             init: None,
         };
-        let (g, _) = mle::fit(manifold.clone(), &members, None, &opts).map_err(|e| match e {
+        let fitted = mle::fit(manifold.clone(), &members, None, &opts);
+        let (g, _) = fitted.map_err(|e| match e.map_row(|r| member_row(&bins, j, r)) {
             StatsError::NotPositiveDefinite { pivot, value, .. } => {
                 StatsError::NotPositiveDefinite {
                     what: format!("covariance of K-bins bin {j} ({count} points)"),

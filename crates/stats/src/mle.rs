@@ -96,7 +96,7 @@ fn mean_with_logs(
             points,
             BatchMut::new(logs, d).expect("sized by caller"),
         )
-        .map_err(|e| StatsError::at("data", e))?;
+        .map_err(|e| StatsError::at_data("weighted mean", e))?;
         delta.iter_mut().for_each(|v| *v = 0.0);
         let mut spread = 0.0;
         for (u, &w) in logs.chunks_exact(d).zip(weights) {

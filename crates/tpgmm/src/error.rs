@@ -62,6 +62,18 @@ pub enum TpGmmError {
         /// ‖QQᵀ − I‖ or |det − 1|.
         residual: f64,
     },
+    /// An error at one sample of one demonstration (0-based indices), so a
+    /// caller that read them from a file can name the line.
+    #[error("sample {sample} of demonstration {demo}: {source}")]
+    Sample {
+        /// Index of the demonstration.
+        demo: usize,
+        /// Index of the sample within it.
+        sample: usize,
+        /// What went wrong there.
+        #[source]
+        source: Box<TpGmmError>,
+    },
     /// Demonstrations or frames that must agree do not.
     #[error("{what}: {reason}")]
     Mismatch {
@@ -79,6 +91,52 @@ impl TpGmmError {
         TpGmmError::Stats {
             context: context.into(),
             source: Box::new(source),
+        }
+    }
+
+    /// An error met on the stacked data of demonstrations of `lengths`
+    /// samples (one data row per sample, in order), moved to the sample its
+    /// data row came from ([`TpGmmError::Sample`]).
+    #[cold]
+    pub(crate) fn at_sample(self, lengths: &[usize]) -> Self {
+        let row = match &self {
+            TpGmmError::Stats { source, .. } => source.data_row(),
+            _ => None,
+        };
+        let Some(mut row) = row else {
+            return self;
+        };
+        for (demo, &n) in lengths.iter().enumerate() {
+            if row < n {
+                return TpGmmError::Sample {
+                    demo,
+                    sample: row,
+                    source: Box::new(self),
+                };
+            }
+            row -= n;
+        }
+        self
+    }
+
+    /// A manifold error met on the rows of demonstration `demo` while doing
+    /// `what`, moved to the sample of the failing row
+    /// ([`TpGmmError::Sample`]) when it names one.
+    #[cold]
+    pub(crate) fn in_demo(self, demo: usize, what: &str) -> Self {
+        match self {
+            TpGmmError::Manifold { context, source } => match (*source).split_row() {
+                (Some(sample), source) => TpGmmError::Sample {
+                    demo,
+                    sample,
+                    source: Box::new(TpGmmError::manifold(format!("{what}: {context}"), source)),
+                },
+                (None, source) => TpGmmError::manifold(
+                    format!("{what} of demonstration {demo}: {context}"),
+                    source,
+                ),
+            },
+            e => e,
         }
     }
 

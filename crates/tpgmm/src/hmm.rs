@@ -76,6 +76,50 @@ impl StateOrder {
         })
     }
 
+    /// Checks the order against `k` states: an initial distribution of K
+    /// entries and a K × K transition matrix, each a probability vector
+    /// (finite, non-negative, summing to 1 within 1e-6) row by row.
+    ///
+    /// # Errors
+    /// [`TpGmmError::Mismatch`] naming the entry or row that is wrong.
+    pub fn validate(&self, k: usize) -> Result<()> {
+        let wrong = |reason: String| {
+            Err(TpGmmError::Mismatch {
+                what: "state order".into(),
+                reason,
+            })
+        };
+        if self.initial.len() != k || self.transitions.len() != k * k {
+            return wrong(format!(
+                "{} initial probabilities and {} transitions for {k} components \
+                 (K and K × K are needed)",
+                self.initial.len(),
+                self.transitions.len()
+            ));
+        }
+        let rows = std::iter::once(("the initial distribution".to_string(), &self.initial[..]))
+            .chain(
+                self.transitions
+                    .chunks_exact(k)
+                    .enumerate()
+                    .map(|(i, row)| (format!("row {i} of the transitions"), row)),
+            );
+        for (what, row) in rows {
+            if let Some((j, p)) = row
+                .iter()
+                .enumerate()
+                .find(|(_, p)| !(p.is_finite() && **p >= 0.0))
+            {
+                return wrong(format!("entry {j} of {what} is {p}, not a probability"));
+            }
+            let sum: f64 = row.iter().sum();
+            if (sum - 1.0).abs() > 1e-6 {
+                return wrong(format!("{what} sums to {sum}, not 1"));
+            }
+        }
+        Ok(())
+    }
+
     /// The number of states.
     #[must_use]
     pub fn len(&self) -> usize {

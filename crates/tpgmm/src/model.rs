@@ -290,10 +290,11 @@ impl TpGmm {
         let (stacked, em) = match opts.kind {
             ModelKind::Joint => {
                 riepbd_stats::fit(layout.manifold.clone(), &data, opts.k, init, &em)
-                    .map_err(|e| TpGmmError::stats("EM on the stacked frame data", e))?
+                    .map_err(|e| TpGmmError::stats("EM on the stacked frame data", e))
             }
-            ModelKind::Classic => classic_em(task, &layout, frames, &data, opts.k, init, &em)?,
-        };
+            ModelKind::Classic => classic_em(task, &layout, frames, &data, opts.k, init, &em),
+        }
+        .map_err(|e| e.at_sample(&lengths))?;
         let resp = stacked
             .responsibilities(&data, opts.par)
             .map_err(|e| TpGmmError::stats("responsibilities for the state order", e))?;
@@ -311,17 +312,7 @@ impl TpGmm {
         time_range: Vec<[f64; 2]>,
         order: StateOrder,
     ) -> Result<Self> {
-        if order.len() != stacked.len() || order.transitions.len() != order.len() * order.len() {
-            return Err(TpGmmError::Mismatch {
-                what: "state order".into(),
-                reason: format!(
-                    "{} states and {} transitions for {} components",
-                    order.len(),
-                    order.transitions.len(),
-                    stacked.len()
-                ),
-            });
-        }
+        order.validate(stacked.len())?;
         let time_parts = task.parts_with(Role::Time).len();
         if time_range.len() != time_parts {
             return Err(TpGmmError::Mismatch {
@@ -568,8 +559,10 @@ fn project_demos(
         let n = demo.points.len() / amb;
         lengths.push(n);
         for (i, row) in demo.points.chunks_exact(amb).enumerate() {
-            m.check(row).map_err(|e| {
-                TpGmmError::manifold(format!("sample {i} of demonstration {di}"), e)
+            m.check(row).map_err(|e| TpGmmError::Sample {
+                demo: di,
+                sample: i,
+                source: Box::new(TpGmmError::manifold("the task manifold", e)),
             })?;
         }
         let views: Vec<Vec<f64>> = match &demo.frames {
@@ -580,10 +573,7 @@ fn project_demos(
                     check_frame(task, f, di, p)?;
                     let mut y = vec![0.0; demo.points.len()];
                     f.inverse_batch(&demo.points, &mut y)
-                        .map_err(|e| TpGmmError::Mismatch {
-                            what: format!("projection of demonstration {di} into frame {p}"),
-                            reason: e.to_string(),
-                        })?;
+                        .map_err(|e| e.in_demo(di, &format!("projection into frame {p}")))?;
                     Ok(y)
                 })
                 .collect::<Result<_>>()?,

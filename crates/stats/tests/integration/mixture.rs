@@ -386,10 +386,9 @@ fn bad_data_is_named() {
     let truth = pose_truth();
     let mut data = truth.sample(&mut rng(28), 50).unwrap();
     data[17 * 8 + 5] = f64::NAN;
-    let err = em(&data, &truth, &EmOptions::default())
-        .unwrap_err()
-        .to_string();
-    assert!(err.contains("row 17 "), "{err}");
+    let err = em(&data, &truth, &EmOptions::default()).unwrap_err();
+    assert_eq!(err.data_row(), Some(17), "{err}");
+    assert!(err.to_string().starts_with("data row 17: "), "{err}");
     let err = em(&data[..16], &truth, &EmOptions::default()).unwrap_err();
     assert!(matches!(err, StatsError::TooFewPoints { .. }), "{err}");
     let err = em(&data[..13], &truth, &EmOptions::default()).unwrap_err();

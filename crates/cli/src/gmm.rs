@@ -11,6 +11,7 @@ use riepbd::stats::{self, EmOptions, Gmr, GmrOptions, Init, KMeansOptions, Regul
 
 use crate::located;
 use crate::model_file::{Model, ModelFile};
+use crate::progress::{Progress, em_status};
 
 /// How EM starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -133,7 +134,12 @@ pub(crate) fn fit(args: &FitArgs) -> Result<()> {
         }
         InitArg::Kmeans => Init::KMeans(a.kmeans()),
     };
-    let (gmm, report) = stats::fit(m.clone(), &data, a.k, init, &a.em()?)
+    let progress = Progress::start("fit");
+    let fitted = stats::fit_with_progress(m.clone(), &data, a.k, init, &a.em()?, &mut |p| {
+        progress.set(|| em_status(p));
+    });
+    drop(progress);
+    let (gmm, report) = fitted
         .map_err(|e| located::in_demonstrations(e.into(), &demos))
         .with_context(|| format!("fitting {} components to {}", a.k, a.data.display()))?;
     let params = gmm.parameter_count();
@@ -231,8 +237,10 @@ pub(crate) fn regress(args: &RegressArgs) -> Result<()> {
     let (mut count, mut means, mut covs) = (0, Vec::new(), Vec::new());
     // The queries are read, predicted and written a chunk at a time, so
     // memory does not grow with the file.
+    let progress = Progress::start("regress");
     write_csv_rows(&args.out, &header, |out| {
         count = Table::read_chunks(&args.data, crate::STREAM_CHUNK, |query| -> Result<()> {
+            progress.set(|| format!("{} queries predicted", out.written()));
             let cols = query.select(Some(&input_columns), &[])?;
             let inputs = query.points(&**gmr.input_manifold(), &cols)?;
             let n = query.len();
@@ -253,6 +261,7 @@ pub(crate) fn regress(args: &RegressArgs) -> Result<()> {
         })?;
         Ok::<(), anyhow::Error>(())
     })?;
+    drop(progress);
     println!(
         "{count} predictions of {} from {} written to {}",
         out_m.label(),

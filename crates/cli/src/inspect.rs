@@ -1,7 +1,7 @@
 //! `riepbd inspect MODEL.json`: a readable summary of a model file.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use riepbd::stats::Gmm;
@@ -36,9 +36,15 @@ fn components(out: &mut String, gmm: &Gmm, indent: &str) {
 
 pub(crate) fn run(args: &Args) -> Result<()> {
     let file = ModelFile::read(&args.model)?;
+    print!("{}", summary(&file, &args.model));
+    Ok(())
+}
+
+/// The summary of `file`, read from `path`.
+pub(crate) fn summary(file: &ModelFile, path: &Path) -> String {
     let mut out = String::new();
     let f = &file.fit;
-    let _ = writeln!(out, "{}", args.model.display());
+    let _ = writeln!(out, "{}", path.display());
     match &file.model {
         Model::Gmm(gmm) => {
             let m = gmm.manifold();
@@ -100,8 +106,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             }
         }
     }
-    print!("{out}");
-    Ok(())
+    out
 }
 
 fn write_fit(out: &mut String, f: &crate::model_file::FitSummary) {

@@ -10,6 +10,7 @@ mod inspect;
 mod located;
 mod manifolds;
 mod model_file;
+mod progress;
 mod tp;
 
 /// Rows read, computed and written at a time by the commands that stream
@@ -69,6 +70,17 @@ where
         Command::Manifolds => manifolds::run(),
     };
     report(result)
+}
+
+/// The summary `riepbd inspect` prints of a model file, from the file's
+/// text, read and checked as every command reads a model file (format
+/// version, model, spec and columns); `name` names the file in errors.
+///
+/// # Errors
+/// What any command would report for that file.
+pub fn inspect_model_text(text: &str, name: &std::path::Path) -> Result<String> {
+    let file = model_file::ModelFile::from_text(text, name)?;
+    Ok(inspect::summary(&file, name))
 }
 
 /// Prints an error with its chain of causes and turns it into the exit code.

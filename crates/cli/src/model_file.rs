@@ -89,9 +89,13 @@ pub(crate) struct ModelFile {
 
 impl ModelFile {
     pub(crate) fn read(path: &Path) -> Result<Self> {
-        let text = riepbd::io::read_text(path)?;
+        Self::from_text(&riepbd::io::read_text(path)?, path)
+    }
+
+    /// A model file from its text; `path` names it in errors.
+    pub(crate) fn from_text(text: &str, path: &Path) -> Result<Self> {
         let version: serde_json::Value =
-            serde_json::from_str(&text).map_err(|source| IoError::Json {
+            serde_json::from_str(text).map_err(|source| IoError::Json {
                 path: path.to_path_buf(),
                 source,
             })?;
@@ -106,7 +110,7 @@ impl ModelFile {
                 path.display()
             ),
         }
-        let file: ModelFile = serde_json::from_str(&text).map_err(|source| IoError::Json {
+        let file: ModelFile = serde_json::from_str(text).map_err(|source| IoError::Json {
             path: path.to_path_buf(),
             source,
         })?;

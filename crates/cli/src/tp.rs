@@ -17,6 +17,7 @@ use riepbd::tpgmm::{
 
 use crate::gmm::{DataArgs, InitArg, part_columns};
 use crate::model_file::{Model, ModelFile};
+use crate::progress::{Progress, em_status};
 
 #[derive(Debug, clap::Subcommand)]
 pub(crate) enum TpCommand {
@@ -153,8 +154,12 @@ fn fit(args: &FitArgs) -> Result<()> {
             InitArg::Kmeans => InitMethod::KMeans(a.kmeans()),
         })
         .em(a.em()?);
-    let fitted = TpGmm::fit(&task, &demonstrations, &opts)
-        .map_err(|e| crate::located::in_demonstrations(e.into(), &demos));
+    let progress = Progress::start("tp fit");
+    let fitted = TpGmm::fit_with_progress(&task, &demonstrations, &opts, &mut |p| {
+        progress.set(|| em_status(p));
+    })
+    .map_err(|e| crate::located::in_demonstrations(e.into(), &demos));
+    drop(progress);
     let (model, report) = fitted.with_context(|| {
         format!(
             "fitting a TP-GMM with {} components to {}",
@@ -304,9 +309,11 @@ fn synth(args: &SynthArgs) -> Result<()> {
     // Outside the modelled time range: how many, and the first.
     let (mut outside, mut first_outside) = (0, None);
     // The steps are computed and written a chunk at a time.
+    let progress = Progress::start("tp synth");
     write_csv_rows(&args.out, &header, |out| {
         let mut row = Vec::with_capacity(header.len());
         for first in (0..grid.count).step_by(crate::STREAM_CHUNK) {
+            progress.set(|| format!("{first} of {} steps", grid.count));
             let times: Vec<f64> = (first..grid.count.min(first + crate::STREAM_CHUNK))
                 .map(|i| grid.at(i))
                 .collect();
@@ -327,6 +334,7 @@ fn synth(args: &SynthArgs) -> Result<()> {
         }
         Ok::<(), anyhow::Error>(())
     })?;
+    drop(progress);
     if let Some(w) = first_outside {
         eprintln!(
             "warning: {outside} of {} queries lie outside the modelled time range [{}, {}] (first: {})",
@@ -456,7 +464,11 @@ fn infer_cmd(args: &InferArgs) -> Result<()> {
     let model = file.tpgmm(&args.model)?;
     let (parts, points) = args.inference.observed(model, &file.columns, &file.spec)?;
     let opts = args.inference.options(model, parts)?;
-    let result = infer(model, &points, &opts).context("context inference")?;
+    let progress = Progress::start("tp infer");
+    progress.set(|| format!("context inference in {:?}", args.inference.group));
+    let result = infer(model, &points, &opts).context("context inference");
+    drop(progress);
+    let result = result?;
     if !result.log_likelihood.is_finite() {
         bail!(
             "{}: context inference ended with log-likelihood {} (a sample far outside the model, \
@@ -534,7 +546,11 @@ fn classify(args: &ClassifyArgs) -> Result<()> {
         .inference
         .observed(models[0], &files[0].columns, &files[0].spec)?;
     let opts = args.inference.options(models[0], parts)?;
-    let r = recognize(&models, &points, &opts, f64::NEG_INFINITY).context("recognition")?;
+    let progress = Progress::start("tp classify");
+    progress.set(|| format!("context inference under {} models", models.len()));
+    let r = recognize(&models, &points, &opts, f64::NEG_INFINITY).context("recognition");
+    drop(progress);
+    let r = r?;
     let threshold = args
         .min_log_likelihood
         .unwrap_or(files[r.best].fit.log_likelihood - args.tolerance);

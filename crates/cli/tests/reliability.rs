@@ -474,3 +474,43 @@ fn edited_model_files_and_inputs_are_refused_by_name() {
         &out,
     );
 }
+
+/// Progress is shown on a terminal only (stderr here is a pipe, so nothing
+/// appears), or as plain lines when asked for, ending with the final status.
+#[test]
+fn progress_is_shown_when_asked_for_and_never_in_a_pipe() {
+    let dir = scratch("progress");
+    let (data, model) = line_data(&dir);
+    let quiet = fit_line(&dir, &model);
+    assert!(quiet.ok && quiet.stderr.is_empty(), "{}", quiet.stderr);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_riepbd"))
+        .env("RIEPBD_PROGRESS", "always")
+        .args([
+            "fit",
+            "--data",
+            s(&data),
+            "--manifold",
+            "R1*R1",
+            "--components",
+            "2",
+        ])
+        .args(["--out", s(&model)])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    // The summary says "…, N EM iterations…"; the last progress line names
+    // the same iteration.
+    let iterations: usize = stdout
+        .split(" EM iterations")
+        .next()
+        .and_then(|head| head.rsplit(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no iteration count in {stdout}"));
+    let last = stderr.lines().last().unwrap_or_default();
+    assert!(
+        last.starts_with(&format!("fit: EM iteration {iterations} of at most 200")),
+        "{stderr}"
+    );
+}

@@ -199,8 +199,12 @@ impl FramesFile {
         Self::from_json(&read_text(path)?, path)
     }
 
-    /// Parses and checks `text`, the contents of `path`.
-    fn from_json(text: &str, path: &Path) -> Result<Self> {
+    /// Parses and checks `text`, the contents of `path` (which names it in
+    /// errors).
+    ///
+    /// # Errors
+    /// As [`read`](Self::read).
+    pub fn from_json(text: &str, path: &Path) -> Result<Self> {
         let Obj(doc): Obj<FramesDoc> = parse_json(text, path)?;
         let mut out: Vec<(Option<String>, Vec<FrameSpec>)> = Vec::with_capacity(doc.demos.len());
         for (i, Obj(d)) in doc.demos.into_iter().enumerate() {
@@ -292,8 +296,12 @@ impl ContextFile {
         Self::from_json(&read_text(path)?, path)
     }
 
-    /// Parses and checks `text`, the contents of `path`.
-    fn from_json(text: &str, path: &Path) -> Result<Self> {
+    /// Parses and checks `text`, the contents of `path` (which names it in
+    /// errors).
+    ///
+    /// # Errors
+    /// As [`read`](Self::read).
+    pub fn from_json(text: &str, path: &Path) -> Result<Self> {
         let Obj(doc): Obj<ContextDoc> = parse_json(text, path)?;
         Ok(ContextFile {
             path: path.to_path_buf(),

@@ -439,6 +439,22 @@ pub fn fit(
     init: Init<'_>,
     opts: &EmOptions,
 ) -> Result<(Gmm, EmReport)> {
+    fit_with_progress(manifold, data, k, init, opts, &mut |_| {})
+}
+
+/// [`fit`] calling `progress` after every E-step of EM (from the calling
+/// thread), e.g. to drive a progress bar.
+///
+/// # Errors
+/// As [`fit`].
+pub fn fit_with_progress(
+    manifold: SharedManifold,
+    data: &(impl AsRows + ?Sized),
+    k: usize,
+    init: Init<'_>,
+    opts: &EmOptions,
+    progress: &mut dyn FnMut(&crate::EmProgress),
+) -> Result<(Gmm, EmReport)> {
     let points = data_batch(&*manifold, data, "data")?;
     let start = match init {
         Init::KMeans(o) => kmeans_points(manifold, points, k, &o)?.gmm,
@@ -468,5 +484,5 @@ pub fn fit(
             g
         }
     };
-    crate::em::em_points(points, &start, opts, &mut |_| {})
+    crate::em::em_points(points, &start, opts, progress)
 }

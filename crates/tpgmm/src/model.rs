@@ -20,7 +20,7 @@ use std::fmt;
 
 use riepbd_manifold_core::{Manifold, Product, SharedManifold};
 use riepbd_stats::mle::{self, MleOptions};
-use riepbd_stats::{EmOptions, EmReport, Gaussian, Gmm, Init, KMeansOptions, Par, la};
+use riepbd_stats::{EmOptions, EmProgress, EmReport, Gaussian, Gmm, Init, KMeansOptions, Par, la};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -261,6 +261,20 @@ impl TpGmm {
         demos: &[Demonstration],
         opts: &FitOptions,
     ) -> Result<(Self, FitReport)> {
+        Self::fit_with_progress(task, demos, opts, &mut |_| {})
+    }
+
+    /// [`fit`](Self::fit) calling `progress` after every E-step of EM (from
+    /// the calling thread), e.g. to drive a progress bar.
+    ///
+    /// # Errors
+    /// As [`fit`](Self::fit).
+    pub fn fit_with_progress(
+        task: &TaskSpace,
+        demos: &[Demonstration],
+        opts: &FitOptions,
+        progress: &mut dyn FnMut(&EmProgress),
+    ) -> Result<(Self, FitReport)> {
         opts.validate()?;
         let (frames, data, lengths) = project_demos(task, demos, opts.kind)?;
         let layout = Layout::new(task, frames, opts.kind)?;
@@ -288,11 +302,18 @@ impl TpGmm {
             (InitMethod::KMeans(o), _) => Init::KMeans(o.par(opts.par)),
         };
         let (stacked, em) = match opts.kind {
-            ModelKind::Joint => {
-                riepbd_stats::fit(layout.manifold.clone(), &data, opts.k, init, &em)
-                    .map_err(|e| TpGmmError::stats("EM on the stacked frame data", e))
+            ModelKind::Joint => riepbd_stats::fit_with_progress(
+                layout.manifold.clone(),
+                &data,
+                opts.k,
+                init,
+                &em,
+                progress,
+            )
+            .map_err(|e| TpGmmError::stats("EM on the stacked frame data", e)),
+            ModelKind::Classic => {
+                classic_em(task, &layout, frames, &data, opts.k, init, &em, progress)
             }
-            ModelKind::Classic => classic_em(task, &layout, frames, &data, opts.k, init, &em),
         }
         .map_err(|e| e.at_sample(&lengths))?;
         let resp = stacked
@@ -693,6 +714,7 @@ fn classic_em(
     k: usize,
     init: Init<'_>,
     opts: &EmOptions,
+    progress: &mut dyn FnMut(&EmProgress),
 ) -> Result<(Gmm, EmReport)> {
     opts.validate()
         .map_err(|e| TpGmmError::stats("EM options", e))?;
@@ -746,6 +768,12 @@ fn classic_em(
         report.log_likelihood.push(ll);
         report.iterations = it + 1;
         report.final_change = ll - last;
+        progress(&EmProgress {
+            iteration: it + 1,
+            max_iter: opts.max_iter,
+            log_likelihood: ll,
+            change: ll - last,
+        });
         if (ll - last).abs() < opts.tol {
             report.converged = true;
             break;

@@ -3,7 +3,7 @@
 
 use riepbd_euclidean as _;
 use riepbd_manifold_core::Kind;
-use riepbd_manifold_core::spec::{self, MAX_DEPTH, SpecError};
+use riepbd_manifold_core::spec::{self, MAX_COORDINATES, MAX_DEPTH, SpecError};
 use riepbd_quaternion as _;
 use riepbd_so3 as _;
 use riepbd_spd as _;
@@ -82,4 +82,25 @@ fn deep_nesting_is_an_error_not_a_stack_overflow() {
     assert_eq!(err.at, MAX_DEPTH + 1);
     let ok = format!("{}R1{}", "(".repeat(MAX_DEPTH), ")".repeat(MAX_DEPTH));
     assert_eq!(spec::parse(&ok).unwrap().dim(), 1);
+}
+
+#[test]
+fn sizes_beyond_the_documented_limit_are_errors_before_any_allocation() {
+    // Found by the spec fuzz target: R888888888 was accepted, and its origin
+    // asked for 7 GB.
+    for (text, needle, at) in [
+        ("R888888888", "`R888888888` has 888888888 coordinates", 1),
+        ("R1*SPD65", "`SPD65` has 4225 coordinates", 4),
+        ("R4096*R1", "the manifold has 4097 coordinates", 1),
+        ("(R2048*R2048)*Quat", "the manifold has 4100 coordinates", 1),
+    ] {
+        let err = spec::parse(text).unwrap_err();
+        assert!(err.to_string().contains(needle), "{text}: {err}");
+        assert!(err.to_string().contains("at most 4096"), "{text}: {err}");
+        assert_eq!(err.at, at, "{text}: {err}");
+    }
+    assert_eq!(MAX_COORDINATES, 4096);
+    assert_eq!(spec::parse("R4096").unwrap().ambient_dim(), MAX_COORDINATES);
+    assert_eq!(spec::parse("SPD64").unwrap().ambient_dim(), MAX_COORDINATES);
+    assert!(spec::parse("R1*SPD64").is_err());
 }

@@ -63,6 +63,13 @@ use crate::{ManifoldError, Product, SharedManifold};
 /// per level).
 pub const MAX_DEPTH: usize = 64;
 
+/// The most coordinates a point of a specified manifold may have, in each
+/// part and in the whole product: a larger one (`R888888888`, a typing
+/// slip) is refused before anything is allocated for it. At this size one
+/// covariance is already 4096² numbers (134 MB); a library user who needs
+/// more builds the manifold in code.
+pub const MAX_COORDINATES: usize = 4096;
+
 /// How a registered token builds its manifold.
 #[derive(Clone, Copy)]
 enum Build {
@@ -215,7 +222,8 @@ pub struct SpecError {
 /// [`SpecError`] naming the character where parsing failed: an unknown
 /// token (with the list of the registered ones), a missing factor or
 /// parenthesis, parentheses nested deeper than [`MAX_DEPTH`], a dimension
-/// that is not a positive integer, or one the plugin refuses.
+/// that is not a positive integer, or one the plugin refuses, more than
+/// [`MAX_COORDINATES`] coordinates per point.
 pub fn parse(spec: &str) -> Result<SharedManifold, SpecError> {
     let mut parser = Parser {
         spec,
@@ -226,6 +234,16 @@ pub fn parse(spec: &str) -> Result<SharedManifold, SpecError> {
     let parts = parser.product()?;
     if parser.pos < parser.chars.len() {
         return Err(parser.error("expected `*` or the end of the specification"));
+    }
+    let coordinates: usize = parts.iter().map(|m| m.ambient_dim()).sum();
+    if coordinates > MAX_COORDINATES {
+        return Err(parser.error_at(
+            0,
+            format!(
+                "the manifold has {coordinates} coordinates per point; a specification may \
+                 name at most {MAX_COORDINATES}"
+            ),
+        ));
     }
     if parts.len() == 1 {
         return Ok(parts.into_iter().next().expect("one part"));
@@ -306,6 +324,16 @@ impl Parser<'_> {
                     .map_or(self.spec.len(), |&(i, _)| i);
                 let word = &self.spec[from..to];
                 let m = token(word).map_err(|reason| self.error_at(start, reason))?;
+                if m.ambient_dim() > MAX_COORDINATES {
+                    return Err(self.error_at(
+                        start,
+                        format!(
+                            "`{word}` has {} coordinates per point; a specification may name \
+                             at most {MAX_COORDINATES}",
+                            m.ambient_dim()
+                        ),
+                    ));
+                }
                 Ok(vec![m])
             }
             Some(c) => Err(self.error(format!("expected a manifold or `(`, found `{c}`"))),

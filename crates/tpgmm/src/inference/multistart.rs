@@ -163,7 +163,7 @@ pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inf
                 c.failed = Some(e);
             }
         });
-        if it >= opts.regularized_steps + 3 {
+        if it >= opts.regularized_steps.saturating_add(3) {
             let mut best = f64::NEG_INFINITY;
             for c in chains.iter_mut().filter(|c| c.failed.is_none()) {
                 best = best.max(problem.log_likelihood(&mut c.ev));

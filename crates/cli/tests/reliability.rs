@@ -56,19 +56,7 @@ fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
     std::os::unix::fs::symlink(&data, &link).unwrap();
     let hard = dir.join("hard.json");
     std::fs::hard_link(&model, &hard).unwrap();
-    let regress = |out: &Path| {
-        riepbd(&[
-            "regress",
-            "--model",
-            s(&model),
-            "--in",
-            "0",
-            "--data",
-            s(&data),
-            "--out",
-            s(out),
-        ])
-    };
+    let regress = |out: &Path| regress(&model, &data, out);
     // The data file itself, through a symbolic link, the model, and a hard
     // link to the model.
     for r in [
@@ -112,21 +100,6 @@ fn non_finite_classification_thresholds_are_usage_errors() {
         );
         assert!(!r.stderr.contains("a.json"), "{}", r.stderr);
     }
-}
-
-/// `riepbd regress` of `model` from part 0 on `data`, written to `out`.
-fn regress(model: &Path, data: &Path, out: &Path) -> Out {
-    riepbd(&[
-        "regress",
-        "--model",
-        s(model),
-        "--in",
-        "0",
-        "--data",
-        s(data),
-        "--out",
-        s(out),
-    ])
 }
 
 #[test]
@@ -189,11 +162,7 @@ fn outputs_through_links_fifos_devices_and_read_only_files() {
         r.stderr
     );
     assert_eq!(std::fs::read_to_string(&ro).unwrap(), "old");
-    let hidden: Vec<String> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with('.'))
-        .collect();
+    let hidden = hidden_files(&dir);
     assert!(hidden.is_empty(), "temporary files left: {hidden:?}");
 }
 
@@ -232,11 +201,7 @@ fn a_killed_regression_leaves_no_temporary_file() {
         } else {
             assert_eq!(text, "old", "a killed run keeps the old output");
         }
-        let hidden: Vec<String> = std::fs::read_dir(&dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .filter(|n| n.starts_with('.'))
-            .collect();
+        let hidden = hidden_files(&dir);
         assert!(hidden.is_empty(), "after {delay_ms} ms: {hidden:?}");
     }
 }

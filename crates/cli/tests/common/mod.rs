@@ -75,12 +75,8 @@ pub(crate) fn refused(args: &[&str], needles: &[&str], out: &Path) {
     }
     assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
     assert!(!out.exists(), "{} was written", out.display());
-    let leftovers: Vec<_> = std::fs::read_dir(out.parent().unwrap())
-        .unwrap()
-        .filter_map(|e| e.ok())
-        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
-        .collect();
-    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+    let hidden = hidden_files(out.parent().unwrap());
+    assert!(hidden.is_empty(), "temporary files left: {hidden:?}");
 }
 
 /// `dir/line.csv`, 20 noisy samples of x = 2t, and the path `dir/model.json`
@@ -104,6 +100,31 @@ pub(crate) fn fit_line(dir: &Path, out: &Path) -> Out {
         "R1*R1",
         "--components",
         "2",
+        "--out",
+        s(out),
+    ])
+}
+
+/// The names of the hidden files of `dir` (where a temporary file of
+/// riepbd's would be).
+pub(crate) fn hidden_files(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect()
+}
+
+/// `riepbd regress` of `model` from part 0 on `data`, written to `out`.
+pub(crate) fn regress(model: &Path, data: &Path, out: &Path) -> Out {
+    riepbd(&[
+        "regress",
+        "--model",
+        s(model),
+        "--in",
+        "0",
+        "--data",
+        s(data),
         "--out",
         s(out),
     ])

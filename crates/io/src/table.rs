@@ -357,7 +357,8 @@ pub struct Demonstrations {
 
 impl Demonstrations {
     /// Reads `path`: the point columns `columns` (all but `demo_column` when
-    /// `None`), split by `demo_column` when the file has it.
+    /// `None`), split by `demo_column` when the file has it. The file is read
+    /// in chunks, so memory holds the points, not the file's text.
     ///
     /// # Errors
     /// As [`Table::read`] and [`Table::points`]; a file with no data rows.
@@ -367,7 +368,12 @@ impl Demonstrations {
         columns: Option<&[String]>,
         demo_column: &str,
     ) -> Result<Self> {
-        Self::from_table(&Table::read(path)?, manifold, columns, demo_column)
+        let path = path.as_ref();
+        let mut grouping = Grouping::new(path, columns, demo_column)?;
+        Table::read_chunks(path, READ_CHUNK, |chunk| {
+            grouping.add(chunk, manifold, columns, demo_column)
+        })?;
+        grouping.finish()
     }
 
     /// As [`read`](Self::read), from a table already read.
@@ -380,53 +386,9 @@ impl Demonstrations {
         columns: Option<&[String]>,
         demo_column: &str,
     ) -> Result<Self> {
-        if table.is_empty() {
-            return Err(IoError::Shape {
-                path: table.path().to_path_buf(),
-                reason: "the file has a header but no data rows".into(),
-            });
-        }
-        if let Some(names) = columns
-            && names.iter().any(|n| n == demo_column)
-        {
-            return Err(IoError::Shape {
-                path: table.path().to_path_buf(),
-                reason: format!(
-                    "column `{demo_column}` names demonstrations and cannot be a coordinate"
-                ),
-            });
-        }
-        let cols = table.select(columns, &[demo_column])?;
-        let points = table.points(manifold, &cols)?;
-        let a = manifold.ambient_dim();
-        let ids: Vec<&str> = if table.has_column(demo_column) {
-            table.strings(table.column(demo_column)?)
-        } else {
-            vec!["0"; table.len()]
-        };
-        // Demonstrations in the order of their first row; the index by id
-        // keeps the grouping linear in the number of rows.
-        let mut demos: Vec<Demo> = Vec::new();
-        let mut index: HashMap<&str, usize> = HashMap::new();
-        for (i, &id) in ids.iter().enumerate() {
-            let k = *index.entry(id).or_insert_with(|| {
-                demos.push(Demo {
-                    id: id.to_string(),
-                    points: Vec::new(),
-                    lines: Vec::new(),
-                });
-                demos.len() - 1
-            });
-            demos[k]
-                .points
-                .extend_from_slice(&points[i * a..(i + 1) * a]);
-            demos[k].lines.push(table.line(i));
-        }
-        Ok(Demonstrations {
-            path: table.path().to_path_buf(),
-            columns: cols.iter().map(|&c| table.header()[c].clone()).collect(),
-            demos,
-        })
+        let mut grouping = Grouping::new(table.path(), columns, demo_column)?;
+        grouping.add(table, manifold, columns, demo_column)?;
+        grouping.finish()
     }
 
     /// All points of all demonstrations, concatenated.
@@ -455,6 +417,93 @@ impl Demonstrations {
             row -= demo.len();
         }
         None
+    }
+}
+
+/// Rows read by [`Demonstrations::read`] at a time.
+const READ_CHUNK: usize = 8192;
+
+/// Demonstrations being gathered from the chunks of a file, in the order of
+/// their first row; the index by id keeps the grouping linear in the number
+/// of rows.
+struct Grouping {
+    path: PathBuf,
+    columns: Vec<String>,
+    demos: Vec<Demo>,
+    index: HashMap<String, usize>,
+}
+
+impl Grouping {
+    fn new(path: &Path, columns: Option<&[String]>, demo_column: &str) -> Result<Self> {
+        if let Some(names) = columns
+            && names.iter().any(|n| n == demo_column)
+        {
+            return Err(IoError::Shape {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "column `{demo_column}` names demonstrations and cannot be a coordinate"
+                ),
+            });
+        }
+        Ok(Grouping {
+            path: path.to_path_buf(),
+            columns: Vec::new(),
+            demos: Vec::new(),
+            index: HashMap::new(),
+        })
+    }
+
+    /// Adds the rows of `table` (a whole file or one chunk of it).
+    fn add(
+        &mut self,
+        table: &Table,
+        manifold: &dyn Manifold,
+        columns: Option<&[String]>,
+        demo_column: &str,
+    ) -> Result<()> {
+        let cols = table.select(columns, &[demo_column])?;
+        let points = table.points(manifold, &cols)?;
+        if self.columns.is_empty() {
+            self.columns = cols.iter().map(|&c| table.header()[c].clone()).collect();
+        }
+        let a = manifold.ambient_dim();
+        let ids = table
+            .has_column(demo_column)
+            .then(|| table.column(demo_column))
+            .transpose()?;
+        for i in 0..table.len() {
+            let id = ids.map_or("0", |c| &table.records[i][c]);
+            let k = match self.index.get(id) {
+                Some(&k) => k,
+                None => {
+                    self.index.insert(id.to_string(), self.demos.len());
+                    self.demos.push(Demo {
+                        id: id.to_string(),
+                        points: Vec::new(),
+                        lines: Vec::new(),
+                    });
+                    self.demos.len() - 1
+                }
+            };
+            let demo = &mut self.demos[k];
+            demo.points.extend_from_slice(&points[i * a..(i + 1) * a]);
+            demo.lines.push(table.line(i));
+        }
+        Ok(())
+    }
+
+    fn finish(self) -> Result<Demonstrations> {
+        if self.demos.is_empty() {
+            return Err(IoError::Shape {
+                path: self.path,
+                reason: "the file has a header but no data rows".into(),
+            });
+        }
+        Ok(Demonstrations {
+            path: self.path,
+            columns: self.columns,
+            demos: self.demos,
+        })
     }
 }
 

@@ -541,13 +541,23 @@ mod tests {
                 text.push_str(&format!("d{d},{r}\n"));
             }
         }
-        let g = Demonstrations::from_table(&table(&text), &*m, None, "demo").unwrap();
-        assert_eq!(g.demos.len(), demos);
-        for (d, demo) in g.demos.iter().enumerate() {
-            assert_eq!(demo.id, format!("d{d}"));
-            assert_eq!(demo.points, [0.0, 1.0, 2.0, 3.0]);
-            let lines: Vec<u64> = (0..rows).map(|r| (r * demos + d + 2) as u64).collect();
-            assert_eq!(demo.lines, lines);
+        // The 20 000 rows of the file are read in three chunks; a table read
+        // whole is grouped the same.
+        let path =
+            std::env::temp_dir().join(format!("riepbd-io-chunks-{}.csv", std::process::id()));
+        std::fs::write(&path, &text).unwrap();
+        let read = Demonstrations::read(&path, &*m, None, "demo").unwrap();
+        std::fs::remove_file(&path).unwrap();
+        let whole = Demonstrations::from_table(&table(&text), &*m, None, "demo").unwrap();
+        for g in [read, whole] {
+            assert_eq!(g.demos.len(), demos);
+            assert_eq!(g.columns, ["t"]);
+            for (d, demo) in g.demos.iter().enumerate() {
+                assert_eq!(demo.id, format!("d{d}"));
+                assert_eq!(demo.points, [0.0, 1.0, 2.0, 3.0]);
+                let lines: Vec<u64> = (0..rows).map(|r| (r * demos + d + 2) as u64).collect();
+                assert_eq!(demo.lines, lines);
+            }
         }
     }
 

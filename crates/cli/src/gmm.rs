@@ -19,7 +19,8 @@ pub(crate) enum InitArg {
     /// K equal bins over time (the first coordinate when the first part is
     /// R1, the sample index within each demonstration otherwise).
     Kbins,
-    /// Riemannian K-means with random restarts.
+    /// Riemannian K-means, seeded by K-means++ (draws in proportion to the
+    /// squared geodesic distance to the nearest centre so far).
     Kmeans,
 }
 
@@ -49,9 +50,17 @@ pub(crate) struct DataArgs {
     /// Variance floor added to every covariance at each M-step.
     #[arg(long, default_value_t = 1e-6)]
     pub(crate) reg: f64,
-    /// Seed of the K-means restarts.
+    /// Seed of K-means' random draws (each of the --n-init runs draws from
+    /// its own stream derived from it).
     #[arg(long, default_value_t = 0)]
     pub(crate) seed: u64,
+    /// Independent K-means initialisations, each followed by EM; the most
+    /// likely mixture is kept (with --init kmeans; K-bins runs once).
+    #[arg(long = "n-init", default_value_t = 1)]
+    pub(crate) n_init: usize,
+    /// EM stops when the average log-likelihood per sample changes by less.
+    #[arg(long, default_value_t = 1e-5)]
+    pub(crate) tol: f64,
     /// Cap on EM iterations.
     #[arg(long, default_value_t = 200)]
     pub(crate) max_iter: usize,
@@ -74,8 +83,11 @@ impl DataArgs {
     pub(crate) fn em(&self) -> Result<EmOptions> {
         let opts = EmOptions::new()
             .regularization(Regularization::floor(self.reg))
-            .max_iter(self.max_iter);
-        opts.validate().context("--reg / --max-iter")?;
+            .tol(self.tol)
+            .max_iter(self.max_iter)
+            .n_init(self.n_init);
+        opts.validate()
+            .context("--reg / --tol / --max-iter / --n-init")?;
         Ok(opts)
     }
 
@@ -156,7 +168,7 @@ pub(crate) fn fit(args: &FitArgs) -> Result<()> {
     file.write(&args.out)?;
     println!(
         "GMM with K = {} on {} ({} demonstrations, {samples} samples): average log-likelihood {ll:.4}, \
-         BIC {bic:.1}, {} EM iterations{}; written to {}",
+         BIC {bic:.1}, {} EM iterations{}{}; written to {}",
         a.k,
         m.label(),
         demos.demos.len(),
@@ -166,6 +178,7 @@ pub(crate) fn fit(args: &FitArgs) -> Result<()> {
         } else {
             " (NOT converged: raise --max-iter)"
         },
+        file.fit.runs_note(),
         args.out.display()
     );
     Ok(())

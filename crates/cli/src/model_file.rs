@@ -30,6 +30,21 @@ pub(crate) struct FitSummary {
     pub(crate) log_likelihood: f64,
     /// −2 L + p ln N.
     pub(crate) bic: f64,
+    /// The final average log-likelihood of each `--n-init` run (the model
+    /// is the most likely); absent for a single run.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(crate) runs: Vec<f64>,
+}
+
+impl FitSummary {
+    /// `"; best of 3 runs (-10.88, -11.64, -10.88)"`, or nothing for one run.
+    pub(crate) fn runs_note(&self) -> String {
+        if self.runs.len() < 2 {
+            return String::new();
+        }
+        let lls: Vec<String> = self.runs.iter().map(|l| format!("{l:.4}")).collect();
+        format!("; best of {} runs ({})", self.runs.len(), lls.join(", "))
+    }
 }
 
 impl ModelFile {
@@ -59,6 +74,7 @@ impl ModelFile {
                 converged: report.converged,
                 log_likelihood: ll,
                 bic: -2.0 * ll * n + parameters as f64 * n.ln(),
+                runs: report.runs.clone(),
             },
             model,
         }

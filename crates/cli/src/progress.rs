@@ -124,8 +124,13 @@ fn show(mode: Mode, what: &str, status: &Mutex<String>, stop: &AtomicBool) {
 
 /// The status of an EM iteration.
 pub(crate) fn em_status(p: &riepbd::stats::EmProgress) -> String {
+    let run = if p.runs > 1 {
+        format!("run {} of {}, ", p.run + 1, p.runs)
+    } else {
+        String::new()
+    };
     format!(
-        "EM iteration {} of at most {}, log-likelihood {:.4} per sample",
+        "{run}EM iteration {} of at most {}, log-likelihood {:.4} per sample",
         p.iteration, p.max_iter, p.log_likelihood
     )
 }

@@ -182,7 +182,7 @@ fn fit(args: &FitArgs) -> Result<()> {
     file.write(&args.out)?;
     println!(
         "TP-GMM with K = {} and {frames} frame(s) on {} ({} demonstrations, {} stacked samples): \
-         average log-likelihood {ll:.4}, {} EM iterations{}; written to {}",
+         average log-likelihood {ll:.4}, {} EM iterations{}{}; written to {}",
         a.k,
         m.label(),
         ids.len(),
@@ -193,6 +193,7 @@ fn fit(args: &FitArgs) -> Result<()> {
         } else {
             " (NOT converged: raise --max-iter)"
         },
+        file.fit.runs_note(),
         args.out.display()
     );
     Ok(())

@@ -56,6 +56,13 @@ pub struct EmOptions {
     /// log map per point and component per iteration. Larger problems
     /// recompute them; 0 always recomputes. Default 256 MiB.
     pub residual_cache_bytes: usize,
+    /// Independent initialisations followed by EM in [`fit`](crate::fit)
+    /// (scikit-learn's `n_init`), each from its own random stream; the
+    /// mixture of the highest final likelihood is kept. Only random
+    /// initialisations (K-means) are repeated: K-bins and a given mixture
+    /// are deterministic and run once, and [`em`] always runs once from the
+    /// mixture it is given.
+    pub n_init: usize,
     /// Where the passes over the data run (not saved with the options).
     #[serde(skip)]
     pub par: Par,
@@ -72,6 +79,7 @@ impl Default for EmOptions {
                 max_iter: 30,
             },
             residual_cache_bytes: 256 << 20,
+            n_init: 1,
             par: Par::default(),
         }
     }
@@ -83,6 +91,7 @@ riepbd_manifold_core::option_setters!(EmOptions {
     regularization: Regularization,
     mean: GaussNewton,
     residual_cache_bytes: usize,
+    n_init: usize,
     par: Par
 });
 
@@ -104,6 +113,13 @@ impl EmOptions {
                 name: "EmOptions::max_iter",
                 value: "0".into(),
                 reason: "at least one iteration is needed",
+            }));
+        }
+        if self.n_init == 0 {
+            return Err(StatsError::Input(InputError::InvalidParameter {
+                name: "EmOptions::n_init",
+                value: "0".into(),
+                reason: "at least one initialisation is needed",
             }));
         }
         self.regularization.validate()?;
@@ -135,6 +151,11 @@ pub struct EmProgress {
     pub log_likelihood: f64,
     /// Change from the previous iteration (∞ at the first).
     pub change: f64,
+    /// Which of the [`EmOptions::n_init`] runs of [`fit`](crate::fit) this
+    /// is (0-based; 0 of 1 for [`em`]).
+    pub run: usize,
+    /// Number of runs.
+    pub runs: usize,
 }
 
 /// What [`em`] did.
@@ -158,6 +179,11 @@ pub struct EmReport {
     /// Passes over the data made for the means in all M-steps (at least one
     /// per iteration, for the covariance).
     pub mean_passes: usize,
+    /// The final average log-likelihood of each run of [`fit`](crate::fit)
+    /// with [`EmOptions::n_init`] runs (the kept one is the largest); empty
+    /// from [`em`] and from a single run.
+    #[serde(default)]
+    pub runs: Vec<f64>,
 }
 
 /// Fits a mixture to the rows of `data` (N × ambient_dim) by EM from `init`.
@@ -218,6 +244,8 @@ pub(crate) fn em_points(
             max_iter: opts.max_iter,
             log_likelihood: ll,
             change,
+            run: 0,
+            runs: 1,
         });
         if change.abs() < opts.tol {
             report.converged = true;

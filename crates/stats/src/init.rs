@@ -16,16 +16,39 @@ use crate::gmm::{Gmm, check_k, log_map_rows};
 use crate::mle::{self, MleOptions};
 use crate::par::{self, CHUNK_ROWS, Par};
 
+/// How [`kmeans`] picks its first centres.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Seeding {
+    /// K-means++ with geodesic distances: the first centre is a data point
+    /// drawn uniformly, each next one a data point drawn with probability
+    /// proportional to ‖Log_c(x)‖² to its nearest chosen centre c, the best
+    /// (smallest total squared distance) of 2 + ⌊ln K⌋ such draws (the greedy
+    /// variant scikit-learn uses).
+    #[default]
+    PlusPlus,
+    /// K distinct data points drawn uniformly.
+    Random,
+}
+
 /// Options of [`kmeans`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 #[non_exhaustive]
 pub struct KMeansOptions {
-    /// Independent runs from different random centres; the one with the
+    /// How the centres of a run are seeded.
+    pub seeding: Seeding,
+    /// Independent runs, each from its own seeding; the one with the
     /// smallest total squared distance is kept.
     pub restarts: usize,
     /// Cap on assignment/update rounds per run.
     pub max_iter: usize,
-    /// Seed of the random centres (run r uses seed + r).
+    /// A run also stops when a round lowers the total squared distance by
+    /// less than this fraction of it.
+    pub tol: f64,
+    /// Seed of the random draws. Run r draws from its own stream derived
+    /// from (seed, r) by [`stream`], so runs of one seed and of neighbouring
+    /// seeds are independent.
     pub seed: u64,
     /// Stopping rule of each cluster mean.
     pub mean: GaussNewton,
@@ -39,8 +62,10 @@ pub struct KMeansOptions {
 impl Default for KMeansOptions {
     fn default() -> Self {
         KMeansOptions {
-            restarts: 5,
+            seeding: Seeding::PlusPlus,
+            restarts: 1,
             max_iter: 100,
+            tol: 1e-4,
             seed: 0,
             mean: GaussNewton {
                 tol: 1e-9,
@@ -53,13 +78,29 @@ impl Default for KMeansOptions {
 }
 
 riepbd_manifold_core::option_setters!(KMeansOptions {
+    seeding: Seeding,
     restarts: usize,
     max_iter: usize,
+    tol: f64,
     seed: u64,
     mean: GaussNewton,
     regularization: Regularization,
     par: Par
 });
+
+/// The random stream number `index` of `seed`: a generator seeded by a
+/// SplitMix64 mix of both, so that streams of one seed, and of different
+/// seeds, are unrelated (stream r of seed s is not stream r − 1 of s + 1).
+#[must_use]
+pub fn stream(seed: u64, index: u64) -> StdRng {
+    fn mix(mut z: u64) -> u64 {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    StdRng::seed_from_u64(mix(mix(seed) ^ index))
+}
 
 /// The outcome of [`kmeans`].
 #[derive(Debug, Clone)]
@@ -112,6 +153,13 @@ fn kmeans_points(
             reason: "both must be at least 1",
         }));
     }
+    if !(opts.tol >= 0.0 && opts.tol.is_finite()) {
+        return Err(StatsError::Input(InputError::InvalidParameter {
+            name: "KMeansOptions::tol",
+            value: opts.tol.to_string(),
+            reason: "must be finite and non-negative",
+        }));
+    }
     let m: &dyn Manifold = &*manifold;
     let n = points.len();
     check_k(k, n, "K-means")?;
@@ -123,10 +171,14 @@ fn kmeans_points(
     }
     let mut best: Option<Run> = None;
     for r in 0..opts.restarts {
-        let mut rng = StdRng::seed_from_u64(opts.seed.wrapping_add(r as u64));
-        let mut centres = distinct_points(points, k, &mut rng)?;
+        let mut rng = stream(opts.seed, r as u64);
+        let mut centres = match opts.seeding {
+            Seeding::PlusPlus => plus_plus(opts.par, m, points, k, &mut rng)?,
+            Seeding::Random => distinct_points(points, k, &mut rng)?,
+        };
         let (mut labels, mut d2) = assign(opts.par, m, &centres, points)?;
         let (mut iterations, mut converged, mut repaired) = (0, false, 0);
+        let mut inertia: f64 = d2.iter().sum();
         while iterations < opts.max_iter {
             iterations += 1;
             repaired += repair_empty(&mut labels, &mut d2, k, points, &mut centres);
@@ -138,13 +190,15 @@ fn kmeans_points(
             }
             let (new_labels, new_d2) = assign(opts.par, m, &centres, points)?;
             d2 = new_d2;
-            if new_labels == labels {
+            let previous = inertia;
+            inertia = d2.iter().sum();
+            let unchanged = new_labels == labels;
+            labels = new_labels;
+            if unchanged || previous - inertia <= opts.tol * previous {
                 converged = true;
                 break;
             }
-            labels = new_labels;
         }
-        let inertia: f64 = d2.iter().sum();
         if best.as_ref().is_none_or(|b| inertia < b.inertia) {
             best = Some(Run {
                 centres,
@@ -255,6 +309,69 @@ fn distinct_points(points: Batch<'_>, k: usize, rng: &mut StdRng) -> Result<Vec<
         needed: k,
         got: chosen.len(),
     })
+}
+
+/// K-means++ seeding ([`Seeding::PlusPlus`]): K data points as centres,
+/// each next one drawn in proportion to its squared distance to the nearest
+/// centre so far, the best of 2 + ⌊ln K⌋ draws.
+///
+/// # Errors
+/// Fewer than K distinct data points, or a point on the cut locus of a
+/// candidate centre.
+fn plus_plus(
+    par: Par,
+    m: &dyn Manifold,
+    points: Batch<'_>,
+    k: usize,
+    rng: &mut StdRng,
+) -> Result<Vec<Vec<f64>>> {
+    let n = points.len();
+    let draws = 2 + (k as f64).ln().floor() as usize;
+    let first = points.row(rng.random_range(0..n)).to_vec();
+    let (_, mut d2) = assign(par, m, std::slice::from_ref(&first), points)?;
+    let mut centres = vec![first];
+    while centres.len() < k {
+        let total: f64 = d2.iter().sum();
+        if total.is_nan() || total <= 0.0 {
+            return Err(StatsError::TooFewPoints {
+                what: format!("K-means++ with K = {k} (distinct data points)"),
+                needed: k,
+                got: centres.len(),
+            });
+        }
+        let mut best: Option<(f64, usize, Vec<f64>)> = None;
+        for _ in 0..draws {
+            let i = draw_by_weight(&d2, rng.random::<f64>() * total);
+            let (_, to_i) = assign(par, m, &[points.row(i).to_vec()], points)?;
+            let potential: f64 = d2.iter().zip(&to_i).map(|(a, b)| a.min(*b)).sum();
+            if best.as_ref().is_none_or(|(p, _, _)| potential < *p) {
+                best = Some((potential, i, to_i));
+            }
+        }
+        let (_, i, to_i) = best.expect("at least two draws");
+        d2.iter_mut().zip(&to_i).for_each(|(a, b)| *a = a.min(*b));
+        centres.push(points.row(i).to_vec());
+    }
+    Ok(centres)
+}
+
+/// The index at which the running sum of `weights` first exceeds `target`
+/// (0 ≤ target < Σ weights), skipping zero weights, so a point already
+/// chosen (weight 0) is never drawn again.
+fn draw_by_weight(weights: &[f64], target: f64) -> usize {
+    let mut sum = 0.0;
+    let mut last = 0;
+    for (i, &w) in weights.iter().enumerate() {
+        if w > 0.0 {
+            sum += w;
+            last = i;
+            if sum > target {
+                return i;
+            }
+        }
+    }
+    // Round-off left the target at the very end.
+    last
 }
 
 /// Nearest centre of every point and its squared distance, in parallel chunks.
@@ -456,8 +573,9 @@ pub fn fit_with_progress(
     progress: &mut dyn FnMut(&crate::EmProgress),
 ) -> Result<(Gmm, EmReport)> {
     let points = data_batch(&*manifold, data, "data")?;
+    opts.validate()?;
     let start = match init {
-        Init::KMeans(o) => kmeans_points(manifold, points, k, &o)?.gmm,
+        Init::KMeans(o) => return fit_kmeans_runs(manifold, points, k, &o, opts, progress),
         Init::KBins(labels) => kbins_points(
             manifold,
             points,
@@ -485,4 +603,71 @@ pub fn fit_with_progress(
         }
     };
     crate::em::em_points(points, &start, opts, progress)
+}
+
+/// The K-means seed of run `run` of the [`EmOptions::n_init`] runs of a
+/// fit whose K-means seed is `seed`: `seed` itself for run 0 (so one run is
+/// [`kmeans`] with the options given), a number drawn from a stream of
+/// `seed` kept apart from K-means' own restarts for the others.
+#[must_use]
+pub fn run_seed(seed: u64, run: usize) -> u64 {
+    if run == 0 {
+        seed
+    } else {
+        stream(seed, u64::MAX - run as u64).random()
+    }
+}
+
+/// [`EmOptions::n_init`] runs of K-means and EM, run r seeding K-means
+/// with [`run_seed`]; the most likely result is kept ([`best_of_runs`]).
+fn fit_kmeans_runs(
+    manifold: SharedManifold,
+    points: Batch<'_>,
+    k: usize,
+    kmeans_opts: &KMeansOptions,
+    opts: &EmOptions,
+    progress: &mut dyn FnMut(&crate::EmProgress),
+) -> Result<(Gmm, EmReport)> {
+    best_of_runs(opts.n_init, progress, |run, progress| {
+        let o = kmeans_opts.seed(run_seed(kmeans_opts.seed, run));
+        let start = kmeans_points(manifold.clone(), points, k, &o)?.gmm;
+        crate::em::em_points(points, &start, opts, progress)
+    })
+}
+
+/// Runs `fit_run(run, progress)` for `runs` runs and keeps the one of the
+/// highest final log-likelihood (ties to the earlier run), with the final
+/// log-likelihood of every run in [`EmReport::runs`] when there are several.
+/// Each run's progress reaches `progress` with its run number.
+///
+/// # Errors
+/// The first error of a run.
+pub fn best_of_runs<E>(
+    runs: usize,
+    progress: &mut dyn FnMut(&crate::EmProgress),
+    mut fit_run: impl FnMut(usize, &mut dyn FnMut(&crate::EmProgress)) -> Result<(Gmm, EmReport), E>,
+) -> Result<(Gmm, EmReport), E> {
+    let final_ll = |r: &EmReport| {
+        r.log_likelihood
+            .last()
+            .copied()
+            .unwrap_or(f64::NEG_INFINITY)
+    };
+    let mut best: Option<(Gmm, EmReport)> = None;
+    let mut finals = Vec::with_capacity(runs);
+    for run in 0..runs.max(1) {
+        let fitted = fit_run(run, &mut |p| {
+            progress(&crate::EmProgress { run, runs, ..*p });
+        })?;
+        let ll = final_ll(&fitted.1);
+        finals.push(ll);
+        if best.as_ref().is_none_or(|(_, r)| ll > final_ll(r)) {
+            best = Some(fitted);
+        }
+    }
+    let (gmm, mut report) = best.expect("at least one run");
+    if runs > 1 {
+        report.runs = finals;
+    }
+    Ok((gmm, report))
 }

@@ -27,7 +27,10 @@ pub use gauss_newton::{GaussNewton, GnReport};
 pub use gaussian::{FORMAT_VERSION, Gaussian};
 pub use gmm::{Gmm, log_sum_exp};
 pub use gmr::{Gmr, GmrCovariance, GmrOptions};
-pub use init::{Init, KMeans, KMeansOptions, fit, fit_with_progress, kbins, kmeans};
+pub use init::{
+    Init, KMeans, KMeansOptions, Seeding, best_of_runs, fit, fit_with_progress, kbins, kmeans,
+    run_seed, stream,
+};
 pub use par::{CHUNK_ROWS, Par};
 pub use product::ProductOptions;
 pub use selection::{ModelScore, best_aic, best_bic, select_k};

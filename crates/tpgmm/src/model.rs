@@ -311,9 +311,23 @@ impl TpGmm {
                 progress,
             )
             .map_err(|e| TpGmmError::stats("EM on the stacked frame data", e)),
-            ModelKind::Classic => {
-                classic_em(task, &layout, frames, &data, opts.k, init, &em, progress)
-            }
+            // Random starts are repeated as in the joint model's fit.
+            ModelKind::Classic => match init {
+                Init::KMeans(o) => riepbd_stats::best_of_runs(em.n_init, progress, |run, p| {
+                    let o = o.seed(riepbd_stats::run_seed(o.seed, run));
+                    classic_em(
+                        task,
+                        &layout,
+                        frames,
+                        &data,
+                        opts.k,
+                        Init::KMeans(o),
+                        &em,
+                        p,
+                    )
+                }),
+                init => classic_em(task, &layout, frames, &data, opts.k, init, &em, progress),
+            },
         }
         .map_err(|e| e.at_sample(&lengths))?;
         let resp = stacked
@@ -773,6 +787,8 @@ fn classic_em(
             max_iter: opts.max_iter,
             log_likelihood: ll,
             change: ll - last,
+            run: 0,
+            runs: 1,
         });
         if (ll - last).abs() < opts.tol {
             report.converged = true;

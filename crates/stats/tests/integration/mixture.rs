@@ -7,7 +7,7 @@ use rand::RngExt;
 use riepbd_manifold_core::{InputError, ManifoldExt, SharedManifold, rotation};
 use riepbd_stats::{
     EmOptions, EmReport, EmWorkspace, Gaussian, Gmm, Init, KMeansOptions, Par, Regularization,
-    StatsError, em, em_with_progress, fit, kbins, kmeans,
+    Seeding, StatsError, em, em_with_progress, fit, kbins, kmeans, run_seed, stream,
 };
 
 fn pose_truth() -> Gmm {
@@ -418,4 +418,115 @@ fn mixture_round_trips_through_json_on_quaternion_and_spd_parts() {
     let err = serde_json::from_str::<Gmm>(&bad).unwrap_err().to_string();
     assert!(err.contains("quaternoin"), "{err}");
     let _ = m.dim();
+}
+
+/// Eight tight blobs of 25 points on a line in R², 10 apart: a centre drawn
+/// in the wrong blob cannot move past its neighbours, so K-means finds the
+/// blobs only from a seeding that puts one centre in each.
+fn blobs_on_a_line() -> Vec<f64> {
+    let mut g = rng(31);
+    let mut data = Vec::new();
+    for b in 0..8 {
+        for _ in 0..25 {
+            data.push(10.0 * b as f64 + g.random_range(-0.1..0.1));
+            data.push(g.random_range(-0.1..0.1));
+        }
+    }
+    data
+}
+
+/// Whether `labels` put every blob of 25 consecutive points in a cluster of
+/// its own.
+fn finds_the_blobs(labels: &[usize]) -> bool {
+    let firsts: Vec<usize> = labels.chunks(25).map(|c| c[0]).collect();
+    let one_label_per_blob = labels.chunks(25).all(|c| c.iter().all(|&l| l == c[0]));
+    let mut distinct = firsts.clone();
+    distinct.sort_unstable();
+    distinct.dedup();
+    one_label_per_blob && distinct.len() == 8
+}
+
+#[test]
+fn kmeans_plus_plus_finds_separated_clusters_where_random_starts_fail() {
+    let data = blobs_on_a_line();
+    let m = r(2);
+    let mut random_found = 0;
+    for seed in 0..16 {
+        let pp = kmeans(m.clone(), &data, 8, &KMeansOptions::new().seed(seed)).unwrap();
+        assert!(
+            finds_the_blobs(&pp.labels),
+            "k-means++ with seed {seed}: {:?}",
+            pp.labels
+        );
+        // The inertia of the blobs found: every point near its blob's mean.
+        assert!(pp.inertia < 200.0 * 2.0 * 0.1 * 0.1, "{}", pp.inertia);
+        let random = KMeansOptions::new().seed(seed).seeding(Seeding::Random);
+        let rnd = kmeans(m.clone(), &data, 8, &random).unwrap();
+        random_found += usize::from(finds_the_blobs(&rnd.labels));
+        assert!(rnd.inertia >= pp.inertia - 1e-9, "seed {seed}");
+    }
+    // Uniform draws put two centres in one blob most of the time.
+    assert!(
+        random_found < 8,
+        "random seeding found the blobs {random_found} times of 16"
+    );
+}
+
+#[test]
+fn restarts_and_fit_runs_draw_from_independent_streams() {
+    use rand::Rng;
+    let first = |s: u64, r: u64| stream(s, r).next_u64();
+    // Neighbouring seeds do not share streams (the old seed + r did).
+    for s in 0..8 {
+        for r in 1..6 {
+            assert_ne!(first(s, r), first(s + 1, r - 1), "seed {s}, stream {r}");
+            assert_ne!(first(s, r), first(s, r - 1));
+        }
+    }
+    assert_eq!(
+        run_seed(42, 0),
+        42,
+        "one run is K-means with the seed given"
+    );
+    assert_ne!(run_seed(42, 1), run_seed(43, 0));
+    assert_ne!(run_seed(42, 1), run_seed(42, 2));
+}
+
+#[test]
+fn n_init_keeps_the_most_likely_of_its_runs() {
+    let data = blobs_on_a_line();
+    let m = r(2);
+    let km = KMeansOptions::new().seeding(Seeding::Random).seed(3);
+    let em_opts = EmOptions::new().max_iter(50);
+    let final_ll = |r: &EmReport| *r.log_likelihood.last().unwrap();
+    let (_, single) = fit(m.clone(), &data, 8, Init::KMeans(km), &em_opts).unwrap();
+    assert!(single.runs.is_empty());
+    let (best, multi) = fit(m.clone(), &data, 8, Init::KMeans(km), &em_opts.n_init(6)).unwrap();
+    assert_eq!(multi.runs.len(), 6);
+    // Run 0 is the single fit, run r the fit seeded by run_seed(3, r).
+    assert_eq!(multi.runs[0], final_ll(&single));
+    let (_, third) = fit(
+        m.clone(),
+        &data,
+        8,
+        Init::KMeans(km.seed(run_seed(3, 2))),
+        &em_opts,
+    )
+    .unwrap();
+    assert_eq!(multi.runs[2], final_ll(&third));
+    let max = multi.runs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    assert_eq!(final_ll(&multi), max);
+    assert_eq!(best.log_likelihood(&data, Par::Seq).unwrap() / 200.0, max);
+    // The runs differ (random seeding), and the best beats the single one.
+    assert!(
+        multi.runs.iter().any(|&l| l != multi.runs[0]),
+        "{:?}",
+        multi.runs
+    );
+    assert!(max >= final_ll(&single));
+    // K-bins is deterministic: one run whatever n_init says.
+    let labels: Vec<f64> = (0..200).map(|i| i as f64).collect();
+    let (_, kb) = fit(m, &data, 8, Init::KBins(&labels), &em_opts.n_init(6)).unwrap();
+    assert!(kb.runs.is_empty());
+    assert!(EmOptions::new().n_init(0).validate().is_err());
 }

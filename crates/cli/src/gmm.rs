@@ -10,7 +10,7 @@ use riepbd::manifold::{Manifold, Product, SharedManifold};
 use riepbd::stats::{self, EmOptions, Gmr, GmrOptions, Init, KMeansOptions, Regularization};
 
 use crate::located;
-use crate::model_file::{Model, ModelFile};
+use crate::model_file::{FitSummary, Model, ModelFile};
 use crate::progress::{Progress, em_status};
 
 /// How EM starts.
@@ -155,7 +155,8 @@ pub(crate) fn fit(args: &FitArgs) -> Result<()> {
         .map_err(|e| located::in_demonstrations(e.into(), &demos))
         .with_context(|| format!("fitting {} components to {}", a.k, a.data.display()))?;
     let params = gmm.parameter_count();
-    let file = ModelFile::fitted(
+    let floored = FitSummary::floored(&gmm, &report.floored, a.reg);
+    let mut file = ModelFile::fitted(
         &a.spec,
         &a.data,
         &demos,
@@ -164,8 +165,12 @@ pub(crate) fn fit(args: &FitArgs) -> Result<()> {
         &report,
         Model::Gmm(gmm),
     );
+    file.fit.floored = floored;
     let (ll, bic) = (file.fit.log_likelihood, file.fit.bic);
     file.write(&args.out)?;
+    for w in file.fit.warnings(&a.data) {
+        eprintln!("warning: {w}");
+    }
     println!(
         "GMM with K = {} on {} ({} demonstrations, {samples} samples): average log-likelihood {ll:.4}, \
          BIC {bic:.1}, {} EM iterations{}{}; written to {}",

@@ -34,9 +34,83 @@ pub(crate) struct FitSummary {
     /// is the most likely); absent for a single run.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub(crate) runs: Vec<f64>,
+    /// Components with a direction whose variance, before the floor `--reg`
+    /// was added, lay below it (`EmReport::floored`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(crate) floored: Vec<Floored>,
+    /// Frames that are the same in every demonstration (`tp fit`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(crate) constant_frames: Vec<usize>,
+}
+
+/// A component on the variance floor and the directions it is floored in.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub(crate) struct Floored {
+    pub(crate) component: usize,
+    /// Unit vectors in the tangent coordinates at the component's mean.
+    pub(crate) directions: Vec<Vec<f64>>,
 }
 
 impl FitSummary {
+    /// The floored components of `gmm` fitted with the variance floor
+    /// `floor`: the principal directions of each listed component whose
+    /// variance is below twice the floor (the floor plus at most as much
+    /// again from the data).
+    pub(crate) fn floored(gmm: &Gmm, components: &[usize], floor: f64) -> Vec<Floored> {
+        let d = gmm.manifold().dim();
+        components
+            .iter()
+            .filter_map(|&k| {
+                let (variances, vectors) =
+                    riepbd::stats::spectrum(gmm.components().get(k)?.cov(), d);
+                let directions: Vec<Vec<f64>> = variances
+                    .iter()
+                    .zip(vectors.chunks_exact(d))
+                    .filter(|(v, _)| **v < 2.0 * floor)
+                    .map(|(_, u)| u.to_vec())
+                    .collect();
+                Some(Floored {
+                    component: k,
+                    directions,
+                })
+            })
+            .collect()
+    }
+
+    /// The warnings a fit gives: components on the floor, constant frames.
+    pub(crate) fn warnings(&self, data: &Path) -> Vec<String> {
+        let mut out: Vec<String> = self
+            .floored
+            .iter()
+            .map(|f| {
+                let dirs: Vec<String> = f
+                    .directions
+                    .iter()
+                    .map(|u| {
+                        let c: Vec<String> = u.iter().map(|x| format!("{x:.2}")).collect();
+                        format!("[{}]", c.join(", "))
+                    })
+                    .collect();
+                format!(
+                    "component {} lies on the variance floor (--reg) in {} direction(s) of its \
+                     tangent space: {}; the data do not vary there (a constant coordinate, too \
+                     few samples, or too many components)",
+                    f.component,
+                    f.directions.len(),
+                    dirs.join(" ")
+                )
+            })
+            .collect();
+        out.extend(self.constant_frames.iter().map(|p| {
+            format!(
+                "frame {p} is the same in every demonstration of {}: the model cannot learn how \
+                 the skill depends on it, and `tp infer` cannot infer it",
+                data.display()
+            )
+        }));
+        out
+    }
+
     /// `"; best of 3 runs (-10.88, -11.64, -10.88)"`, or nothing for one run.
     pub(crate) fn runs_note(&self) -> String {
         if self.runs.len() < 2 {
@@ -75,6 +149,8 @@ impl ModelFile {
                 log_likelihood: ll,
                 bic: -2.0 * ll * n + parameters as f64 * n.ln(),
                 runs: report.runs.clone(),
+                floored: Vec::new(),
+                constant_frames: Vec::new(),
             },
             model,
         }

@@ -16,7 +16,7 @@ use riepbd::tpgmm::{
 };
 
 use crate::gmm::{DataArgs, InitArg, part_columns};
-use crate::model_file::{Model, ModelFile};
+use crate::model_file::{FitSummary, Model, ModelFile};
 use crate::progress::{Progress, em_status};
 
 #[derive(Debug, clap::Subcommand)]
@@ -169,7 +169,8 @@ fn fit(args: &FitArgs) -> Result<()> {
     })?;
     let frames = model.frame_count();
     let params = model.stacked().parameter_count();
-    let file = ModelFile::fitted(
+    let floored = FitSummary::floored(model.stacked(), &report.em.floored, a.reg);
+    let mut file = ModelFile::fitted(
         &a.spec,
         &a.data,
         &demos,
@@ -178,8 +179,14 @@ fn fit(args: &FitArgs) -> Result<()> {
         &report.em,
         Model::TpGmm(Box::new(model)),
     );
+    file.fit.floored = floored;
+    file.fit.constant_frames = report.constant_frames.clone();
     let ll = file.fit.log_likelihood;
     file.write(&args.out)?;
+    let frames_file = args.frames.as_deref().unwrap_or(&a.data);
+    for w in file.fit.warnings(frames_file) {
+        eprintln!("warning: {w}");
+    }
     println!(
         "TP-GMM with K = {} and {frames} frame(s) on {} ({} demonstrations, {} stacked samples): \
          average log-likelihood {ll:.4}, {} EM iterations{}{}; written to {}",
@@ -476,6 +483,13 @@ fn infer_cmd(args: &InferArgs) -> Result<()> {
              or an overflow); no context is reported",
             args.inference.data.display(),
             result.log_likelihood
+        );
+    }
+    if !result.converged {
+        eprintln!(
+            "warning: context inference did not converge in {} iterations (log-likelihood {:.4} \
+             per sample); the context printed is the most likely one found",
+            result.iterations, result.log_likelihood
         );
     }
     let first = &result.transforms[0];

@@ -66,3 +66,114 @@ fn n_init_runs_are_reported_and_the_most_likely_is_kept() {
         assert!(r.stderr.contains(name), "{flag}: {}", r.stderr);
     }
 }
+
+#[test]
+fn components_on_the_floor_and_constant_frames_are_reported() {
+    let dir = scratch("floored");
+    // y is constant: every component is floored along (0, 1).
+    let data = dir.join("flat.csv");
+    let rows: String = (0..3)
+        .flat_map(|d| (0..20).map(move |i| (d, i)))
+        .map(|(d, i)| {
+            format!(
+                "{d},{},{},5\n",
+                i as f64 / 19.0,
+                (i as f64 / 19.0) * 2.0 + 0.01 * noise(d * 20 + i)
+            )
+        })
+        .collect();
+    std::fs::write(&data, format!("demo,t,x,y\n{rows}")).unwrap();
+    let model = dir.join("model.json");
+    let r = riepbd(&[
+        "fit",
+        "--data",
+        s(&data),
+        "--manifold",
+        "R1*R2",
+        "--components",
+        "2",
+        "--out",
+        s(&model),
+    ]);
+    assert!(r.ok, "{}", r.stderr);
+    let warnings: Vec<&str> = r
+        .stderr
+        .lines()
+        .filter(|l| l.starts_with("warning: component"))
+        .collect();
+    assert_eq!(warnings.len(), 2, "{}", r.stderr);
+    for w in &warnings {
+        assert!(w.contains("1 direction(s)"), "{w}");
+        assert!(
+            w.contains("[0.00, 0.00, 1.00]") || w.contains("[0.00, 0.00, -1.00]"),
+            "{w}"
+        );
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    let floored = json["fit"]["floored"].as_array().unwrap();
+    assert_eq!(floored.len(), 2);
+    for f in floored {
+        let dirs = f["directions"].as_array().unwrap();
+        assert_eq!(dirs.len(), 1, "{f}");
+        let u: Vec<f64> = dirs[0]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert!(
+            (u[2].abs() - 1.0).abs() < 1e-9 && u[0].abs() < 1e-9 && u[1].abs() < 1e-9,
+            "{u:?}"
+        );
+    }
+    // Two frames, the second at the same pose in every demonstration.
+    let varied = dir.join("varied.csv");
+    let rows: String = (0..3)
+        .flat_map(|d| (0..20).map(move |i| (d, i)))
+        .map(|(d, i)| {
+            let t = i as f64 / 19.0;
+            format!(
+                "{d},{t},{},{}\n",
+                t + d as f64 + 0.01 * noise(i),
+                t * t + 0.01 * noise(i + 50)
+            )
+        })
+        .collect();
+    std::fs::write(&varied, format!("demo,t,x,y\n{rows}")).unwrap();
+    let frames = dir.join("frames.json");
+    let demos: Vec<String> = (0..3)
+        .map(|d| {
+            format!(
+                r#"{{"demo": {d}, "frames": [{{"translation": [{d}, 0]}}, {{"se2": {{"angle": 0.3, "translation": [2, 1]}}}}]}}"#
+            )
+        })
+        .collect();
+    std::fs::write(&frames, format!(r#"{{"demos": [{}]}}"#, demos.join(","))).unwrap();
+    let tp = dir.join("tp.json");
+    let r = riepbd(&[
+        "tp",
+        "fit",
+        "--data",
+        s(&varied),
+        "--manifold",
+        "R1*R2",
+        "--frames",
+        s(&frames),
+        "--components",
+        "2",
+        "--out",
+        s(&tp),
+    ]);
+    assert!(r.ok, "{}", r.stderr);
+    assert!(
+        r.stderr
+            .contains("warning: frame 1 is the same in every demonstration of")
+            && !r.stderr.contains("frame 0 is the same"),
+        "{}",
+        r.stderr
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&tp).unwrap()).unwrap();
+    assert_eq!(json["fit"]["constant_frames"], serde_json::json!([1]));
+}

@@ -18,7 +18,7 @@ pub use hmm::StateOrder;
 pub use inference::{InferenceOptions, Inferred, Starts, infer};
 pub use model::{
     DemoFrames, Demonstration, FORMAT_VERSION, FitOptions, FitReport, InitMethod, Invariance,
-    ModelKind, TpGmm,
+    ModelKind, TpGmm, constant_frames,
 };
 pub use recognition::{ContextDistribution, Recognition, recognize};
 pub use synthesis::{Constraints, OutOfRange, SynthesisOptions, Synthesizer, Trajectory};

@@ -247,6 +247,43 @@ pub struct FitReport {
     pub em: EmReport,
     /// Number of stacked samples.
     pub samples: usize,
+    /// Frames whose task parameters are the same in every demonstration
+    /// ([`constant_frames`]): the model cannot learn how the skill depends
+    /// on them, and their context cannot be inferred.
+    pub constant_frames: Vec<usize>,
+}
+
+/// The frames (indices) whose task parameters (A, b) agree to 1e-12,
+/// relative to their size, in every sample of every demonstration, when
+/// there are at least two demonstrations; a frames file that places one
+/// frame at the same pose for every demonstration gives one.
+#[must_use]
+pub fn constant_frames(demos: &[Demonstration]) -> Vec<usize> {
+    if demos.len() < 2 {
+        return Vec::new();
+    }
+    fn all(d: &Demonstration, p: usize) -> Vec<&Frame> {
+        match &d.frames {
+            DemoFrames::Constant(fs) => fs.get(p).into_iter().collect(),
+            DemoFrames::PerSample(per) => per.iter().filter_map(|fs| fs.get(p)).collect(),
+        }
+    }
+    let same = |x: &Frame, y: &Frame| {
+        let close = |u: &[f64], v: &[f64]| {
+            let scale = u.iter().chain(v).fold(1.0_f64, |m, a| m.max(a.abs()));
+            u.len() == v.len() && u.iter().zip(v).all(|(a, b)| (a - b).abs() <= 1e-12 * scale)
+        };
+        close(x.a(), y.a()) && close(x.b(), y.b())
+    };
+    let frames = demos[0].frame_count();
+    (0..frames)
+        .filter(|&p| {
+            let first = all(&demos[0], p);
+            first
+                .first()
+                .is_some_and(|f0| demos.iter().all(|d| all(d, p).iter().all(|f| same(f0, f))))
+        })
+        .collect()
 }
 
 impl TpGmm {
@@ -336,7 +373,15 @@ impl TpGmm {
         let order = StateOrder::estimate(&resp, stacked.len(), &lengths)?;
         let model =
             TpGmm::from_stacked(task.clone(), opts.kind, frames, stacked, time_range, order)?;
-        Ok((model, FitReport { em, samples }))
+        let constant_frames = constant_frames(demos);
+        Ok((
+            model,
+            FitReport {
+                em,
+                samples,
+                constant_frames,
+            },
+        ))
     }
 
     fn from_stacked(

@@ -331,3 +331,31 @@ fn shrinkage_removes_the_correlations_of_each_view() {
         "one frame: the mean is kept"
     );
 }
+
+#[test]
+fn frames_that_never_move_are_reported_constant() {
+    let task = planar_task();
+    let moving = |i: u64| Transform::translation(&[i as f64, 2.0 * i as f64]).unwrap();
+    let fixed = Transform::translation(&[3.0, -1.0]).unwrap();
+    let demo = |i: u64, frames: Vec<Frame>| {
+        let mut d = planar_demo(&task, &moving(i), 10 + i, 30);
+        d.frames = DemoFrames::Constant(frames);
+        d
+    };
+    let f = |t: &Transform| task.frame(t).unwrap();
+    let demos: Vec<Demonstration> = (0..3)
+        .map(|i| demo(i, vec![f(&moving(i)), f(&fixed)]))
+        .collect();
+    assert_eq!(constant_frames(&demos), [1]);
+    let (_, report) = TpGmm::fit(&task, &demos, &FitOptions::new(2)).unwrap();
+    assert_eq!(report.constant_frames, [1]);
+    // A frame that moves in one sample of one demonstration is not constant.
+    let mut per_sample = demos.clone();
+    let n = per_sample[2].points.len() / 3;
+    let mut frames = vec![vec![f(&moving(2)), f(&fixed)]; n];
+    frames[n - 1][1] = f(&Transform::translation(&[3.0, -1.0 + 1e-6]).unwrap());
+    per_sample[2].frames = DemoFrames::PerSample(frames);
+    assert!(constant_frames(&per_sample).is_empty());
+    // One demonstration says nothing about constancy.
+    assert!(constant_frames(&demos[..1]).is_empty());
+}

@@ -204,6 +204,12 @@ pub(crate) struct RegressArgs {
     /// in the output tangent space).
     #[arg(long)]
     out: PathBuf,
+    /// Write the conditional mixture instead of one Gaussian per query: a
+    /// row per query and component, with `component` (its index among the
+    /// query's components) and `weight` after the input columns and each covariance in the tangent space at its own mean
+    /// (components of negligible weight are left out).
+    #[arg(long)]
+    mixture: bool,
 }
 
 /// The column names of parts `parts` of a product with columns `columns`.
@@ -249,6 +255,9 @@ pub(crate) fn regress(args: &RegressArgs) -> Result<()> {
     let out_m = gmr.output_manifold();
     let (m, d) = (out_m.ambient_dim(), out_m.dim());
     let mut header = input_columns.clone();
+    if args.mixture {
+        header.extend(["component".to_string(), "weight".to_string()]);
+    }
     header.extend((0..m).map(|i| format!("mean_{i}")));
     header.extend((0..d).flat_map(|i| (0..d).map(move |j| format!("cov_{i}_{j}"))));
     let w = input_columns.len();
@@ -262,12 +271,39 @@ pub(crate) fn regress(args: &RegressArgs) -> Result<()> {
             let cols = query.select(Some(&input_columns), &[])?;
             let inputs = query.points(&**gmr.input_manifold(), &cols)?;
             let n = query.len();
+            let mut row = Vec::with_capacity(header.len());
+            if args.mixture {
+                for (i, x) in inputs.chunks_exact(w).enumerate() {
+                    let mixture = gmr.predict_mixture(x).map_err(|e| {
+                        let at_row = riepbd::stats::StatsError::DataPoint {
+                            row: i,
+                            source: Box::new(e),
+                        };
+                        located::in_table(at_row.into(), query)
+                    });
+                    let mixture = mixture
+                        .with_context(|| format!("regression on {}", args.data.display()))?;
+                    for (c, (weight, g)) in mixture
+                        .priors()
+                        .iter()
+                        .zip(mixture.components())
+                        .enumerate()
+                    {
+                        row.clear();
+                        row.extend_from_slice(x);
+                        row.extend([c as f64, *weight]);
+                        row.extend_from_slice(g.mean());
+                        row.extend_from_slice(g.cov());
+                        out.push(&row)?;
+                    }
+                }
+                return Ok(());
+            }
             means.resize(n * m, 0.0);
             covs.resize(n * d * d, 0.0);
             gmr.predict_batch_into(&inputs, &mut means, &mut covs)
                 .map_err(|e| located::in_table(e.into(), query))
                 .with_context(|| format!("regression on {}", args.data.display()))?;
-            let mut row = Vec::with_capacity(header.len());
             for i in 0..n {
                 row.clear();
                 row.extend_from_slice(&inputs[i * w..(i + 1) * w]);

@@ -177,3 +177,79 @@ fn components_on_the_floor_and_constant_frames_are_reported() {
         serde_json::from_str(&std::fs::read_to_string(&tp).unwrap()).unwrap();
     assert_eq!(json["fit"]["constant_frames"], serde_json::json!([1]));
 }
+
+#[test]
+fn regress_writes_the_conditional_mixture() {
+    let dir = scratch("mixture");
+    let data = dir.join("around.csv");
+    let mut rows = String::from("demo,t,y\n");
+    for d in 0..8 {
+        let side = if d % 2 == 0 { 1.0 } else { -1.0 };
+        for i in 0..40 {
+            let t = i as f64 / 39.0;
+            let y = side * (std::f64::consts::PI * t).sin() + 0.02 * noise(40 * d + i);
+            rows.push_str(&format!("{d},{t},{y}\n"));
+        }
+    }
+    std::fs::write(&data, rows).unwrap();
+    let model = dir.join("model.json");
+    ok(&[
+        "fit",
+        "--data",
+        s(&data),
+        "--manifold",
+        "R1*R1",
+        "--components",
+        "6",
+        "--init",
+        "kmeans",
+        "--n-init",
+        "3",
+        "--out",
+        s(&model),
+    ]);
+    let query = dir.join("q.csv");
+    std::fs::write(&query, "t\n0.5\n").unwrap();
+    let (merged, mixture) = (dir.join("merged.csv"), dir.join("mixture.csv"));
+    ok(&[
+        "regress",
+        "--model",
+        s(&model),
+        "--in",
+        "0",
+        "--data",
+        s(&query),
+        "--out",
+        s(&merged),
+    ]);
+    ok(&[
+        "regress",
+        "--model",
+        s(&model),
+        "--in",
+        "0",
+        "--data",
+        s(&query),
+        "--out",
+        s(&mixture),
+        "--mixture",
+    ]);
+    let (_, one) = read_csv(&merged);
+    assert!(
+        one[0][1].abs() < 0.25,
+        "the merged mean lies between the branches: {:?}",
+        one[0]
+    );
+    let (header, rows) = read_csv(&mixture);
+    assert_eq!(header, ["t", "component", "weight", "mean_0", "cov_0_0"]);
+    let total: f64 = rows.iter().map(|r| r[2]).sum();
+    assert!((total - 1.0).abs() < 1e-12, "{rows:?}");
+    for side in [1.0, -1.0] {
+        let weight: f64 = rows
+            .iter()
+            .filter(|r| (r[3] - side).abs() < 0.1)
+            .map(|r| r[2])
+            .sum();
+        assert!(weight > 0.4, "weight {weight} near {side}: {rows:?}");
+    }
+}

@@ -249,6 +249,77 @@ impl Gmr {
         results.into_iter().collect()
     }
 
+    /// The responsibilities h_i(x_in) of the components (eq. 2.57) into `h`,
+    /// the input's logs at the input means into `u` (K × input dim), and the
+    /// components of non-negligible responsibility into `active`.
+    fn responsibilities(
+        &self,
+        x_in: &[f64],
+        u: &mut [f64],
+        h: &mut [f64],
+        active: &mut Vec<usize>,
+    ) -> Result<()> {
+        let im: &dyn Manifold = &*self.input;
+        let di = im.dim();
+        for (i, c) in self.conditioners.iter().enumerate() {
+            let marg = c.input_marginal();
+            let ui = &mut u[i * di..(i + 1) * di];
+            im.log_into(marg.mean(), x_in, ui)
+                .map_err(|e| StatsError::at(format!("GMR input against component {i}"), e))?;
+            h[i] = self.ln_priors[i] + marg.log_pdf_tangent(ui);
+        }
+        let lse = normalize_log_row(h);
+        if !lse.is_finite() {
+            return Err(StatsError::Input(InputError::NonFinite {
+                what: "GMR responsibilities (the input is improbable under every component)".into(),
+                index: 0,
+                value: lse,
+            }));
+        }
+        active.clear();
+        active.extend((0..h.len()).filter(|&i| h[i] >= NEGLIGIBLE_RESPONSIBILITY));
+        Ok(())
+    }
+
+    /// The conditional distribution of the output at `x_in` as a mixture,
+    /// without merging it into one Gaussian: component i has the weight
+    /// h_i(x_in) of eq. 2.57 and the conditional Gaussian of component i
+    /// (eqs. 2.50–2.52): mean m_i = Exp_{μ_O,i}(K_i u_i), covariance the
+    /// Schur complement transported from μ_O,i to m_i, in the tangent space
+    /// at m_i. Where [`predict`](Self::predict) averages two ways around an
+    /// obstacle into a mean no demonstration took, this keeps both.
+    /// Components of responsibility below [`NEGLIGIBLE_RESPONSIBILITY`] are
+    /// left out and the weights renormalised; [`Gmm::sample`] and
+    /// [`Gmm::log_pdf`] sample the mixture and evaluate its density.
+    ///
+    /// # Errors
+    /// An invalid input, or one on the cut locus of an input mean.
+    pub fn predict_mixture(&self, x_in: &[f64]) -> Result<Gmm> {
+        self.input
+            .check(x_in)
+            .map_err(|e| StatsError::at("GMR input", e))?;
+        let k = self.conditioners.len();
+        let mut u = vec![0.0; k * self.input.dim()];
+        let mut h = vec![0.0; k];
+        let mut active = Vec::with_capacity(k);
+        self.responsibilities(x_in, &mut u, &mut h, &mut active)?;
+        let weight: f64 = active.iter().map(|&i| h[i]).sum();
+        let priors = active.iter().map(|&i| h[i] / weight).collect();
+        let components = active
+            .iter()
+            .map(|&i| {
+                self.conditioners[i].condition(x_in).map_err(|e| match e {
+                    StatsError::Manifold { context, source } => StatsError::Manifold {
+                        context: format!("{context} of component {i}"),
+                        source,
+                    },
+                    e => e,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Gmm::new(priors, components)
+    }
+
     /// One query into `mu` and `cov`, with the buffers of `ws`.
     fn predict_in(
         &self,
@@ -276,24 +347,7 @@ impl Gmr {
             t12,
         } = ws;
 
-        // Responsibilities (2.57) and the components' conditional means.
-        for (i, c) in self.conditioners.iter().enumerate() {
-            let marg = c.input_marginal();
-            let ui = &mut u[i * di..(i + 1) * di];
-            im.log_into(marg.mean(), x_in, ui)
-                .map_err(|e| StatsError::at(format!("GMR input against component {i}"), e))?;
-            h[i] = self.ln_priors[i] + marg.log_pdf_tangent(ui);
-        }
-        let lse = normalize_log_row(h);
-        if !lse.is_finite() {
-            return Err(StatsError::Input(InputError::NonFinite {
-                what: "GMR responsibilities (the input is improbable under every component)".into(),
-                index: 0,
-                value: lse,
-            }));
-        }
-        active.clear();
-        active.extend((0..h.len()).filter(|&i| h[i] >= NEGLIGIBLE_RESPONSIBILITY));
+        self.responsibilities(x_in, u, h, active)?;
         let active = &active[..];
         // m_i = Exp_{μ_O,i}(K_i u_i), one batched Exp over the active components.
         let na = active.len();

@@ -56,6 +56,13 @@ fn gmr_on_rn_is_textbook_gmr() {
             }
             let total: f64 = h.iter().sum();
             h.iter_mut().for_each(|v| *v /= total);
+            // The conditional mixture is these weights and Gaussians.
+            let mixture = gmr.predict_mixture(&[x]).unwrap();
+            assert_close(mixture.priors(), &h, 1e-12, "mixture weights");
+            for (i, c) in mixture.components().iter().enumerate() {
+                assert_close(c.mean(), &ms[i], 1e-12, "mixture mean");
+                assert_close(c.cov(), &ss[i], 1e-12, "mixture covariance");
+            }
             let mean = [0, 1].map(|a| (0..3).map(|i| h[i] * ms[i][a]).sum::<f64>());
             let mut cov = [0.0; 4];
             for i in 0..3 {
@@ -259,4 +266,99 @@ fn cross_validation_by_demonstration_returns_a_metric_per_split() {
     let b = cross_validate(&splits, Par::Seq, metric).unwrap();
     assert_eq!(a, b);
     assert!(a.iter().all(|(e, oracle)| *e < oracle + 0.02), "{a:?}");
+}
+
+/// Demonstrations that pass an obstacle at (0.5, 0) above or below it.
+fn two_ways_around() -> Vec<f64> {
+    let mut g = rng(41);
+    let mut data = Vec::new();
+    for d in 0..8 {
+        let side = if d % 2 == 0 { 1.0 } else { -1.0 };
+        for i in 0..50 {
+            let t = i as f64 / 49.0;
+            data.extend([
+                t,
+                side * (std::f64::consts::PI * t).sin() + 0.03 * g.random_range(-1.0..1.0),
+            ]);
+        }
+    }
+    data
+}
+
+#[test]
+fn the_conditional_mixture_keeps_both_ways_around_an_obstacle() {
+    let data = two_ways_around();
+    let m = prod(vec![r(1), r(1)]);
+    let em = EmOptions::new().n_init(3);
+    let (gmm, _) = fit(m, &data, 6, Init::KMeans(KMeansOptions::new().seed(2)), &em).unwrap();
+    let gmr = Gmr::new(&gmm, &[0], GmrOptions::default()).unwrap();
+    // One Gaussian: a mean between the branches, where no demonstration went.
+    let merged = gmr.predict(&[0.5]).unwrap();
+    assert!(merged.mean()[0].abs() < 0.25, "{:?}", merged.mean());
+    assert!(merged.cov()[0] > 0.5, "{:?}", merged.cov());
+    // The mixture: its weight is on the branches, half on each.
+    let mixture = gmr.predict_mixture(&[0.5]).unwrap();
+    let (mut above, mut below) = (0.0, 0.0);
+    for (w, c) in mixture.priors().iter().zip(mixture.components()) {
+        let y = c.mean()[0];
+        if (y - 1.0).abs() < 0.1 {
+            above += w;
+        } else if (y + 1.0).abs() < 0.1 {
+            below += w;
+        }
+        assert!(c.cov()[0] < 0.05, "a branch is narrow: {:?}", c.cov());
+    }
+    assert!(above > 0.4 && below > 0.4, "above {above}, below {below}");
+    // Its density is high on the branches and low between them.
+    let on = mixture.log_pdf(&[1.0]).unwrap();
+    let between = mixture.log_pdf(&[0.0]).unwrap();
+    assert!(on > between + 5.0, "{on} vs {between}");
+    // Samples fall near the branches.
+    let samples = mixture.sample(&mut rng(42), 400).unwrap();
+    let near = samples
+        .iter()
+        .filter(|y| (y.abs() - 1.0).abs() < 0.2)
+        .count();
+    assert!(near > 380, "{near} of 400 samples near a branch");
+}
+
+#[test]
+fn the_conditional_mixture_on_a_sphere_is_made_of_points_of_it() {
+    let m = prod(vec![r(1), sphere(2)]);
+    let mut g = rng(43);
+    let comps = (0..3)
+        .map(|i| {
+            let mut mean = vec![i as f64];
+            let v = [g.random_range(-1.0..1.0), g.random_range(-1.0..1.0), 1.0];
+            let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            mean.extend(v.map(|x| x / n));
+            Gaussian::new(m.clone(), mean, random_spd(3, 0.05, 0.3, &mut g)).unwrap()
+        })
+        .collect();
+    let gmm = Gmm::new(vec![0.3, 0.3, 0.4], comps).unwrap();
+    let gmr = Gmr::new(&gmm, &[0], GmrOptions::default()).unwrap();
+    let c: Vec<Conditioner> = gmm
+        .components()
+        .iter()
+        .map(|g| Conditioner::new(g, &[0]).unwrap())
+        .collect();
+    for t in [0.2, 1.0, 1.7] {
+        let mixture = gmr.predict_mixture(&[t]).unwrap();
+        let s2 = gmr.output_manifold();
+        let total: f64 = mixture.priors().iter().sum();
+        assert!((total - 1.0).abs() < 1e-12);
+        // Every component is the closed-form conditioning of its own Gaussian.
+        for (got, cond) in mixture.components().iter().zip(&c) {
+            let want = cond.condition(&[t]).unwrap();
+            s2.check(got.mean()).unwrap();
+            assert_close(got.mean(), want.mean(), 1e-14, "conditional mean on S2");
+            assert_close(got.cov(), want.cov(), 1e-14, "conditional covariance on S2");
+        }
+        assert!(
+            mixture
+                .log_pdf(mixture.components()[0].mean())
+                .unwrap()
+                .is_finite()
+        );
+    }
 }

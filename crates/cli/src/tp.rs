@@ -11,7 +11,7 @@ use riepbd::io::{
 };
 use riepbd::manifold::{Kind, Product, SharedManifold};
 use riepbd::tpgmm::{
-    Demonstration, FitOptions, Frame, Group, InferenceOptions, InitMethod, ModelKind, Role,
+    Demonstration, FitOptions, Frame, Group, InferenceOptions, InitMethod, ModelKind, Role, Starts,
     SynthesisOptions, TaskSpace, TpGmm, infer, recognize,
 };
 
@@ -358,12 +358,29 @@ fn synth(args: &SynthArgs) -> Result<()> {
     Ok(())
 }
 
+/// The initial contexts of inference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum StartsArg {
+    Grid,
+    Identity,
+}
+
 /// The context group, acting on R² or R³.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum GroupArg {
+    /// Translations of the plane, x ↦ x + v.
+    #[value(name = "t2")]
+    T2,
+    /// Translations of space.
+    #[value(name = "t3")]
+    T3,
+    /// Rigid motions of the plane, x ↦ R x + v.
     Se2,
+    /// Rigid motions of space.
     Se3,
+    /// Affine maps of the plane, x ↦ Q x + v.
     Aff2,
+    /// Affine maps of space.
     Aff3,
 }
 
@@ -376,10 +393,16 @@ struct InferenceArgs {
     /// The group the context is searched in.
     #[arg(long, value_enum)]
     group: GroupArg,
-    /// λ of the E-step regularisation (4.15); with it, the thesis's
-    /// procedure: identity start, λ for the first --reg-steps iterations.
+    /// λ of the E-step regularisation (4.15) for the first --reg-steps
+    /// iterations (the thesis's procedure; with `--starts identity` also its
+    /// single start).
     #[arg(long)]
     lambda: Option<f64>,
+    /// Where the search starts: 8 rotations, each with the translation that
+    /// puts the model's mean position on the data's (one start for
+    /// translations), or the identity context alone (the thesis).
+    #[arg(long, value_enum, default_value = "grid")]
+    starts: StartsArg,
     /// Iterations that use λ.
     #[arg(long = "reg-steps", default_value_t = 5)]
     reg_steps: usize,
@@ -448,6 +471,8 @@ impl InferenceArgs {
 
     fn options(&self, model: &TpGmm, observed: Vec<usize>) -> Result<InferenceOptions> {
         let (group, n) = match self.group {
+            GroupArg::T2 => (Group::Translation, 2),
+            GroupArg::T3 => (Group::Translation, 3),
             GroupArg::Se2 => (Group::Rigid, 2),
             GroupArg::Se3 => (Group::Rigid, 3),
             GroupArg::Aff2 => (Group::Affine, 2),
@@ -457,10 +482,13 @@ impl InferenceArgs {
         if n != spatial {
             bail!("--group acts on R^{n}, but the model's positions are {spatial}-D");
         }
-        let mut opts = match self.lambda {
-            Some(l) => InferenceOptions::thesis(group, l, self.reg_steps),
-            None => InferenceOptions::new(group),
-        };
+        let mut opts = InferenceOptions::new(group);
+        if let Some(l) = self.lambda {
+            opts = opts.lambda(l).regularized_steps(self.reg_steps);
+        }
+        if self.starts == StartsArg::Identity {
+            opts = opts.starts(Starts::Identity);
+        }
         opts.observed = Some(observed);
         opts.hmm = self.hmm;
         Ok(opts)

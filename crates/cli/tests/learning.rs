@@ -253,3 +253,103 @@ fn regress_writes_the_conditional_mixture() {
         assert!(weight > 0.4, "weight {weight} near {side}: {rows:?}");
     }
 }
+
+/// Demonstrations of one stroke placed by translations only, as pbdlib's
+/// two-frame data are; `tp infer --group t2` recovers a new placement.
+#[test]
+fn translation_only_contexts_are_inferred_in_the_translation_group() {
+    let dir = scratch("translations");
+    let stroke = |t: f64| [4.0 * t - 2.0, (std::f64::consts::TAU * t).sin()];
+    let places = [
+        [0.0, 0.0],
+        [5.0, 1.0],
+        [-4.0, 3.0],
+        [2.0, -5.0],
+        [-3.0, -3.0],
+        [6.0, 6.0],
+    ];
+    let mut csv = String::from("demo,t,x,y\n");
+    let mut frames = Vec::new();
+    for (d, v) in places.iter().enumerate() {
+        for i in 0..40 {
+            let t = i as f64 / 39.0;
+            let c = stroke(t);
+            let k = 100 * d + i;
+            let (x, y) = (
+                c[0] + v[0] + 0.02 * noise(2 * k),
+                c[1] + v[1] + 0.02 * noise(2 * k + 1),
+            );
+            csv.push_str(&format!("{d},{t},{x},{y}\n"));
+        }
+        frames.push(format!(
+            r#"{{"demo": {d}, "frames": [{{"translation": [{}, {}]}}]}}"#,
+            v[0], v[1]
+        ));
+    }
+    let (data, frames_file, model) = (dir.join("d.csv"), dir.join("f.json"), dir.join("m.json"));
+    std::fs::write(&data, csv).unwrap();
+    std::fs::write(
+        &frames_file,
+        format!(r#"{{"demos": [{}]}}"#, frames.join(",")),
+    )
+    .unwrap();
+    ok(&[
+        "tp",
+        "fit",
+        "--data",
+        s(&data),
+        "--manifold",
+        "R1*R2",
+        "--frames",
+        s(&frames_file),
+        "--components",
+        "6",
+        "--out",
+        s(&model),
+    ]);
+    // A new placement, far from every demonstrated one.
+    let truth = [8.5, -6.5];
+    let traj = dir.join("new.csv");
+    let rows: String = (0..40)
+        .map(|i| {
+            let t = i as f64 / 39.0;
+            let c = stroke(t);
+            format!(
+                "{t},{},{}\n",
+                c[0] + truth[0] + 0.02 * noise(7000 + i),
+                c[1] + truth[1]
+            )
+        })
+        .collect();
+    std::fs::write(&traj, format!("t,x,y\n{rows}")).unwrap();
+    // The workspace: the extent of the demonstrated positions, about 16.
+    let workspace = 16.0;
+    for extra in [&[][..], &["--lambda", "1"][..]] {
+        let mut args = vec![
+            "tp",
+            "infer",
+            "--model",
+            s(&model),
+            "--data",
+            s(&traj),
+            "--group",
+            "t2",
+        ];
+        args.extend_from_slice(extra);
+        let out: serde_json::Value = serde_json::from_str(&ok(&args)).unwrap();
+        let b: Vec<f64> = out["b"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let err = ((b[0] - truth[0]).powi(2) + (b[1] - truth[1]).powi(2)).sqrt();
+        assert!(err < 0.02 * workspace, "{extra:?}: b = {b:?}, error {err}");
+        assert_eq!(
+            out["A"],
+            serde_json::json!([[1.0, 0.0], [0.0, 1.0]]),
+            "a translation only"
+        );
+        assert_eq!(out["converged"], true);
+    }
+}

@@ -1,6 +1,7 @@
 //! Benchmarks of the budgets: one EM iteration on R¹ × R³ × Quat and
-//! on R⁷ (K = 10), a GMR query R¹ → R³ × Quat (single and 1 000), and the
-//! product of two Gaussians on R³ × Quat.
+//! on R⁷ (K = 10), a GMR query R¹ → R³ × Quat (single and 1 000), the
+//! product of two Gaussians on R³ × Quat, and the initialisation of a fit on
+//! R⁷ (K-means++ against uniform starts, and a whole fit).
 //!
 //! To profile one of them, run it without analysis under perf, e.g.
 //! `cargo bench -p riepbd-stats --bench stats -- --profile-time 10 gmr` with
@@ -15,7 +16,10 @@ use rand::{RngExt, SeedableRng};
 use riepbd_euclidean::Euclidean;
 use riepbd_manifold_core::{ManifoldExt, Product, SharedManifold, rotation};
 use riepbd_quaternion::Quaternion;
-use riepbd_stats::{EmOptions, GaussNewton, Gaussian, Gmm, Gmr, GmrOptions, em, product};
+use riepbd_stats::{
+    EmOptions, GaussNewton, Gaussian, Gmm, Gmr, GmrOptions, Init, KMeansOptions, Seeding, em, fit,
+    kmeans, product,
+};
 
 fn pose_manifold() -> SharedManifold {
     Product::new(vec![
@@ -166,5 +170,34 @@ fn gaussian_product(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, gmr, gaussian_product, em_iteration);
+/// K-means and a whole fit (K-means + EM) on R⁷, K = 10, N = 20 000: the
+/// initialisation's share of a fit, K-means++ (one run, the default) against
+/// the uniform starts with five restarts the default was before.
+fn initialisation(c: &mut Criterion) {
+    let mut rng = StdRng::seed_from_u64(3);
+    let truth = euclid_mixture(10, &mut rng);
+    let data = truth.sample(&mut rng, 20_000).unwrap();
+    let m = truth.manifold().clone();
+    let mut group = c.benchmark_group("init_r7_k10_n20000");
+    group.sample_size(10).warm_up_time(Duration::from_secs(1));
+    let plus_plus = KMeansOptions::new();
+    let uniform = KMeansOptions::new().seeding(Seeding::Random).restarts(5);
+    group.bench_function("kmeans_plus_plus", |b| {
+        b.iter(|| black_box(kmeans(m.clone(), &data, 10, &plus_plus).unwrap()))
+    });
+    group.bench_function("kmeans_uniform_5_restarts", |b| {
+        b.iter(|| black_box(kmeans(m.clone(), &data, 10, &uniform).unwrap()))
+    });
+    let em_opts = EmOptions::new().tol(1e-3).max_iter(100);
+    group.bench_function("fit_plus_plus", |b| {
+        b.iter(|| black_box(fit(m.clone(), &data, 10, Init::KMeans(plus_plus), &em_opts).unwrap()))
+    });
+    group.bench_function("fit_plus_plus_n_init_3", |b| {
+        let o = em_opts.n_init(3);
+        b.iter(|| black_box(fit(m.clone(), &data, 10, Init::KMeans(plus_plus), &o).unwrap()))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, gmr, gaussian_product, em_iteration, initialisation);
 criterion_main!(benches);

@@ -520,6 +520,28 @@ fn infer_cmd(args: &InferArgs) -> Result<()> {
             result.iterations, result.log_likelihood
         );
     }
+    for (p, u) in result.uncertainty.iter().enumerate() {
+        if !u.identifiable {
+            eprintln!(
+                "warning: frame {p}'s context is not identifiable from {}: the likelihood is flat \
+                 or nearly so along it (standard errors {:?}), so the context printed for it is \
+                 arbitrary",
+                args.inference.data.display(),
+                u.standard_errors
+            );
+        }
+    }
+    let uncertainty: Vec<serde_json::Value> = result
+        .uncertainty
+        .iter()
+        .map(|u| {
+            if u.standard_errors.iter().all(|e| e.is_finite()) {
+                serde_json::json!({"identifiable": u.identifiable, "standard_errors": u.standard_errors})
+            } else {
+                serde_json::json!({"identifiable": false, "flat": true})
+            }
+        })
+        .collect();
     let first = &result.transforms[0];
     let n = first.dim();
     let json = serde_json::json!({
@@ -529,6 +551,7 @@ fn infer_cmd(args: &InferArgs) -> Result<()> {
         "iterations": result.iterations,
         "converged": result.converged,
         "frames": result.transforms.iter().map(FrameSpec::transform_json).collect::<Vec<_>>(),
+        "uncertainty": uncertainty,
     });
     print_json(&json, "context inference")
 }

@@ -351,5 +351,41 @@ fn translation_only_contexts_are_inferred_in_the_translation_group() {
             "a translation only"
         );
         assert_eq!(out["converged"], true);
+        let u = &out["uncertainty"][0];
+        assert_eq!(u["identifiable"], true, "{u}");
+        let se: Vec<f64> = u["standard_errors"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert!(se.iter().all(|&e| e > 0.0 && e < 0.01), "{se:?}");
     }
+    // Time alone says nothing about where the stroke was: a warning, and a
+    // frame marked not identifiable.
+    let times = dir.join("times.csv");
+    let rows: String = (0..40).map(|i| format!("{}\n", i as f64 / 39.0)).collect();
+    std::fs::write(&times, format!("t\n{rows}")).unwrap();
+    let r = riepbd(&[
+        "tp",
+        "infer",
+        "--model",
+        s(&model),
+        "--data",
+        s(&times),
+        "--group",
+        "t2",
+    ]);
+    assert!(r.ok, "{}", r.stderr);
+    assert!(
+        r.stderr
+            .contains("warning: frame 0's context is not identifiable"),
+        "{}",
+        r.stderr
+    );
+    let out: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(
+        out["uncertainty"][0],
+        serde_json::json!({"identifiable": false, "flat": true})
+    );
 }

@@ -15,7 +15,7 @@ pub mod transform;
 pub use error::{Result, TpGmmError};
 pub use frame::Frame;
 pub use hmm::StateOrder;
-pub use inference::{InferenceOptions, Inferred, Starts, infer};
+pub use inference::{FrameUncertainty, InferenceOptions, Inferred, Starts, infer};
 pub use model::{
     DemoFrames, Demonstration, FORMAT_VERSION, FitOptions, FitReport, InitMethod, Invariance,
     ModelKind, TpGmm, constant_frames,

@@ -21,6 +21,7 @@
 //! | ∂Y/∂θ for positions and orientations, the differential of Log_μ | `jacobian` |
 //! | M-step (4.13): Gauss–Newton with an Armijo line search | `m_step` |
 //! | the initial contexts | `starts` |
+//! | how well the observation determines each frame: standard errors, identifiability | `uncertainty`: [`FrameUncertainty`] |
 //! | the EM loop over all starts: lockstep, merging, pruning | `multistart`: [`infer`] |
 
 mod e_step;
@@ -31,9 +32,11 @@ mod options;
 mod problem;
 mod projection;
 mod starts;
+mod uncertainty;
 
 pub use multistart::{Inferred, infer};
 pub use options::{InferenceOptions, Starts};
+pub use uncertainty::FrameUncertainty;
 
 /// Internal access for tests of the M-step gradient.
 #[doc(hidden)]

@@ -19,6 +19,7 @@ use super::e_step::inflate;
 use super::options::InferenceOptions;
 use super::problem::Problem;
 use super::projection::Eval;
+use super::uncertainty::FrameUncertainty;
 use crate::error::{Result, TpGmmError};
 use crate::frame::Frame;
 use crate::model::TpGmm;
@@ -41,6 +42,10 @@ pub struct Inferred {
     pub start: usize,
     /// Final average log-likelihood of every start.
     pub start_log_likelihoods: Vec<f64>,
+    /// How well the observation determines each frame's context
+    /// ([`FrameUncertainty`]): standard errors, and whether it is
+    /// identifiable at all.
+    pub uncertainty: Vec<FrameUncertainty>,
 }
 
 /// The EM iterates of one start.
@@ -220,6 +225,7 @@ pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inf
     };
     let run = chains.swap_remove(best);
     let log_likelihood = ll_of(&run);
+    let uncertainty = problem.uncertainty(&run.ev)?;
     let frames = run
         .theta
         .iter()
@@ -233,5 +239,6 @@ pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inf
         converged: run.converged,
         start: best,
         start_log_likelihoods,
+        uncertainty,
     })
 }

@@ -315,3 +315,66 @@ fn merging_and_pruning_starts_keep_the_best_start() {
     let bad = InferenceOptions::new(Group::Rigid).prune_gap(0.0);
     assert!(infer(&model, &data, &bad).is_err());
 }
+
+#[test]
+fn standard_errors_of_a_translation_are_the_closed_form_and_a_flat_frame_is_reported() {
+    // One Gaussian on (t, x, y): for translations, the Gauss–Newton matrix
+    // is exact, N (Σ⁻¹)_xx, so the standard errors are √(diag Σ_{x|t} / N).
+    let task = planar_task();
+    let m = task.manifold().clone();
+    let cov = [0.04, 0.01, -0.02, 0.01, 0.09, 0.03, -0.02, 0.03, 0.16];
+    let g = riepbd_stats::Gaussian::new(m.clone(), vec![0.5, 1.0, -1.0], cov.to_vec()).unwrap();
+    let truth = Transform::translation(&[2.0, 3.0]).unwrap();
+    let demos: Vec<Demonstration> = (0..4)
+        .map(|i| {
+            let place = Transform::translation(&[i as f64, -(i as f64)]).unwrap();
+            let frame = task.frame(&place).unwrap();
+            let local = g.sample(&mut rng(50 + i), 200).unwrap();
+            let mut pts = vec![0.0; local.len()];
+            frame.apply_batch(&local, &mut pts).unwrap();
+            Demonstration::new(pts, vec![frame])
+        })
+        .collect();
+    let (model, _) = TpGmm::fit(&task, &demos, &FitOptions::new(1)).unwrap();
+    let n = 150;
+    let local = g.sample(&mut rng(60), n).unwrap();
+    let mut data = vec![0.0; local.len()];
+    task.frame(&truth)
+        .unwrap()
+        .apply_batch(&local, &mut data)
+        .unwrap();
+    let got = infer(&model, &data, &InferenceOptions::new(Group::Translation)).unwrap();
+    let s = model.stacked().components()[0].cov();
+    // Σ_{x|t} = Σ_xx − Σ_xt Σ_tt⁻¹ Σ_tx.
+    let cond = |a: usize, b: usize| s[a * 3 + b] - s[a * 3] * s[b] / s[0];
+    let want = [
+        (cond(1, 1) / n as f64).sqrt(),
+        (cond(2, 2) / n as f64).sqrt(),
+    ];
+    let u = &got.uncertainty[0];
+    assert!(u.identifiable);
+    for (e, w) in u.standard_errors.iter().zip(want) {
+        assert!(
+            (e - w).abs() <= 1e-9 * w,
+            "{:?} against {want:?}",
+            u.standard_errors
+        );
+    }
+    // The error itself is of that size.
+    let b = got.transforms[0].translation_part();
+    assert!(
+        (b[0] - 2.0).abs() < 5.0 * want[0] && (b[1] - 3.0).abs() < 5.0 * want[1],
+        "{b:?}"
+    );
+    // Observing time alone says nothing about the frame.
+    let times: Vec<f64> = data.chunks_exact(3).map(|r| r[0]).collect();
+    let blind = InferenceOptions::new(Group::Translation).observed(Some(vec![0]));
+    let got = infer(&model, &times, &blind).unwrap();
+    assert!(!got.uncertainty[0].identifiable);
+    assert!(
+        got.uncertainty[0]
+            .standard_errors
+            .iter()
+            .all(|e| e.is_infinite())
+    );
+}

@@ -211,29 +211,12 @@ fn regress_writes_the_conditional_mixture() {
     let query = dir.join("q.csv");
     std::fs::write(&query, "t\n0.5\n").unwrap();
     let (merged, mixture) = (dir.join("merged.csv"), dir.join("mixture.csv"));
-    ok(&[
-        "regress",
-        "--model",
-        s(&model),
-        "--in",
-        "0",
-        "--data",
-        s(&query),
-        "--out",
-        s(&merged),
-    ]);
-    ok(&[
-        "regress",
-        "--model",
-        s(&model),
-        "--in",
-        "0",
-        "--data",
-        s(&query),
-        "--out",
-        s(&mixture),
-        "--mixture",
-    ]);
+    for r in [
+        regress(&model, &query, &merged),
+        regress_with(&model, &query, &mixture, &["--mixture"]),
+    ] {
+        assert!(r.ok, "{}", r.stderr);
+    }
     let (_, one) = read_csv(&merged);
     assert!(
         one[0][1].abs() < 0.25,

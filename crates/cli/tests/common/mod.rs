@@ -117,7 +117,12 @@ pub(crate) fn hidden_files(dir: &Path) -> Vec<String> {
 
 /// `riepbd regress` of `model` from part 0 on `data`, written to `out`.
 pub(crate) fn regress(model: &Path, data: &Path, out: &Path) -> Out {
-    riepbd(&[
+    regress_with(model, data, out, &[])
+}
+
+/// [`regress`] with more options.
+pub(crate) fn regress_with(model: &Path, data: &Path, out: &Path, extra: &[&str]) -> Out {
+    let mut args = vec![
         "regress",
         "--model",
         s(model),
@@ -127,5 +132,7 @@ pub(crate) fn regress(model: &Path, data: &Path, out: &Path) -> Out {
         s(data),
         "--out",
         s(out),
-    ])
+    ];
+    args.extend_from_slice(extra);
+    riepbd(&args)
 }

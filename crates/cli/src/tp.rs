@@ -403,6 +403,10 @@ struct InferenceArgs {
     /// translations), or the identity context alone (the thesis).
     #[arg(long, value_enum, default_value = "grid")]
     starts: StartsArg,
+    /// A context file (as `tp synth --frames` reads, or a previous `tp
+    /// infer` output) to start the search from instead.
+    #[arg(long)]
+    start: Option<PathBuf>,
     /// Iterations that use λ.
     #[arg(long = "reg-steps", default_value_t = 5)]
     reg_steps: usize,
@@ -488,6 +492,33 @@ impl InferenceArgs {
         }
         if self.starts == StartsArg::Identity {
             opts = opts.starts(Starts::Identity);
+        }
+        if let Some(path) = &self.start {
+            let ctx = ContextFile::read(path)?;
+            if ctx.frames.len() != model.frame_count() {
+                bail!(
+                    "{}: {} frames, but the model has {}",
+                    path.display(),
+                    ctx.frames.len(),
+                    model.frame_count()
+                );
+            }
+            let start = ctx
+                .frames
+                .iter()
+                .enumerate()
+                .map(|(p, f)| match f {
+                    FrameSpec::Transform { transform, .. } => transform
+                        .in_group(group)
+                        .with_context(|| format!("{}: frames[{p}] as a start", path.display())),
+                    FrameSpec::Raw { .. } => bail!(
+                        "{}: frames[{p}] is raw task parameters; a start needs a transform \
+                         (se2, se3, aff2, aff3 or translation)",
+                        path.display()
+                    ),
+                })
+                .collect::<Result<Vec<_>>>()?;
+            opts = opts.starts(Starts::Given(vec![start]));
         }
         opts.observed = Some(observed);
         opts.hmm = self.hmm;

@@ -344,6 +344,57 @@ fn translation_only_contexts_are_inferred_in_the_translation_group() {
             .collect();
         assert!(se.iter().all(|&e| e > 0.0 && e < 0.01), "{se:?}");
     }
+    // A start given by hand (here a context file one unit off) ends at the
+    // same context.
+    let start = dir.join("start.json");
+    std::fs::write(&start, r#"{"frames": [{"translation": [9.5, -5.5]}]}"#).unwrap();
+    let args = [
+        "tp",
+        "infer",
+        "--model",
+        s(&model),
+        "--data",
+        s(&traj),
+        "--group",
+        "t2",
+        "--start",
+        s(&start),
+    ];
+    let out: serde_json::Value = serde_json::from_str(&ok(&args)).unwrap();
+    let b: Vec<f64> = out["b"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert!(
+        (b[0] - truth[0]).abs() < 0.05 && (b[1] - truth[1]).abs() < 0.05,
+        "{b:?}"
+    );
+    let rotated = dir.join("rotated.json");
+    std::fs::write(
+        &rotated,
+        r#"{"frames": [{"se2": {"angle": 0.3, "translation": [0, 0]}}]}"#,
+    )
+    .unwrap();
+    let r = riepbd(&[
+        "tp",
+        "infer",
+        "--model",
+        s(&model),
+        "--data",
+        s(&traj),
+        "--group",
+        "t2",
+        "--start",
+        s(&rotated),
+    ]);
+    assert_eq!(r.code, Some(1));
+    assert!(
+        r.stderr.contains("rotated.json: frames[0] as a start"),
+        "{}",
+        r.stderr
+    );
     // Time alone says nothing about where the stroke was: a warning, and a
     // frame marked not identifiable.
     let times = dir.join("times.csv");

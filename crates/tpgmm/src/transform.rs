@@ -236,6 +236,38 @@ impl Transform {
         })
     }
 
+    /// The same map x ↦ Q x + v as an element of `group`: a rigid motion
+    /// read from a file as the start of an affine search, say.
+    ///
+    /// # Errors
+    /// A map that is not in `group`: a translation where the group has none,
+    /// a linear part that is not a rotation (SO(n), SE(n)), the identity
+    /// (TG(n)), a positive multiple of it (US(n)) or invertible (Aff(n)).
+    pub fn in_group(&self, group: Group) -> Result<Transform> {
+        let not_in = |reason: &'static str| {
+            Err(TpGmmError::Input(InputError::InvalidParameter {
+                name: "transform",
+                value: format!(
+                    "{:?} (Q = {:?}, v = {:?})",
+                    self.group, self.linear, self.translation
+                ),
+                reason,
+            }))
+        };
+        if !group.translates() && self.translation.iter().any(|v| *v != 0.0) {
+            return not_in("the group has no translation, but the map translates");
+        }
+        if group == Group::UniformScale {
+            let s = self.linear[0];
+            let scaled = identity(self.n).iter().map(|x| x * s).collect::<Vec<_>>();
+            if self.linear != scaled {
+                return not_in("the linear part is not a uniform scaling");
+            }
+            return Self::uniform_scale(self.n, s);
+        }
+        Self::checked(group, self.linear.clone(), self.translation.clone())
+    }
+
     /// The group this transform belongs to.
     #[must_use]
     pub fn group(&self) -> Group {

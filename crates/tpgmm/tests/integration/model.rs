@@ -359,3 +359,38 @@ fn frames_that_never_move_are_reported_constant() {
     // One demonstration says nothing about constancy.
     assert!(constant_frames(&demos[..1]).is_empty());
 }
+
+#[test]
+fn a_transform_moves_between_the_groups_it_belongs_to() {
+    let rigid = Transform::se2(0.4, [1.0, 2.0]).unwrap();
+    let affine = rigid.in_group(Group::Affine).unwrap();
+    assert_eq!(affine.group(), Group::Affine);
+    assert_eq!(
+        (affine.linear(), affine.translation_part()),
+        (rigid.linear(), rigid.translation_part())
+    );
+    assert!(
+        rigid.in_group(Group::Translation).is_err(),
+        "a rotation is not a translation"
+    );
+    assert!(
+        rigid.in_group(Group::Rotation).is_err(),
+        "SO(2) has no translation"
+    );
+    let shift = Transform::translation(&[3.0, -1.0]).unwrap();
+    assert_eq!(
+        shift.in_group(Group::Rigid).unwrap().apply(&[1.0, 1.0]),
+        [4.0, 0.0]
+    );
+    let scale = Transform::affine(&[2.0, 0.0, 0.0, 2.0], &[0.0, 0.0]).unwrap();
+    assert_eq!(
+        scale
+            .in_group(Group::UniformScale)
+            .unwrap()
+            .apply(&[1.0, 0.5]),
+        [2.0, 1.0]
+    );
+    let shear = Transform::affine(&[2.0, 0.1, 0.0, 2.0], &[0.0, 0.0]).unwrap();
+    assert!(shear.in_group(Group::UniformScale).is_err());
+    assert!(shear.in_group(Group::Rigid).is_err());
+}

@@ -378,6 +378,12 @@ enum GroupArg {
     Se2,
     /// Rigid motions of space.
     Se3,
+    /// Similarities of the plane, x ↦ s R x + v (rigid motions and a size).
+    #[value(name = "sim2")]
+    Sim2,
+    /// Similarities of space.
+    #[value(name = "sim3")]
+    Sim3,
     /// Affine maps of the plane, x ↦ Q x + v.
     Aff2,
     /// Affine maps of space.
@@ -479,6 +485,8 @@ impl InferenceArgs {
             GroupArg::T3 => (Group::Translation, 3),
             GroupArg::Se2 => (Group::Rigid, 2),
             GroupArg::Se3 => (Group::Rigid, 3),
+            GroupArg::Sim2 => (Group::Similarity, 2),
+            GroupArg::Sim3 => (Group::Similarity, 3),
             GroupArg::Aff2 => (Group::Affine, 2),
             GroupArg::Aff3 => (Group::Affine, 3),
         };

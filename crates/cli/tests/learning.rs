@@ -344,6 +344,29 @@ fn translation_only_contexts_are_inferred_in_the_translation_group() {
             .collect();
         assert!(se.iter().all(|&e| e > 0.0 && e < 0.01), "{se:?}");
     }
+    // The similarities contain the translations: the same context, with a
+    // scale and a rotation of the identity.
+    let out: serde_json::Value = serde_json::from_str(&ok(&[
+        "tp",
+        "infer",
+        "--model",
+        s(&model),
+        "--data",
+        s(&traj),
+        "--group",
+        "sim2",
+    ]))
+    .unwrap();
+    let a: Vec<f64> = out["A"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|r| r.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()))
+        .collect();
+    assert!(
+        (a[0] * a[3] - a[1] * a[2] - 1.0).abs() < 0.01 && a[2].abs() < 0.01,
+        "{a:?}"
+    );
     // A start given by hand (here a context file one unit off) ends at the
     // same context.
     let start = dir.join("start.json");

@@ -11,6 +11,7 @@
 //!   the σ contour of its two largest principal directions (Figs. 4.11–4.13),
 //!   and the active-learning test of §6.2.1.
 
+use riepbd_manifold_core::linalg;
 use riepbd_manifold_core::rotation;
 use riepbd_manifold_core::{Kind, Manifold, ManifoldExt, SharedManifold};
 use riepbd_stats::mle::{self, MleOptions};
@@ -98,6 +99,7 @@ fn frame_kinds(group: Group, n: usize) -> Vec<Kind> {
         Group::UniformScale => vec![Kind::Euclidean(1)],
         Group::Rotation => vec![rot],
         Group::Rigid => vec![rot, tr],
+        Group::Similarity => vec![Kind::Euclidean(1), rot, tr],
         Group::Affine => vec![Kind::Euclidean(n * n), tr],
     }
 }
@@ -272,12 +274,19 @@ fn encode(context: &[Transform], group: Group, n: usize, frames: usize) -> Resul
                 ),
             });
         }
+        // The scale of a similarity, 1 otherwise.
+        let scale = linalg::determinant(t.linear(), n)
+            .abs()
+            .powf(1.0 / n as f64);
         let rot = |x: &mut Vec<f64>| {
             if n == 2 {
                 let a = t.angle();
                 x.extend([a.cos(), a.sin()]);
             } else {
-                let r: [f64; 9] = t.linear().try_into().expect("3×3");
+                let mut r = [0.0; 9];
+                r.iter_mut()
+                    .zip(t.linear())
+                    .for_each(|(r, q)| *r = q / scale);
                 x.extend(rotation::quat_from_matrix(&r));
             }
         };
@@ -286,6 +295,11 @@ fn encode(context: &[Transform], group: Group, n: usize, frames: usize) -> Resul
             Group::UniformScale => x.push(t.linear()[0].ln()),
             Group::Rotation => rot(&mut x),
             Group::Rigid => {
+                rot(&mut x);
+                x.extend(t.translation_part());
+            }
+            Group::Similarity => {
+                x.push(scale.ln());
                 rot(&mut x);
                 x.extend(t.translation_part());
             }
@@ -320,6 +334,10 @@ fn decode(x: &[f64], group: Group, n: usize, frames: usize) -> Result<Vec<Transf
                 Group::Rigid => {
                     let (r, used) = rot(c);
                     Transform::rigid(&r, &c[used..])
+                }
+                Group::Similarity => {
+                    let (r, used) = rot(&c[1..]);
+                    Transform::similarity(c[0].exp(), &r, &c[1 + used..])
                 }
                 Group::Affine => Transform::affine(&c[..n * n], &c[n * n..]),
             }

@@ -1,6 +1,7 @@
 //! Elements of the context groups of thesis Table 4.2 acting on Rⁿ (n = 2, 3):
 //! translations TG(n), uniform scalings US(n), rotations SO(n), rigid motions
-//! SE(n) and affine maps Aff(n) (GL(n) with a translation), x ↦ Q x + v.
+//! SE(n) and affine maps Aff(n) (GL(n) with a translation), x ↦ Q x + v; and
+//! between SE(n) and Aff(n) the similarities Sim(n), x ↦ s R x + v.
 //!
 //! A [`Transform`] is what a user writes to place a frame ("this box, rotated
 //! by 30°, stretched along x"); [`TaskSpace::frame`](crate::TaskSpace::frame)
@@ -22,7 +23,7 @@ pub const ROTATION_TOL: f64 = 1e-9;
 /// Smallest reciprocal condition number σ_min/σ_max accepted for a linear part.
 pub const MIN_RCOND: f64 = 1e-12;
 
-/// The context groups of Table 4.2.
+/// The context groups of Table 4.2, and the similarities Sim(n).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Group {
@@ -34,6 +35,9 @@ pub enum Group {
     Rotation,
     /// SE(n): x ↦ R x + v.
     Rigid,
+    /// Sim(n): x ↦ s R x + v, s > 0: a rigid motion with a uniform scaling
+    /// (objects of one shape and different sizes).
+    Similarity,
     /// Aff(n): x ↦ Q x + v, Q ∈ GL(n).
     Affine,
 }
@@ -42,7 +46,10 @@ impl Group {
     /// Whether the group has a translation.
     #[must_use]
     pub fn translates(self) -> bool {
-        matches!(self, Group::Translation | Group::Rigid | Group::Affine)
+        matches!(
+            self,
+            Group::Translation | Group::Rigid | Group::Similarity | Group::Affine
+        )
     }
 
     /// The number of linear generators in dimension n.
@@ -52,6 +59,7 @@ impl Group {
             Group::Translation => 0,
             Group::UniformScale => 1,
             Group::Rotation | Group::Rigid => n * (n - 1) / 2,
+            Group::Similarity => n * (n - 1) / 2 + 1,
             Group::Affine => n * n,
         }
     }
@@ -75,7 +83,13 @@ impl Group {
                     e[i * n + i] = 1.0;
                 }
             }
-            Group::Rotation | Group::Rigid => {
+            // The rotations' skew basis, then (for Sim(n)) the identity.
+            Group::Similarity if j == n * (n - 1) / 2 => {
+                for i in 0..n {
+                    e[i * n + i] = 1.0;
+                }
+            }
+            Group::Rotation | Group::Rigid | Group::Similarity => {
                 // The skew basis: about z for n = 2; about x, y, z for n = 3.
                 let (a, b) = match (n, j) {
                     (2, _) => (0, 1),
@@ -92,7 +106,7 @@ impl Group {
     }
 }
 
-/// An element x ↦ Q x + v of one of the groups of Table 4.2 on Rⁿ.
+/// An element x ↦ Q x + v of one of these groups on Rⁿ.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Transform {
     group: Group,
@@ -168,6 +182,25 @@ impl Transform {
         Self::checked(Group::Rigid, r.to_vec(), v.to_vec())
     }
 
+    /// A similarity x ↦ s R x + v with s > 0 and R ∈ SO(n) (Sim(n)).
+    ///
+    /// # Errors
+    /// s not finite and positive, R not a rotation, or a v of another length.
+    pub fn similarity(s: f64, r: &[f64], v: &[f64]) -> Result<Self> {
+        if !(s.is_finite() && s > 0.0) {
+            return Err(TpGmmError::Input(InputError::InvalidParameter {
+                name: "similarity scale",
+                value: s.to_string(),
+                reason: "must be finite and positive",
+            }));
+        }
+        Self::checked(
+            Group::Similarity,
+            r.iter().map(|x| s * x).collect(),
+            v.to_vec(),
+        )
+    }
+
     /// An affine map x ↦ Q x + v with Q invertible (Aff(n)).
     ///
     /// # Errors
@@ -215,6 +248,19 @@ impl Transform {
         finite(&translation, &|| "translation of a transform".into())?;
         match group {
             Group::Rotation | Group::Rigid => check_rotation(&linear, n)?,
+            Group::Similarity => {
+                let det = linalg::determinant(&linear, n);
+                if !(det > 0.0 && det.is_finite()) {
+                    return Err(TpGmmError::Input(InputError::InvalidParameter {
+                        name: "linear part of a similarity",
+                        value: format!("{linear:?}"),
+                        reason: "must be a positive multiple of a rotation",
+                    }));
+                }
+                let s = det.powf(1.0 / n as f64);
+                let r: Vec<f64> = linear.iter().map(|x| x / s).collect();
+                check_rotation(&r, n)?;
+            }
             Group::Translation => {
                 if linear != identity(n) {
                     return Err(TpGmmError::Input(InputError::InvalidParameter {
@@ -362,13 +408,18 @@ impl Transform {
                 s.iter_mut().for_each(|x| *x *= delta[0].exp());
                 s
             }
-            Group::Rotation | Group::Rigid => {
-                if n == 2 {
+            Group::Rotation | Group::Rigid | Group::Similarity => {
+                let mut r = if n == 2 {
                     let (s, c) = delta[0].sin_cos();
                     vec![c, -s, s, c]
                 } else {
                     rotation::rotation_matrix_exp(&[delta[0], delta[1], delta[2]]).to_vec()
+                };
+                if self.group == Group::Similarity {
+                    let scale = delta[nl - 1].exp();
+                    r.iter_mut().for_each(|x| *x *= scale);
                 }
+                r
             }
             Group::Affine => {
                 let mut s = identity(n);

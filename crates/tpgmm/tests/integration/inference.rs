@@ -139,6 +139,18 @@ fn m_step_gradient_matches_finite_differences() {
         &tr,
         3,
     );
+    let sim: Vec<Transform> = theta
+        .iter()
+        .zip([1.3, 0.8])
+        .map(|(t, k)| Transform::similarity(k, t.linear(), t.translation_part()).unwrap())
+        .collect();
+    check_gradient(
+        &model,
+        &data,
+        &InferenceOptions::new(Group::Similarity),
+        &sim,
+        7,
+    );
     // Spatial data only (no time).
     let spatial: Vec<f64> = data.chunks_exact(3).flat_map(|r| [r[1], r[2]]).collect();
     let opts = InferenceOptions::new(Group::Rigid).observed(Some(vec![1]));
@@ -209,6 +221,65 @@ fn m_step_gradient_matches_finite_differences_with_orientations() {
         &aff,
         6,
     );
+    let r = rotation::quat_to_matrix(&rotation::quat_exp(&[0.2, -0.1, 0.3]));
+    let sim = [Transform::similarity(1.2, &r, &[0.1, 0.2, -0.1]).unwrap()];
+    check_gradient(
+        &model,
+        &data,
+        &InferenceOptions::new(Group::Similarity),
+        &sim,
+        8,
+    );
+}
+
+#[test]
+fn inference_recovers_a_similarity_context() {
+    let (task, model) = planar_model(1);
+    let (s, theta, v): (f64, f64, [f64; 2]) = (1.6, 0.5, [2.0, -1.5]);
+    let (sn, cs) = theta.sin_cos();
+    let truth = Transform::similarity(s, &[cs, -sn, sn, cs], &v).unwrap();
+    assert_eq!(truth.group(), Group::Similarity);
+    let ctx = [task.frame(&truth).unwrap()];
+    let grid: Vec<f64> = (0..80).map(|i| i as f64 / 79.0).collect();
+    let data = synthesised_motion(&model, &ctx, &grid);
+    let opts = InferenceOptions::new(Group::Similarity);
+    let got = infer(&model, &data, &opts).unwrap();
+    let at_truth = infer(
+        &model,
+        &data,
+        &opts
+            .clone()
+            .starts(Starts::Given(vec![vec![truth.clone()]]))
+            .max_iter(1),
+    )
+    .unwrap();
+    // The maximum of the likelihood, at least as likely as the truth, and
+    // near it: not at it, since the mean motion is not a sample and the
+    // volume term −N m ln det Q pulls a scale up (0.2 % here).
+    assert!(got.converged);
+    assert!(got.log_likelihood >= at_truth.log_likelihood - 1e-9);
+    let t = &got.transforms[0];
+    let q = t.linear();
+    let scale = (q[0] * q[3] - q[1] * q[2]).sqrt();
+    assert!((scale - s).abs() < 0.01 * s, "scale {scale}");
+    assert!((t.angle() - theta).abs() < 0.01, "angle {}", t.angle());
+    let b = t.translation_part();
+    assert!(
+        (b[0] - v[0]).abs() < 0.05 && (b[1] - v[1]).abs() < 0.05,
+        "{b:?}"
+    );
+    assert!(got.uncertainty[0].identifiable);
+    // A rigid search cannot scale: it fits the data less well.
+    let rigid = infer(&model, &data, &InferenceOptions::new(Group::Rigid)).unwrap();
+    assert!(rigid.log_likelihood < got.log_likelihood - 0.1);
+    // Sim(n) checks its elements: a shear is not a similarity.
+    assert!(
+        Transform::affine(&[1.0, 0.3, 0.0, 1.0], &v)
+            .unwrap()
+            .in_group(Group::Similarity)
+            .is_err()
+    );
+    assert!(Transform::similarity(-1.0, &[1.0, 0.0, 0.0, 1.0], &v).is_err());
 }
 
 #[test]

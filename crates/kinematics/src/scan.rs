@@ -1,9 +1,11 @@
-//! A pass over the raw URDF text before it is deserialised, for the two
-//! faults the XML deserialiser reports poorly or not at all: a document that
-//! ends inside an element (a truncated file), and number lists with a token
-//! that is not a number (urdf-rs skips such tokens, so `xyz="0 0 x 0.3"`
-//! would silently read as (0, 0, 0.3)). Both errors name the element and the
-//! line.
+//! A pass over the raw URDF text before it is deserialised, for the faults
+//! the XML deserialiser reports poorly, not at all or by panicking: a
+//! document that ends inside an element (a truncated file), number lists
+//! with a token that is not a number (urdf-rs skips such tokens, so
+//! `xyz="0 0 x 0.3"` would silently read as (0, 0, 0.3)), and names with an
+//! empty namespace prefix or local part (`:=""`, on which the XML reader
+//! panics; found by the `urdf` fuzz target). Every error names the element
+//! and the line.
 
 use crate::KinematicsError;
 
@@ -131,6 +133,20 @@ pub(crate) fn check(text: &str, source_name: &str) -> Result<(), KinematicsError
             }
         };
         let line = line_at(start);
+        // A name with an empty namespace prefix or local part (`:`, `:x`,
+        // `x:`) makes the XML reader panic when it prints the element.
+        if let Some(bad) = std::iter::once(name)
+            .chain(attributes.iter().map(|(k, _)| *k))
+            .find(|n| !qualified_name(n))
+        {
+            return Err(KinematicsError::Xml {
+                source_name: source_name.to_string(),
+                message: format!(
+                    "line {line}: `{bad}` in {label} is not an XML name (a namespace prefix \
+                     and the name after it must both be non-empty)"
+                ),
+            });
+        }
         for (key, value) in &attributes {
             let Some(&(_, count)) = NUMERIC.iter().find(|(k, _)| k == key) else {
                 continue;
@@ -162,6 +178,14 @@ pub(crate) fn check(text: &str, source_name: &str) -> Result<(), KinematicsError
             line: open.line,
         }),
         None => Ok(()),
+    }
+}
+
+/// Whether `n` is a name or `prefix:name` with both parts non-empty.
+fn qualified_name(n: &str) -> bool {
+    match n.split_once(':') {
+        None => true,
+        Some((prefix, local)) => !prefix.is_empty() && !local.is_empty() && !local.contains(':'),
     }
 }
 

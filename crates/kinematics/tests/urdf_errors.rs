@@ -282,3 +282,25 @@ fn public_types_are_thread_safe_values() {
     has_autotraits::<riepbd_kinematics::ik::IkSolution>();
     has_autotraits::<KinematicsError>();
 }
+
+#[test]
+fn names_with_an_empty_namespace_part_are_errors_not_panics() {
+    // Found by the urdf fuzz target: the XML reader panics printing an
+    // attribute named `:` under a default namespace.
+    let err = load(r#"<r xmlns="1":=""/>"#).unwrap_err().to_string();
+    assert!(
+        err.contains("line 1: `:` in <r> is not an XML name"),
+        "{err}"
+    );
+    let bad = GOOD.replace(r#"<link name="l2"/>"#, r#"<link name="l2" :x="1"/>"#);
+    let err = load(&bad).unwrap_err().to_string();
+    assert!(err.contains("line 21: `:x` in link `l2`"), "{err}");
+    let bad = GOOD.replace("<link name=\"l2\"/>", "<link name=\"l2\"><visual:/></link>");
+    assert!(load(&bad).unwrap_err().to_string().contains("`visual:`"));
+    // Prefixed names that are well formed (xacro leftovers) still pass the scan.
+    let xacro = GOOD.replace(
+        r#"<robot name="two">"#,
+        r#"<robot name="two" xmlns:xacro="http://www.ros.org/wiki/xacro">"#,
+    );
+    assert_eq!(load(&xacro).unwrap().name(), "two");
+}

@@ -225,10 +225,16 @@ impl Conditioner {
             .manifold()
             .log(self.input_marginal.mean(), x_in)
             .map_err(|e| StatsError::at("conditioning input", e))?;
+        self.condition_from_input_log(&u)
+    }
+
+    /// [`condition`](Self::condition) from u_I = Log_{μ_I}(x_I), for callers
+    /// that have computed it already (GMR's responsibilities).
+    pub(crate) fn condition_from_input_log(&self, u_in: &[f64]) -> Result<Gaussian> {
         let om = self.output.manifold();
         let mut v = vec![0.0; om.dim()];
         let mut mean = vec![0.0; om.ambient_dim()];
-        self.mean_from_input_log(&u, &mut v, &mut mean)?;
+        self.mean_from_input_log(u_in, &mut v, &mut mean)?;
         let cov = self.cov_at(&mean)?;
         Gaussian::from_parts(om.clone(), mean, cov, &|| "conditional covariance".into())
     }

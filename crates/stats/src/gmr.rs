@@ -305,16 +305,20 @@ impl Gmr {
         self.responsibilities(x_in, &mut u, &mut h, &mut active)?;
         let weight: f64 = active.iter().map(|&i| h[i]).sum();
         let priors = active.iter().map(|&i| h[i] / weight).collect();
+        // The responsibilities computed u_i = Log_{μ_I,i}(x_in) already.
+        let di = self.input.dim();
         let components = active
             .iter()
             .map(|&i| {
-                self.conditioners[i].condition(x_in).map_err(|e| match e {
-                    StatsError::Manifold { context, source } => StatsError::Manifold {
-                        context: format!("{context} of component {i}"),
-                        source,
-                    },
-                    e => e,
-                })
+                let c = &self.conditioners[i];
+                c.condition_from_input_log(&u[i * di..(i + 1) * di])
+                    .map_err(|e| match e {
+                        StatsError::Manifold { context, source } => StatsError::Manifold {
+                            context: format!("{context} of component {i}"),
+                            source,
+                        },
+                        e => e,
+                    })
             })
             .collect::<Result<Vec<_>>>()?;
         Gmm::new(priors, components)

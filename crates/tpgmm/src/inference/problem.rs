@@ -190,6 +190,32 @@ impl<'a> Problem<'a> {
     pub(super) fn width(&self) -> usize {
         self.data.len() / self.samples
     }
+
+    /// The first observed position part (in frame 0), if a position is
+    /// observed.
+    pub(super) fn position_entry(&self) -> Option<&Entry> {
+        self.entries
+            .iter()
+            .find(|e| e.role == Role::Position && e.frame == 0)
+    }
+
+    /// The rows of the observed positions of `e`, one per sample.
+    pub(super) fn positions<'s>(&'s self, e: &'s Entry) -> impl Iterator<Item = &'s [f64]> + 's {
+        self.data
+            .chunks_exact(self.width())
+            .map(move |x| &x[e.src.clone()])
+    }
+
+    /// The mean of the observed positions of `e`.
+    pub(super) fn position_centroid(&self, e: &Entry) -> Vec<f64> {
+        let mut c = vec![0.0; e.src.len()];
+        for x in self.positions(e) {
+            c.iter_mut()
+                .zip(x)
+                .for_each(|(c, x)| *c += x / self.samples as f64);
+        }
+        c
+    }
 }
 
 /// The marginal of a mixture over stacked parts (the mixture itself when all).

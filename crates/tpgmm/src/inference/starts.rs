@@ -10,7 +10,6 @@
 use super::options::Starts;
 use super::problem::Problem;
 use crate::error::{Result, TpGmmError};
-use crate::task::Role;
 use crate::transform::{Group, Transform};
 
 impl Problem<'_> {
@@ -97,20 +96,10 @@ impl Problem<'_> {
     /// The mean of the first observed position part in the data, and the
     /// prior-weighted mean of that part in frame 0 of the model.
     fn centroids(&self) -> (Option<Vec<f64>>, Option<Vec<f64>>) {
-        let Some(e) = self
-            .entries
-            .iter()
-            .find(|e| e.role == Role::Position && e.frame == 0)
-        else {
+        let Some(e) = self.position_entry() else {
             return (None, None);
         };
-        let width = self.width();
-        let mut dc = vec![0.0; self.n];
-        for x in self.data.chunks_exact(width) {
-            for a in 0..self.n {
-                dc[a] += x[e.src.start + a] / self.samples as f64;
-            }
-        }
+        let dc = self.position_centroid(e);
         let mut mc = vec![0.0; self.n];
         for (pi, g) in self.gmm.priors().iter().zip(self.gmm.components()) {
             for a in 0..self.n {

@@ -16,7 +16,6 @@ use riepbd_manifold_core::linalg;
 use super::problem::Problem;
 use super::projection::Eval;
 use crate::error::Result;
-use crate::task::Role;
 
 /// The standard errors of one frame's context, and whether it is
 /// identifiable.
@@ -78,16 +77,10 @@ impl Problem<'_> {
     /// The RMS distance of the first observed position part to its
     /// centroid, when a position is observed.
     fn position_spread(&self) -> Option<f64> {
-        let e = self.entries.iter().find(|e| e.role == Role::Position)?;
-        let width = self.width();
-        let rows = || self.data.chunks_exact(width).map(|x| &x[e.src.clone()]);
-        let mut c = vec![0.0; e.src.len()];
-        for x in rows() {
-            c.iter_mut()
-                .zip(x)
-                .for_each(|(c, x)| *c += x / self.samples as f64);
-        }
-        let sq: f64 = rows()
+        let e = self.position_entry()?;
+        let c = self.position_centroid(e);
+        let sq: f64 = self
+            .positions(e)
             .map(|x| {
                 x.iter()
                     .zip(&c)

@@ -10,7 +10,7 @@ use riepbd::manifold::{Manifold, Product, SharedManifold};
 use riepbd::stats::{self, EmOptions, Gmr, GmrOptions, Init, KMeansOptions, Regularization};
 
 use crate::located;
-use crate::model_file::{FitSummary, Model, ModelFile};
+use crate::model_file::{Model, ModelFile};
 use crate::progress::{Progress, em_status};
 
 /// How EM starts.
@@ -154,18 +154,15 @@ pub(crate) fn fit(args: &FitArgs) -> Result<()> {
     let (gmm, report) = fitted
         .map_err(|e| located::in_demonstrations(e.into(), &demos))
         .with_context(|| format!("fitting {} components to {}", a.k, a.data.display()))?;
-    let params = gmm.parameter_count();
-    let floored = FitSummary::floored(&gmm, &report.floored, a.reg);
-    let mut file = ModelFile::fitted(
+    let file = ModelFile::fitted(
         &a.spec,
         &a.data,
         &demos,
         samples,
-        params,
         &report,
+        a.reg,
         Model::Gmm(gmm),
     );
-    file.fit.floored = floored;
     let (ll, bic) = (file.fit.log_likelihood, file.fit.bic);
     file.write(&args.out)?;
     for w in file.fit.warnings(&a.data) {

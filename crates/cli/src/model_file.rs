@@ -56,7 +56,7 @@ impl FitSummary {
     /// `floor`: the principal directions of each listed component whose
     /// variance is below twice the floor (the floor plus at most as much
     /// again from the data).
-    pub(crate) fn floored(gmm: &Gmm, components: &[usize], floor: f64) -> Vec<Floored> {
+    fn floored(gmm: &Gmm, components: &[usize], floor: f64) -> Vec<Floored> {
         let d = gmm.manifold().dim();
         components
             .iter()
@@ -123,19 +123,26 @@ impl FitSummary {
 
 impl ModelFile {
     /// A model file for `model` on the manifold `spec`, fitted by EM
-    /// (`report`) on the demonstrations `demos` read from `data`, with
-    /// `samples` rows and `parameters` free parameters (for the BIC).
+    /// (`report`, with the variance floor `floor`) on the demonstrations
+    /// `demos` read from `data`, with `samples` rows (stacked over frames for
+    /// a TP-GMM).
     pub(crate) fn fitted(
         spec: &str,
         data: &Path,
         demos: &riepbd::io::Demonstrations,
         samples: usize,
-        parameters: usize,
         report: &riepbd::stats::EmReport,
+        floor: f64,
         model: Model,
     ) -> Self {
         let ll = report.log_likelihood.last().copied().unwrap_or(f64::NAN);
         let n = samples as f64;
+        let mixture = match &model {
+            Model::Gmm(g) => g,
+            Model::TpGmm(t) => t.stacked(),
+        };
+        let parameters = mixture.parameter_count();
+        let floored = FitSummary::floored(mixture, &report.floored, floor);
         ModelFile {
             format_version: FORMAT_VERSION,
             spec: spec.to_string(),
@@ -149,7 +156,7 @@ impl ModelFile {
                 log_likelihood: ll,
                 bic: -2.0 * ll * n + parameters as f64 * n.ln(),
                 runs: report.runs.clone(),
-                floored: Vec::new(),
+                floored,
                 constant_frames: Vec::new(),
             },
             model,

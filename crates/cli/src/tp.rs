@@ -16,7 +16,7 @@ use riepbd::tpgmm::{
 };
 
 use crate::gmm::{DataArgs, InitArg, part_columns};
-use crate::model_file::{FitSummary, Model, ModelFile};
+use crate::model_file::{Model, ModelFile};
 use crate::progress::{Progress, em_status};
 
 #[derive(Debug, clap::Subcommand)]
@@ -168,18 +168,15 @@ fn fit(args: &FitArgs) -> Result<()> {
         )
     })?;
     let frames = model.frame_count();
-    let params = model.stacked().parameter_count();
-    let floored = FitSummary::floored(model.stacked(), &report.em.floored, a.reg);
     let mut file = ModelFile::fitted(
         &a.spec,
         &a.data,
         &demos,
         report.samples,
-        params,
         &report.em,
+        a.reg,
         Model::TpGmm(Box::new(model)),
     );
-    file.fit.floored = floored;
     file.fit.constant_frames = report.constant_frames.clone();
     let ll = file.fit.log_likelihood;
     file.write(&args.out)?;
@@ -269,8 +266,8 @@ impl Grid {
     }
 }
 
-/// The frames of a context file on the model's task space.
-fn context_frames(model: &TpGmm, path: &std::path::Path) -> Result<Vec<Frame>> {
+/// The frames of a context file, one per model frame.
+fn context_specs(model: &TpGmm, path: &std::path::Path) -> Result<Vec<FrameSpec>> {
     let ctx = ContextFile::read(path)?;
     if ctx.frames.len() != model.frame_count() {
         bail!(
@@ -280,7 +277,12 @@ fn context_frames(model: &TpGmm, path: &std::path::Path) -> Result<Vec<Frame>> {
             model.frame_count()
         );
     }
-    ctx.frames
+    Ok(ctx.frames)
+}
+
+/// The frames of a context file on the model's task space.
+fn context_frames(model: &TpGmm, path: &std::path::Path) -> Result<Vec<Frame>> {
+    context_specs(model, path)?
         .iter()
         .enumerate()
         .map(|(p, s)| {
@@ -502,17 +504,7 @@ impl InferenceArgs {
             opts = opts.starts(Starts::Identity);
         }
         if let Some(path) = &self.start {
-            let ctx = ContextFile::read(path)?;
-            if ctx.frames.len() != model.frame_count() {
-                bail!(
-                    "{}: {} frames, but the model has {}",
-                    path.display(),
-                    ctx.frames.len(),
-                    model.frame_count()
-                );
-            }
-            let start = ctx
-                .frames
+            let start = context_specs(model, path)?
                 .iter()
                 .enumerate()
                 .map(|(p, f)| match f {

@@ -109,17 +109,8 @@ fn fit_then_regress_reproduces_a_demonstrated_stroke() {
     let query = dir.join("query.csv");
     std::fs::write(&query, "t\n0.1\n0.5\n0.9\n").unwrap();
     let out = dir.join("out.csv");
-    ok(&[
-        "regress",
-        "--model",
-        s(&model),
-        "--in",
-        "0",
-        "--data",
-        s(&query),
-        "--out",
-        s(&out),
-    ]);
+    let r = regress(&model, &query, &out);
+    assert!(r.ok, "{}", r.stderr);
     let (header, rows) = read_csv(&out);
     assert_eq!(
         header,

@@ -1,6 +1,8 @@
 //! The learning options of the command line (issue 20): K-means++ starts,
 //! `--n-init` runs, `--tol` and `--max-iter`, and what `fit` reports.
 
+use std::path::Path;
+
 mod common;
 use common::*;
 
@@ -33,12 +35,7 @@ fn n_init_runs_are_reported_and_the_most_likely_is_kept() {
     assert!(one.get("runs").is_none(), "{one}");
     let (out, three) = fit(&["--n-init", "3", "--seed", "5", "--tol", "1e-8"]);
     assert!(out.contains("; best of 3 runs ("), "{out}");
-    let runs: Vec<f64> = three["runs"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let runs = numbers(&three["runs"]);
     assert_eq!(runs.len(), 3);
     let best = runs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     assert_eq!(three["log_likelihood"].as_f64().unwrap(), best);
@@ -116,12 +113,7 @@ fn components_on_the_floor_and_constant_frames_are_reported() {
     for f in floored {
         let dirs = f["directions"].as_array().unwrap();
         assert_eq!(dirs.len(), 1, "{f}");
-        let u: Vec<f64> = dirs[0]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect();
+        let u = numbers(&dirs[0]);
         assert!(
             (u[2].abs() - 1.0).abs() < 1e-9 && u[0].abs() < 1e-9 && u[1].abs() < 1e-9,
             "{u:?}"
@@ -307,25 +299,19 @@ fn translation_only_contexts_are_inferred_in_the_translation_group() {
     std::fs::write(&traj, format!("t,x,y\n{rows}")).unwrap();
     // The workspace: the extent of the demonstrated positions, about 16.
     let workspace = 16.0;
-    for extra in [&[][..], &["--lambda", "1"][..]] {
-        let mut args = vec![
-            "tp",
-            "infer",
-            "--model",
-            s(&model),
-            "--data",
-            s(&traj),
-            "--group",
-            "t2",
-        ];
+    let infer = |data: &Path, group: &str, extra: &[&str]| {
+        let mut args = vec!["tp", "infer", "--model", s(&model), "--data", s(data)];
+        args.extend(["--group", group]);
         args.extend_from_slice(extra);
-        let out: serde_json::Value = serde_json::from_str(&ok(&args)).unwrap();
-        let b: Vec<f64> = out["b"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect();
+        riepbd(&args)
+    };
+    let json = |r: Out| -> serde_json::Value {
+        assert!(r.ok, "{}", r.stderr);
+        serde_json::from_str(&r.stdout).unwrap()
+    };
+    for extra in [&[][..], &["--lambda", "1"][..]] {
+        let out = json(infer(&traj, "t2", extra));
+        let b = numbers(&out["b"]);
         let err = ((b[0] - truth[0]).powi(2) + (b[1] - truth[1]).powi(2)).sqrt();
         assert!(err < 0.02 * workspace, "{extra:?}: b = {b:?}, error {err}");
         assert_eq!(
@@ -336,33 +322,12 @@ fn translation_only_contexts_are_inferred_in_the_translation_group() {
         assert_eq!(out["converged"], true);
         let u = &out["uncertainty"][0];
         assert_eq!(u["identifiable"], true, "{u}");
-        let se: Vec<f64> = u["standard_errors"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect();
+        let se = numbers(&u["standard_errors"]);
         assert!(se.iter().all(|&e| e > 0.0 && e < 0.01), "{se:?}");
     }
     // The similarities contain the translations: the same context, with a
     // scale and a rotation of the identity.
-    let out: serde_json::Value = serde_json::from_str(&ok(&[
-        "tp",
-        "infer",
-        "--model",
-        s(&model),
-        "--data",
-        s(&traj),
-        "--group",
-        "sim2",
-    ]))
-    .unwrap();
-    let a: Vec<f64> = out["A"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .flat_map(|r| r.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()))
-        .collect();
+    let a = numbers(&json(infer(&traj, "sim2", &[]))["A"]);
     assert!(
         (a[0] * a[3] - a[1] * a[2] - 1.0).abs() < 0.01 && a[2].abs() < 0.01,
         "{a:?}"
@@ -371,25 +336,7 @@ fn translation_only_contexts_are_inferred_in_the_translation_group() {
     // same context.
     let start = dir.join("start.json");
     std::fs::write(&start, r#"{"frames": [{"translation": [9.5, -5.5]}]}"#).unwrap();
-    let args = [
-        "tp",
-        "infer",
-        "--model",
-        s(&model),
-        "--data",
-        s(&traj),
-        "--group",
-        "t2",
-        "--start",
-        s(&start),
-    ];
-    let out: serde_json::Value = serde_json::from_str(&ok(&args)).unwrap();
-    let b: Vec<f64> = out["b"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let b = numbers(&json(infer(&traj, "t2", &["--start", s(&start)]))["b"]);
     assert!(
         (b[0] - truth[0]).abs() < 0.05 && (b[1] - truth[1]).abs() < 0.05,
         "{b:?}"
@@ -400,18 +347,7 @@ fn translation_only_contexts_are_inferred_in_the_translation_group() {
         r#"{"frames": [{"se2": {"angle": 0.3, "translation": [0, 0]}}]}"#,
     )
     .unwrap();
-    let r = riepbd(&[
-        "tp",
-        "infer",
-        "--model",
-        s(&model),
-        "--data",
-        s(&traj),
-        "--group",
-        "t2",
-        "--start",
-        s(&rotated),
-    ]);
+    let r = infer(&traj, "t2", &["--start", s(&rotated)]);
     assert_eq!(r.code, Some(1));
     assert!(
         r.stderr.contains("rotated.json: frames[0] as a start"),
@@ -423,16 +359,7 @@ fn translation_only_contexts_are_inferred_in_the_translation_group() {
     let times = dir.join("times.csv");
     let rows: String = (0..40).map(|i| format!("{}\n", i as f64 / 39.0)).collect();
     std::fs::write(&times, format!("t\n{rows}")).unwrap();
-    let r = riepbd(&[
-        "tp",
-        "infer",
-        "--model",
-        s(&model),
-        "--data",
-        s(&times),
-        "--group",
-        "t2",
-    ]);
+    let r = infer(&times, "t2", &[]);
     assert!(r.ok, "{}", r.stderr);
     assert!(
         r.stderr

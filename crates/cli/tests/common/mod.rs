@@ -136,3 +136,15 @@ pub(crate) fn regress_with(model: &Path, data: &Path, out: &Path, extra: &[&str]
     args.extend_from_slice(extra);
     riepbd(&args)
 }
+
+/// The numbers of a JSON array, or of an array of arrays row by row.
+pub(crate) fn numbers(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("not an array: {v}"))
+        .iter()
+        .flat_map(|x| match x.as_array() {
+            Some(_) => numbers(x),
+            None => vec![x.as_f64().unwrap_or_else(|| panic!("not a number: {x}"))],
+        })
+        .collect()
+}

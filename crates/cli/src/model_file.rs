@@ -104,7 +104,7 @@ impl FitSummary {
         out.extend(self.constant_frames.iter().map(|p| {
             format!(
                 "frame {p} is the same in every demonstration of {}: the model cannot learn how \
-                 the skill depends on it, and `tp infer` cannot infer it",
+                 the skill depends on it, and `tp infer` leaves it out and reports it at that pose",
                 data.display()
             )
         }));

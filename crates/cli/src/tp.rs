@@ -376,6 +376,12 @@ enum GroupArg {
     /// Translations of space.
     #[value(name = "t3")]
     T3,
+    /// Uniform scalings of the plane about the origin, x ↦ s x.
+    #[value(name = "s2")]
+    S2,
+    /// Uniform scalings of space about the origin.
+    #[value(name = "s3")]
+    S3,
     /// Rigid motions of the plane, x ↦ R x + v.
     Se2,
     /// Rigid motions of space.
@@ -408,7 +414,9 @@ struct InferenceArgs {
     lambda: Option<f64>,
     /// Where the search starts: 8 rotations, each with the translation that
     /// puts the model's mean position on the data's (one start for
-    /// translations), or the identity context alone (the thesis).
+    /// translations), and, with time observed, every frame aligned with its
+    /// own view of the model at the observed times; or the identity context
+    /// alone (the thesis).
     #[arg(long, value_enum, default_value = "grid")]
     starts: StartsArg,
     /// A context file (as `tp synth --frames` reads, or a previous `tp
@@ -485,6 +493,8 @@ impl InferenceArgs {
         let (group, n) = match self.group {
             GroupArg::T2 => (Group::Translation, 2),
             GroupArg::T3 => (Group::Translation, 3),
+            GroupArg::S2 => (Group::UniformScale, 2),
+            GroupArg::S3 => (Group::UniformScale, 3),
             GroupArg::Se2 => (Group::Rigid, 2),
             GroupArg::Se3 => (Group::Rigid, 3),
             GroupArg::Sim2 => (Group::Similarity, 2),
@@ -551,8 +561,14 @@ fn infer_cmd(args: &InferArgs) -> Result<()> {
             result.iterations, result.log_likelihood
         );
     }
+    for &p in &result.constant {
+        eprintln!(
+            "warning: frame {p} was the same in every demonstration the model was fitted to: it is \
+             left out of the inference and reported where it was in the demonstrations"
+        );
+    }
     for (p, u) in result.uncertainty.iter().enumerate() {
-        if !u.identifiable {
+        if !u.identifiable && !result.constant.contains(&p) {
             eprintln!(
                 "warning: frame {p}'s context is not identifiable from {}: the likelihood is flat \
                  or nearly so along it (standard errors {:?}), so the context printed for it is \
@@ -565,8 +581,11 @@ fn infer_cmd(args: &InferArgs) -> Result<()> {
     let uncertainty: Vec<serde_json::Value> = result
         .uncertainty
         .iter()
-        .map(|u| {
-            if u.standard_errors.iter().all(|e| e.is_finite()) {
+        .enumerate()
+        .map(|(p, u)| {
+            if result.constant.contains(&p) {
+                serde_json::json!({"identifiable": false, "constant": true})
+            } else if u.standard_errors.iter().all(|e| e.is_finite()) {
                 serde_json::json!({"identifiable": u.identifiable, "standard_errors": u.standard_errors})
             } else {
                 serde_json::json!({"identifiable": false, "flat": true})

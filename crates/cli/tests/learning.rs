@@ -168,6 +168,55 @@ fn components_on_the_floor_and_constant_frames_are_reported() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&tp).unwrap()).unwrap();
     assert_eq!(json["fit"]["constant_frames"], serde_json::json!([1]));
+    // Inference leaves the constant frame out and reports it where it was;
+    // the moving frame (a translation by 1.5 here) is inferred.
+    let query = dir.join("query.csv");
+    let rows: String = (0..20)
+        .map(|i| {
+            let t = i as f64 / 19.0;
+            format!("{t},{},{}\n", t + 1.5, t * t)
+        })
+        .collect();
+    std::fs::write(&query, format!("t,x,y\n{rows}")).unwrap();
+    for group in ["t2", "se2"] {
+        let r = riepbd(&[
+            "tp",
+            "infer",
+            "--model",
+            s(&tp),
+            "--data",
+            s(&query),
+            "--group",
+            group,
+        ]);
+        assert!(r.ok, "{group}: {}", r.stderr);
+        assert!(
+            r.stderr
+                .contains("warning: frame 1 was the same in every demonstration"),
+            "{group}: {}",
+            r.stderr
+        );
+        let out: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+        assert_eq!(out["uncertainty"][1]["constant"], true, "{group}: {out}");
+        assert_eq!(
+            out["uncertainty"][0]["identifiable"], true,
+            "{group}: {out}"
+        );
+        let fixed = &out["frames"][1]["aff2"];
+        let (c, sn) = (0.3_f64.cos(), 0.3_f64.sin());
+        let expected = [c, -sn, sn, c];
+        let m = numbers(&fixed["matrix"]);
+        assert!(
+            m.iter().zip(expected).all(|(a, b)| (a - b).abs() < 1e-12),
+            "{m:?}"
+        );
+        assert_eq!(numbers(&fixed["translation"]), [2.0, 1.0]);
+        let v = numbers(&out["frames"][0]["aff2"]["translation"]);
+        assert!(
+            (v[0] - 1.5).abs() < 0.05 && v[1].abs() < 0.05,
+            "{group}: {v:?}"
+        );
+    }
 }
 
 #[test]
@@ -371,5 +420,75 @@ fn translation_only_contexts_are_inferred_in_the_translation_group() {
     assert_eq!(
         out["uncertainty"][0],
         serde_json::json!({"identifiable": false, "flat": true})
+    );
+}
+
+#[test]
+fn a_uniform_scaling_is_inferred_with_the_scale_group() {
+    let dir = scratch("scale");
+    // A loop around the origin; the query is the same loop 1.5 times larger.
+    let point = |t: f64, s: f64| {
+        let a = std::f64::consts::TAU * t;
+        (s * 4.0 * a.cos(), s * 2.0 * a.sin())
+    };
+    let rows: String = (0..4)
+        .flat_map(|d| (0..40).map(move |i| (d, i)))
+        .map(|(d, i)| {
+            let t = i as f64 / 39.0;
+            let (x, y) = point(t, 1.0);
+            let n = d * 40 + i;
+            format!(
+                "{d},{t},{},{}\n",
+                x + 0.01 * noise(n),
+                y + 0.01 * noise(n + 500)
+            )
+        })
+        .collect();
+    let data = dir.join("loop.csv");
+    std::fs::write(&data, format!("demo,t,x,y\n{rows}")).unwrap();
+    let model = dir.join("tp.json");
+    let r = riepbd(&[
+        "tp",
+        "fit",
+        "--data",
+        s(&data),
+        "--manifold",
+        "R1*R2",
+        "--components",
+        "6",
+        "--out",
+        s(&model),
+    ]);
+    assert!(r.ok, "{}", r.stderr);
+    let query = dir.join("query.csv");
+    let rows: String = (0..40)
+        .map(|i| {
+            let t = i as f64 / 39.0;
+            let (x, y) = point(t, 1.5);
+            format!("{t},{x},{y}\n")
+        })
+        .collect();
+    std::fs::write(&query, format!("t,x,y\n{rows}")).unwrap();
+    let r = riepbd(&[
+        "tp",
+        "infer",
+        "--model",
+        s(&model),
+        "--data",
+        s(&query),
+        "--group",
+        "s2",
+    ]);
+    assert!(r.ok, "{}", r.stderr);
+    let out: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    let m = numbers(&out["frames"][0]["aff2"]["matrix"]);
+    assert!(
+        (m[0] - 1.5).abs() < 0.02 && (m[3] - 1.5).abs() < 0.02,
+        "{m:?}"
+    );
+    assert!(m[1].abs() < 1e-12 && m[2].abs() < 1e-12, "{m:?}");
+    assert_eq!(
+        numbers(&out["frames"][0]["aff2"]["translation"]),
+        [0.0, 0.0]
     );
 }

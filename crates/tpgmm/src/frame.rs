@@ -332,4 +332,35 @@ impl TaskSpace {
         }
         Frame::new(self.manifold().clone(), a, b)
     }
+
+    /// How the frame `f` places positions, as an affine transform x ↦ Q x + v:
+    /// Q the block of A on the first position part, v the part of b there
+    /// (what [`frame`](Self::frame) puts in); the identity on Rⁿ when the
+    /// task has no position part.
+    ///
+    /// # Errors
+    /// A frame on another manifold, or a singular Q.
+    pub fn position_transform(&self, f: &Frame) -> Result<Transform> {
+        if **f.manifold() != **self.manifold() {
+            return Err(TpGmmError::Mismatch {
+                what: "frame and task space".into(),
+                reason: format!(
+                    "the frame is on {}, the task on {}",
+                    f.manifold().label(),
+                    self.manifold().label()
+                ),
+            });
+        }
+        let n = self.spatial_dim();
+        let Some(&i) = self.parts_with(Role::Position).first() else {
+            return Transform::affine(&crate::transform::identity(n), &vec![0.0; n]);
+        };
+        let product = self.product();
+        let (o, d) = (product.tangent_range(i).start, self.manifold().dim());
+        let q: Vec<f64> = (0..n)
+            .flat_map(|r| (0..n).map(move |c| (r, c)))
+            .map(|(r, c)| f.a()[(o + r) * d + o + c])
+            .collect();
+        Transform::affine(&q, &f.b()[product.point_range(i)])
+    }
 }

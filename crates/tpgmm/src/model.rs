@@ -227,6 +227,9 @@ pub struct TpGmm {
     local: Vec<Gmm>,
     time_range: Vec<[f64; 2]>,
     order: StateOrder,
+    /// The frames that were the same in every demonstration, with their
+    /// task parameters there.
+    constant: Vec<(usize, Frame)>,
 }
 
 impl fmt::Debug for TpGmm {
@@ -259,6 +262,14 @@ pub struct FitReport {
 /// frame at the same pose for every demonstration gives one.
 #[must_use]
 pub fn constant_frames(demos: &[Demonstration]) -> Vec<usize> {
+    constant_frame_values(demos)
+        .into_iter()
+        .map(|(p, _)| p)
+        .collect()
+}
+
+/// [`constant_frames`] with the task parameters each constant frame has.
+fn constant_frame_values(demos: &[Demonstration]) -> Vec<(usize, Frame)> {
     if demos.len() < 2 {
         return Vec::new();
     }
@@ -277,11 +288,12 @@ pub fn constant_frames(demos: &[Demonstration]) -> Vec<usize> {
     };
     let frames = demos[0].frame_count();
     (0..frames)
-        .filter(|&p| {
-            let first = all(&demos[0], p);
-            first
-                .first()
-                .is_some_and(|f0| demos.iter().all(|d| all(d, p).iter().all(|f| same(f0, f))))
+        .filter_map(|p| {
+            let f0 = *all(&demos[0], p).first()?;
+            demos
+                .iter()
+                .all(|d| all(d, p).iter().all(|f| same(f0, f)))
+                .then(|| (p, f0.clone()))
         })
         .collect()
 }
@@ -371,9 +383,17 @@ impl TpGmm {
             .responsibilities(&data, opts.par)
             .map_err(|e| TpGmmError::stats("responsibilities for the state order", e))?;
         let order = StateOrder::estimate(&resp, stacked.len(), &lengths)?;
-        let model =
-            TpGmm::from_stacked(task.clone(), opts.kind, frames, stacked, time_range, order)?;
-        let constant_frames = constant_frames(demos);
+        let constant = constant_frame_values(demos);
+        let constant_frames = constant.iter().map(|(p, _)| *p).collect();
+        let model = TpGmm::from_stacked(
+            task.clone(),
+            opts.kind,
+            frames,
+            stacked,
+            time_range,
+            order,
+            constant,
+        )?;
         Ok((
             model,
             FitReport {
@@ -391,8 +411,23 @@ impl TpGmm {
         stacked: Gmm,
         time_range: Vec<[f64; 2]>,
         order: StateOrder,
+        constant: Vec<(usize, Frame)>,
     ) -> Result<Self> {
         order.validate(stacked.len())?;
+        if let Some((p, f)) = constant
+            .iter()
+            .find(|(p, f)| *p >= frames || **f.manifold() != **task.manifold())
+        {
+            return Err(TpGmmError::Mismatch {
+                what: format!("constant frame {p}"),
+                reason: format!(
+                    "the model has {frames} frames on {}; the frame is {} on {}",
+                    task.manifold().label(),
+                    p,
+                    f.manifold().label()
+                ),
+            });
+        }
         let time_parts = task.parts_with(Role::Time).len();
         if time_range.len() != time_parts {
             return Err(TpGmmError::Mismatch {
@@ -438,6 +473,7 @@ impl TpGmm {
             local,
             time_range,
             order,
+            constant,
         })
     }
 
@@ -503,6 +539,15 @@ impl TpGmm {
     #[must_use]
     pub fn state_order(&self) -> &StateOrder {
         &self.order
+    }
+
+    /// The frames that were the same in every demonstration
+    /// ([`constant_frames`]), with their task parameters: the model has not
+    /// seen the skill change with them, so inference leaves them out and
+    /// reports them at these values.
+    #[must_use]
+    pub fn constant_frames(&self) -> &[(usize, Frame)] {
+        &self.constant
     }
 
     pub(crate) fn layout(&self) -> &Layout {
@@ -933,6 +978,18 @@ struct TpGmmFile {
     stacked: Gmm,
     /// The state activation order.
     state_order: StateOrder,
+    /// The frames that were the same in every demonstration (none in files
+    /// written before they were recorded).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    constant_frames: Vec<ConstantFrameFile>,
+}
+
+/// A frame that was the same in every demonstration, and its A and b.
+#[derive(Serialize, Deserialize)]
+struct ConstantFrameFile {
+    frame: usize,
+    a: Vec<f64>,
+    b: Vec<f64>,
 }
 
 impl From<TpGmm> for TpGmmFile {
@@ -945,6 +1002,15 @@ impl From<TpGmm> for TpGmmFile {
             time_range: m.time_range,
             stacked: m.stacked,
             state_order: m.order,
+            constant_frames: m
+                .constant
+                .into_iter()
+                .map(|(frame, f)| ConstantFrameFile {
+                    frame,
+                    a: f.a().to_vec(),
+                    b: f.b().to_vec(),
+                })
+                .collect(),
         }
     }
 }
@@ -952,6 +1018,11 @@ impl From<TpGmm> for TpGmmFile {
 impl TryFrom<TpGmmFile> for TpGmm {
     type Error = TpGmmError;
     fn try_from(f: TpGmmFile) -> Result<Self> {
+        let constant = f
+            .constant_frames
+            .into_iter()
+            .map(|c| Ok((c.frame, Frame::new(f.task.manifold().clone(), c.a, c.b)?)))
+            .collect::<Result<Vec<_>>>()?;
         TpGmm::from_stacked(
             f.task,
             f.kind,
@@ -959,6 +1030,7 @@ impl TryFrom<TpGmmFile> for TpGmm {
             f.stacked,
             f.time_range,
             f.state_order,
+            constant,
         )
     }
 }

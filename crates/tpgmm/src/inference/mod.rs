@@ -21,9 +21,11 @@
 //! | ∂Y/∂θ for positions and orientations, the differential of Log_μ | `jacobian` |
 //! | M-step (4.13): Gauss–Newton with an Armijo line search | `m_step` |
 //! | the initial contexts | `starts` |
+//! | a start from the data: every frame aligned with its own view at the observed times | `alignment` |
 //! | how well the observation determines each frame: standard errors, identifiability | `uncertainty`: [`FrameUncertainty`] |
 //! | the EM loop over all starts: lockstep, merging, pruning | `multistart`: [`infer`] |
 
+mod alignment;
 mod e_step;
 mod jacobian;
 mod m_step;

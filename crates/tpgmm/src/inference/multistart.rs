@@ -7,7 +7,7 @@
 //!
 //! - a chain that reaches the context of another one (to 10⁻⁵) is merged into
 //!   it: from there both follow the same deterministic iterates;
-//! - from three iterations after the regularised ones, a chain whose
+//! - from [`PRUNE_AFTER`] iterations after the regularised ones, a chain whose
 //!   likelihood falls `prune_gap` nats per sample below the best is stopped.
 //!
 //! The chain of largest final likelihood gives the context.
@@ -16,7 +16,7 @@ use riepbd_stats::Gmm;
 use riepbd_stats::par::{for_each_mut, map_indices};
 
 use super::e_step::inflate;
-use super::options::InferenceOptions;
+use super::options::{InferenceOptions, Starts};
 use super::problem::Problem;
 use super::projection::Eval;
 use super::uncertainty::FrameUncertainty;
@@ -46,7 +46,19 @@ pub struct Inferred {
     /// ([`FrameUncertainty`]): standard errors, and whether it is
     /// identifiable at all.
     pub uncertainty: Vec<FrameUncertainty>,
+    /// The frames that were the same in every demonstration
+    /// ([`TpGmm::constant_frames`]) while others moved: left out of the
+    /// likelihood (the model marginalised to the frames that moved, whose
+    /// views carry what it learned) and reported at their value in the
+    /// demonstrations, not identifiable. Empty when every frame was
+    /// constant: then the placement of the whole motion is inferred.
+    pub constant: Vec<usize>,
 }
+
+/// Iterations after the regularised ones before a start may be pruned: a
+/// start that ends best can trail the one computed from the data by more
+/// than the gap for its first few iterations.
+const PRUNE_AFTER: usize = 10;
 
 /// The EM iterates of one start.
 struct Chain {
@@ -121,23 +133,27 @@ impl Problem<'_> {
     }
 }
 
-/// Infers the context of the observation `data` (rows of the observed task
-/// parts) under `model` by EM (§4.3.4), from every start, in parallel where
-/// [`InferenceOptions::par`] says (the result is the same either way).
+/// The chain of largest final likelihood of a search, and its start.
+struct Won {
+    chain: Chain,
+    start: usize,
+}
+
+/// Runs EM from every start in lockstep (merging and pruning as the module
+/// says); returns the winning chain and every start's final likelihood.
 ///
 /// # Errors
-/// Data that do not match the observed parts, a group whose dimension does not
-/// match the positions, invalid options or starts; a start that fails is
-/// skipped unless all fail.
-pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inferred> {
-    opts.validate()?;
-    let problem = Problem::new(model, data, opts)?;
+/// The first start's error when every start fails.
+fn search(
+    problem: &Problem<'_>,
+    starts: &[Vec<Transform>],
+    opts: &InferenceOptions,
+) -> Result<(Won, Vec<f64>)> {
     let inflated = if opts.lambda > 0.0 && opts.regularized_steps > 0 {
         Some(inflate(&problem.gmm, opts.lambda)?)
     } else {
         None
     };
-    let starts = problem.starts(&opts.starts)?;
     // All starts advance in lockstep, in parallel; a start that reaches the
     // context of another is stopped there (the iterates are deterministic).
     let mut chains: Vec<Chain> = map_indices(opts.par, starts.len(), |s| {
@@ -168,7 +184,7 @@ pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inf
                 c.failed = Some(e);
             }
         });
-        if it >= opts.regularized_steps.saturating_add(3) {
+        if it >= opts.regularized_steps.saturating_add(PRUNE_AFTER) {
             let mut best = f64::NEG_INFINITY;
             for c in chains.iter_mut().filter(|c| c.failed.is_none()) {
                 best = best.max(problem.log_likelihood(&mut c.ev));
@@ -197,7 +213,6 @@ pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inf
     for c in chains.iter_mut().filter(|c| c.failed.is_none()) {
         problem.log_likelihood(&mut c.ev);
     }
-    let ll_of = |c: &Chain| c.ev.posterior.as_ref().map_or(f64::NEG_INFINITY, |p| p.1);
     let root = |mut i: usize| {
         while let Some(j) = chains[i].merged_into {
             i = j;
@@ -210,7 +225,7 @@ pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inf
             if r.failed.is_some() {
                 f64::NEG_INFINITY
             } else {
-                ll_of(r)
+                final_log_likelihood(r)
             }
         })
         .collect();
@@ -223,22 +238,98 @@ pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inf
             .find_map(|c| c.failed)
             .expect("no start succeeded, so one failed"));
     };
-    let run = chains.swap_remove(best);
-    let log_likelihood = ll_of(&run);
-    let uncertainty = problem.uncertainty(&run.ev)?;
-    let frames = run
-        .theta
-        .iter()
-        .map(|t| model.task().frame(t))
-        .collect::<Result<Vec<_>>>()?;
+    let chain = chains.swap_remove(best);
+    Ok((Won { chain, start: best }, start_log_likelihoods))
+}
+
+/// The average log-likelihood per sample at a chain's last evaluation.
+fn final_log_likelihood(c: &Chain) -> f64 {
+    c.ev.posterior.as_ref().map_or(f64::NEG_INFINITY, |p| p.1)
+}
+
+/// Infers the context of the observation `data` (rows of the observed task
+/// parts) under `model` by EM (§4.3.4), from every start, in parallel where
+/// [`InferenceOptions::par`] says (the result is the same either way).
+///
+/// Frames that were the same in every demonstration while others moved are
+/// not searched: see [`Inferred::constant`].
+///
+/// With [`Starts::Grid`] and time observed, one start more is computed from
+/// the data: every frame aligned with its own view of the model at the
+/// observed times (the `alignment` module), which lands near each frame's
+/// context however far apart the frames are, where the grid's start shared
+/// by all frames cannot.
+///
+/// # Errors
+/// Data that do not match the observed parts, a group whose dimension does not
+/// match the positions, invalid options or starts; a start that fails is
+/// skipped unless all fail.
+pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inferred> {
+    opts.validate()?;
+    let frames = model.frame_count();
+    // When every frame was constant (a skill shown in one place), what is
+    // inferred is where the whole motion is placed: all frames are searched.
+    let constant = match model.constant_frames() {
+        c if c.len() == frames => &[],
+        c => c,
+    };
+    let searched: Vec<usize> = (0..frames)
+        .filter(|p| !constant.iter().any(|(c, _)| c == p))
+        .collect();
+    let problem = Problem::for_frames(model, data, opts, &searched)?;
+    let mut starts = match &opts.starts {
+        // Given starts hold every frame; the searched ones are kept.
+        Starts::Given(list) if searched.len() < frames => {
+            let kept = list
+                .iter()
+                .map(|ctx| {
+                    if ctx.len() == frames {
+                        searched.iter().map(|&p| ctx[p].clone()).collect()
+                    } else {
+                        ctx.clone()
+                    }
+                })
+                .collect();
+            problem.starts(&Starts::Given(kept))?
+        }
+        starts => problem.starts(starts)?,
+    };
+    if matches!(opts.starts, Starts::Grid { .. })
+        && let Some(aligned) = problem.time_aligned_start()?
+    {
+        starts.push(aligned);
+    }
+    let (won, start_log_likelihoods) = search(&problem, &starts, opts)?;
+    let run = won.chain;
+    let log_likelihood = final_log_likelihood(&run);
+    let found = problem.uncertainty(&run.ev)?;
+    let (mut transforms, mut frames_out, mut uncertainty) = (Vec::new(), Vec::new(), Vec::new());
+    let mut inferred = run.theta.into_iter().zip(found);
+    for p in 0..frames {
+        if let Some((_, f)) = constant.iter().find(|(c, _)| *c == p) {
+            let t = model.task().position_transform(f)?;
+            transforms.push(t.in_group(opts.group).unwrap_or(t));
+            frames_out.push(f.clone());
+            uncertainty.push(FrameUncertainty {
+                standard_errors: vec![f64::INFINITY; opts.group.params(model.task().spatial_dim())],
+                identifiable: false,
+            });
+        } else {
+            let (t, u) = inferred.next().expect("one per searched frame");
+            frames_out.push(model.task().frame(&t)?);
+            transforms.push(t);
+            uncertainty.push(u);
+        }
+    }
     Ok(Inferred {
-        transforms: run.theta,
-        frames,
+        transforms,
+        frames: frames_out,
         log_likelihood,
         iterations: run.iterations,
         converged: run.converged,
-        start: best,
+        start: won.start,
         start_log_likelihoods,
         uncertainty,
+        constant: constant.iter().map(|(p, _)| *p).collect(),
     })
 }

@@ -14,7 +14,10 @@ pub enum Starts {
     /// The identity context in every frame (the thesis's single start).
     Identity,
     /// `rotations` rotations about z evenly spaced over a full turn, each with
-    /// the translation that maps the model's mean position onto the data's.
+    /// the translation that maps the model's mean position onto the data's;
+    /// with time and a position observed and a group with translations, one
+    /// more: every frame aligned with its own view of the model at the
+    /// observed times (weighted Procrustes, see [`infer`](super::infer)).
     Grid {
         /// Number of rotations (8 covers ±22.5° of any true angle).
         rotations: usize,
@@ -57,7 +60,7 @@ pub struct InferenceOptions {
     /// in the E-step and the HMM likelihood for convergence and the result.
     pub hmm: bool,
     /// Starts whose average log-likelihood per sample falls this far below
-    /// the best start's, three iterations after the regularised ones, are
+    /// the best start's, ten iterations after the regularised ones, are
     /// stopped (a gap of 10 is a likelihood ratio of e^(10 N)); infinity
     /// runs every start to convergence.
     pub prune_gap: f64,

@@ -77,7 +77,22 @@ pub(crate) struct Problem<'a> {
 }
 
 impl<'a> Problem<'a> {
+    /// The problem of all the model's frames.
     pub(crate) fn new(model: &TpGmm, data: &'a [f64], opts: &InferenceOptions) -> Result<Self> {
+        let all: Vec<usize> = (0..model.frame_count()).collect();
+        Self::for_frames(model, data, opts, &all)
+    }
+
+    /// The problem of the model's frames `which` alone: the model
+    /// marginalised to their slots (and the shared parts), so that frame
+    /// `which[j]` is the problem's frame j. For one frame this is the motion
+    /// seen from that frame only, the local mixture of Alg. 4.1, line 15.
+    pub(super) fn for_frames(
+        model: &TpGmm,
+        data: &'a [f64],
+        opts: &InferenceOptions,
+        which: &[usize],
+    ) -> Result<Self> {
         let task = model.task();
         let product = task.product();
         let observed: Vec<usize> = opts
@@ -105,17 +120,17 @@ impl<'a> Problem<'a> {
         }
         let layout = model.layout();
         let kind = model.kind();
-        let frames = model.frame_count();
+        let frames = which.len();
         let mut stacked_parts = Vec::new();
         let mut planned = Vec::new();
-        for p in 0..frames {
+        for (j, &p) in which.iter().enumerate() {
             let mut src = 0;
             for &i in &observed {
                 let amb = product.part(i).expect("selected above").ambient_dim();
                 let role = task.roles()[i];
-                let keep = role.is_local() || p == 0 || kind == ModelKind::Classic;
+                let keep = role.is_local() || j == 0 || kind == ModelKind::Classic;
                 if keep {
-                    planned.push((p, role, src..src + amb));
+                    planned.push((j, role, src..src + amb));
                     stacked_parts.push(layout.slot[p][i]);
                 }
                 src += amb;

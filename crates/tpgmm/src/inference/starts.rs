@@ -5,7 +5,9 @@
 //! translation that maps the prior-weighted mean position of the model in
 //! frame 0 onto the mean observed position: EM from the identity finds the
 //! context only within about a quarter turn of it, and eight evenly spaced
-//! rotations put one start within ±22.5° of any angle.
+//! rotations put one start within ±22.5° of any angle. The grid shares one
+//! start among all frames; the `alignment` module adds one that places each
+//! frame on its own.
 
 use super::options::Starts;
 use super::problem::Problem;

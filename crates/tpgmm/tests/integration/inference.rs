@@ -3,6 +3,7 @@
 
 use crate::common::*;
 use rand::RngExt;
+use rand::rngs::StdRng;
 use riepbd_manifold_core::rotation;
 use riepbd_tpgmm::inference::testing::objective_and_gradient;
 use riepbd_tpgmm::*;
@@ -294,29 +295,42 @@ fn inference_recovers_a_two_frame_rigid_context_from_the_synthesised_motion() {
     let ctx: Vec<Frame> = truth.iter().map(|t| task.frame(t).unwrap()).collect();
     let grid: Vec<f64> = (0..100).map(|i| i as f64 / 99.0).collect();
     let data = synthesised_motion(&model, &ctx, &grid);
-    let at_truth = infer(
-        &model,
-        &data,
-        &InferenceOptions::new(Group::Rigid)
-            .starts(Starts::Given(vec![truth.to_vec()]))
-            .max_iter(1),
-    )
-    .unwrap();
-    // Plain maximum likelihood from 8 rotations.
+    // The average log-likelihood per sample at a context, without EM.
+    let at = |theta: &[Transform]| {
+        let o = InferenceOptions::new(Group::Rigid)
+            .starts(Starts::Given(vec![theta.to_vec()]))
+            .max_iter(0);
+        infer(&model, &data, &o).unwrap().log_likelihood
+    };
+    let at_truth = at(&truth);
+    // Plain maximum likelihood from 8 rotations and the time-aligned start.
     let got = infer(&model, &data, &InferenceOptions::new(Group::Rigid)).unwrap();
     assert!(got.converged);
-    assert!(got.log_likelihood >= at_truth.log_likelihood - 1e-9);
-    // Two frames can trade a little rotation and translation between them:
-    // the likelihood has several nearby maxima (EM paths with 1, 3 or 10
-    // Gauss–Newton steps per M-step end in different ones, all above the
-    // truth), near, not at, the context that produced the motion.
+    assert!(got.log_likelihood > at_truth);
+    assert!((at(&got.transforms) - got.log_likelihood).abs() < 1e-12);
+    // A maximum: no rotation or translation of either frame by a little
+    // is more likely.
+    for p in 0..2 {
+        for j in 0..3 {
+            for step in [-0.02, 0.02] {
+                let mut theta = got.transforms.clone();
+                let mut delta = [0.0; 3];
+                delta[j] = step;
+                theta[p] = theta[p].retract(&delta).unwrap();
+                assert!(
+                    at(&theta) < got.log_likelihood,
+                    "frame {p}, coordinate {j}, {step}"
+                );
+            }
+        }
+    }
+    // The model's own mean motion at the truth is not at the likelihood's
+    // maximum: (4.13) multiplies the frames' densities, which rewards frames
+    // whose views agree, so with six demonstrations the two frames trade
+    // rotation between them (about 0.3 rad in frame 0, 0.1 rad in frame 1,
+    // 1.2 nats per sample more likely than the truth). The translations
+    // stay where the motion is anchored.
     for (t, g) in truth.iter().zip(&got.transforms) {
-        assert!(
-            (t.angle() - g.angle()).abs() < 0.15,
-            "angle {} vs {}",
-            t.angle(),
-            g.angle()
-        );
         let (_, dv) = rigid_error(t, g);
         assert!(dv < 0.4, "translation off by {dv}");
     }
@@ -333,9 +347,9 @@ fn inference_recovers_a_two_frame_rigid_context_from_the_synthesised_motion() {
     let (plain, regularised) = (single(0.0), single(1.0));
     eprintln!(
         "single start: λ = 0 → {plain:.3}, λ = 1 → {regularised:.3}, truth {:.3}",
-        at_truth.log_likelihood
+        at_truth
     );
-    assert!(regularised >= at_truth.log_likelihood);
+    assert!(regularised >= at_truth);
 }
 
 #[test]
@@ -448,4 +462,93 @@ fn standard_errors_of_a_translation_are_the_closed_form_and_a_flat_frame_is_repo
             .iter()
             .all(|e| e.is_infinite())
     );
+}
+
+/// A motion that leaves frame `a` along a bump in a's coordinates and
+/// arrives at frame `b` along a bump in b's, following a alone for the first
+/// quarter and b alone for the last, blended by a smoothstep between.
+fn leave_and_arrive(
+    a: &Transform,
+    b: &Transform,
+    n: usize,
+    noise: f64,
+    g: &mut StdRng,
+) -> Vec<f64> {
+    let mut pts = Vec::with_capacity(3 * n);
+    for i in 0..n {
+        let t = i as f64 / (n - 1) as f64;
+        let bump = |s: f64| 12.0 * (1.5 * std::f64::consts::PI * s).sin();
+        let xa = a.apply(&[40.0 * t, bump(t)]);
+        let xb = b.apply(&[-40.0 * (1.0 - t), bump(1.0 - t)]);
+        let s = ((t - 0.25) / 0.5).clamp(0.0, 1.0);
+        let w = s * s * (3.0 - 2.0 * s);
+        pts.push(t);
+        for c in 0..2 {
+            pts.push((1.0 - w) * xa[c] + w * xb[c] + noise * normal(g));
+        }
+    }
+    pts
+}
+
+#[test]
+fn far_apart_frames_are_found_from_the_time_aligned_start_and_a_constant_frame_is_left_out() {
+    let task = planar_task();
+    let mut g = rng(7);
+    let mut uniform = |lo: f64, hi: f64| lo + (hi - lo) * g.random::<f64>();
+    let mut context = || {
+        [
+            Transform::se2(
+                uniform(-1.0, 1.0),
+                [uniform(-40.0, 0.0), uniform(-40.0, 0.0)],
+            )
+            .unwrap(),
+            Transform::se2(
+                uniform(-1.0, 1.0),
+                [uniform(30.0, 70.0), uniform(30.0, 70.0)],
+            )
+            .unwrap(),
+        ]
+    };
+    let contexts: Vec<_> = (0..9).map(|_| context()).collect();
+    // A third frame at the same pose in every demonstration.
+    let fixed = Transform::se2(0.4, [15.0, 20.0]).unwrap();
+    let mut g = rng(8);
+    let demos: Vec<Demonstration> = contexts[..8]
+        .iter()
+        .map(|[a, b]| {
+            let pts = leave_and_arrive(a, b, 100, 0.05, &mut g);
+            let frames = [a, b, &fixed].map(|t| task.frame(t).unwrap()).to_vec();
+            Demonstration::new(pts, frames)
+        })
+        .collect();
+    let opts = FitOptions::new(6).kind(ModelKind::Classic);
+    let (model, report) = TpGmm::fit(&task, &demos, &opts).unwrap();
+    assert_eq!(report.constant_frames, [2]);
+    assert_eq!(model.constant_frames(), [(2, task.frame(&fixed).unwrap())]);
+    let model: TpGmm = serde_json::from_str(&serde_json::to_string(&model).unwrap()).unwrap();
+    assert_eq!(model.constant_frames(), [(2, task.frame(&fixed).unwrap())]);
+    // A held-out placement, about 100 units across: each frame within 0.5 %
+    // of that and 1.5°, the constant frame reported where it was.
+    let [a, b] = &contexts[8];
+    let data: Vec<f64> = leave_and_arrive(a, b, 100, 0.05, &mut g);
+    let got = infer(&model, &data, &InferenceOptions::new(Group::Rigid)).unwrap();
+    assert!(got.converged);
+    for (t, found) in [a, b].iter().zip(&got.transforms) {
+        let (da, dv) = rigid_error(t, found);
+        assert!(da.abs() < 0.026 && dv < 0.5, "{da} rad, {dv} units");
+    }
+    assert_eq!(got.constant, [2]);
+    assert_eq!(got.frames[2], task.frame(&fixed).unwrap());
+    let (da, dv) = rigid_error(&fixed, &got.transforms[2]);
+    assert!(da.abs() < 1e-12 && dv < 1e-12);
+    assert!(!got.uncertainty[2].identifiable);
+    assert!(got.uncertainty[..2].iter().all(|u| u.identifiable));
+    // The thesis's single identity start ends far from it.
+    let thesis = infer(
+        &model,
+        &data,
+        &InferenceOptions::new(Group::Rigid).starts(Starts::Identity),
+    )
+    .unwrap();
+    assert!(thesis.log_likelihood < got.log_likelihood - 1.0);
 }

@@ -80,9 +80,12 @@ fn bench_inference(c: &mut Criterion) {
     let opts = InferenceOptions::new(Group::Rigid);
     let mut g = c.benchmark_group("inference");
     g.sample_size(20);
-    g.bench_function("SE(2), letter G, 200 samples, 8 starts", |b| {
-        b.iter(|| infer(&models[0], &data, &opts).unwrap());
-    });
+    g.bench_function(
+        "SE(2), letter G, 200 samples, grid and aligned starts",
+        |b| {
+            b.iter(|| infer(&models[0], &data, &opts).unwrap());
+        },
+    );
     let library: Vec<&TpGmm> = models.iter().collect();
     g.sample_size(10);
     g.bench_function("recognition among 20 letters", |b| {

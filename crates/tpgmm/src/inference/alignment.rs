@@ -17,7 +17,8 @@
 //! make the frame count where its view is consistent across the
 //! demonstrations (Σ_nk small): where the skill is anchored to that frame.
 //! Unlike one start shared by all frames, this lands near every frame's
-//! context at once, however far apart the frames are.
+//! context at once, however far apart the frames are. The sums run over at
+//! most [`ALIGNED_SAMPLES`] samples evenly spread over the observation.
 
 use nalgebra::DMatrix;
 use riepbd_stats::{Gmr, GmrOptions};
@@ -27,6 +28,10 @@ use crate::error::{Result, TpGmmError};
 use crate::model::marginal;
 use crate::task::Role;
 use crate::transform::{Group, Transform, linear_inverse};
+
+/// At most this many samples, evenly spread over the observation, enter the
+/// Procrustes sums: the start only has to land in the right basin.
+const ALIGNED_SAMPLES: usize = 64;
 
 /// The weighted sums of the Procrustes problem of one frame.
 struct Pairs {
@@ -175,7 +180,8 @@ impl Problem<'_> {
             let n = self.n;
             let mut pairs = Pairs::new(n);
             let mut t = Vec::new();
-            for x in self.data.chunks_exact(self.width()) {
+            let stride = self.samples.div_ceil(ALIGNED_SAMPLES);
+            for x in self.data.chunks_exact(self.width()).step_by(stride) {
                 t.clear();
                 for e in &times {
                     t.extend_from_slice(&x[e.src.clone()]);

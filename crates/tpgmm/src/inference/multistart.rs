@@ -8,7 +8,9 @@
 //! - a chain that reaches the context of another one (to 10⁻⁵) is merged into
 //!   it: from there both follow the same deterministic iterates;
 //! - from [`PRUNE_AFTER`] iterations after the regularised ones, a chain whose
-//!   likelihood falls `prune_gap` nats per sample below the best is stopped.
+//!   likelihood falls `prune_gap` nats per sample below the best, and which
+//!   would not close that gap in [`PRUNE_HORIZON`] more iterations at its
+//!   last iteration's rate, is stopped.
 //!
 //! The chain of largest final likelihood gives the context.
 
@@ -55,10 +57,13 @@ pub struct Inferred {
     pub constant: Vec<usize>,
 }
 
-/// Iterations after the regularised ones before a start may be pruned: a
-/// start that ends best can trail the one computed from the data by more
-/// than the gap for its first few iterations.
-const PRUNE_AFTER: usize = 10;
+/// Iterations after the regularised ones before a start may be pruned.
+const PRUNE_AFTER: usize = 3;
+
+/// A start still climbing fast enough to close its gap to the best within
+/// this many iterations is not pruned: one that ends best can trail by more
+/// than the gap for its first iterations.
+const PRUNE_HORIZON: f64 = 10.0;
 
 /// The EM iterates of one start.
 struct Chain {
@@ -190,7 +195,9 @@ fn search(
                 best = best.max(problem.log_likelihood(&mut c.ev));
             }
             for c in chains.iter_mut().filter(|c| c.active()) {
-                if problem.log_likelihood(&mut c.ev) < best - opts.prune_gap {
+                let ll = problem.log_likelihood(&mut c.ev);
+                let behind = best - ll;
+                if behind > opts.prune_gap && behind > PRUNE_HORIZON * (ll - c.last) {
                     c.pruned = true;
                 }
             }

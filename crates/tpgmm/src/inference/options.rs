@@ -60,7 +60,8 @@ pub struct InferenceOptions {
     /// in the E-step and the HMM likelihood for convergence and the result.
     pub hmm: bool,
     /// Starts whose average log-likelihood per sample falls this far below
-    /// the best start's, ten iterations after the regularised ones, are
+    /// the best start's, three iterations after the regularised ones, and
+    /// climb too slowly to catch up within ten iterations, are
     /// stopped (a gap of 10 is a likelihood ratio of e^(10 N)); infinity
     /// runs every start to convergence.
     pub prune_gap: f64,

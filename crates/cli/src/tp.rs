@@ -586,7 +586,11 @@ fn infer_cmd(args: &InferArgs) -> Result<()> {
             if result.constant.contains(&p) {
                 serde_json::json!({"identifiable": false, "constant": true})
             } else if u.standard_errors.iter().all(|e| e.is_finite()) {
-                serde_json::json!({"identifiable": u.identifiable, "standard_errors": u.standard_errors})
+                serde_json::json!({
+                    "identifiable": u.identifiable,
+                    "standard_errors": u.standard_errors,
+                    "robust_standard_errors": u.robust_standard_errors,
+                })
             } else {
                 serde_json::json!({"identifiable": false, "flat": true})
             }

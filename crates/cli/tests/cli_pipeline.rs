@@ -149,20 +149,7 @@ fn tp_fit_synth_infer_and_classify_recover_the_context() {
     for shape in 0..2 {
         let (data, frames) = write_demos(&dir, shape);
         let model = dir.join(format!("{}.json", ["arc", "zigzag"][shape]));
-        let msg = ok(&[
-            "tp",
-            "fit",
-            "--data",
-            s(&data),
-            "--manifold",
-            "R1*R2",
-            "--frames",
-            s(&frames),
-            "--components",
-            "8",
-            "--out",
-            s(&model),
-        ]);
+        let msg = tp_fit_ok(&data, "R1*R2", Some(&frames), "8", &model);
         assert!(
             msg.contains("1 frame(s)") && msg.contains("6 demonstrations"),
             "{msg}"
@@ -577,20 +564,7 @@ fn poses_in_se3_frames_move_positions_and_rotate_quaternions() {
     )
     .unwrap();
     let model = dir.join("reach.json");
-    ok(&[
-        "tp",
-        "fit",
-        "--data",
-        s(&data),
-        "--manifold",
-        "R1*(R3*Quat)",
-        "--frames",
-        s(&frames_file),
-        "--components",
-        "5",
-        "--out",
-        s(&model),
-    ]);
+    tp_fit_ok(&data, "R1*(R3*Quat)", Some(&frames_file), "5", &model);
     let (q, v) = (axis_angle([1.0, 0.0, 0.0], 2.0), [1.0, -2.0, 0.5]);
     let context = dir.join("context.json");
     std::fs::write(&context, format!(r#"{{"frames": [{}]}}"#, se3_json(q, v))).unwrap();

@@ -143,20 +143,7 @@ fn components_on_the_floor_and_constant_frames_are_reported() {
         .collect();
     std::fs::write(&frames, format!(r#"{{"demos": [{}]}}"#, demos.join(","))).unwrap();
     let tp = dir.join("tp.json");
-    let r = riepbd(&[
-        "tp",
-        "fit",
-        "--data",
-        s(&varied),
-        "--manifold",
-        "R1*R2",
-        "--frames",
-        s(&frames),
-        "--components",
-        "2",
-        "--out",
-        s(&tp),
-    ]);
+    let r = tp_fit(&varied, "R1*R2", Some(&frames), "2", &tp);
     assert!(r.ok, "{}", r.stderr);
     assert!(
         r.stderr
@@ -317,20 +304,7 @@ fn translation_only_contexts_are_inferred_in_the_translation_group() {
         format!(r#"{{"demos": [{}]}}"#, frames.join(",")),
     )
     .unwrap();
-    ok(&[
-        "tp",
-        "fit",
-        "--data",
-        s(&data),
-        "--manifold",
-        "R1*R2",
-        "--frames",
-        s(&frames_file),
-        "--components",
-        "6",
-        "--out",
-        s(&model),
-    ]);
+    tp_fit_ok(&data, "R1*R2", Some(&frames_file), "6", &model);
     // A new placement, far from every demonstrated one.
     let truth = [8.5, -6.5];
     let traj = dir.join("new.csv");
@@ -447,18 +421,7 @@ fn a_uniform_scaling_is_inferred_with_the_scale_group() {
     let data = dir.join("loop.csv");
     std::fs::write(&data, format!("demo,t,x,y\n{rows}")).unwrap();
     let model = dir.join("tp.json");
-    let r = riepbd(&[
-        "tp",
-        "fit",
-        "--data",
-        s(&data),
-        "--manifold",
-        "R1*R2",
-        "--components",
-        "6",
-        "--out",
-        s(&model),
-    ]);
+    let r = tp_fit(&data, "R1*R2", None, "6", &model);
     assert!(r.ok, "{}", r.stderr);
     let query = dir.join("query.csv");
     let rows: String = (0..40)

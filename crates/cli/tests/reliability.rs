@@ -339,18 +339,7 @@ fn edited_model_files_and_inputs_are_refused_by_name() {
     }
     std::fs::write(&data, csv).unwrap();
     let model = dir.join("tp.json");
-    ok(&[
-        "tp",
-        "fit",
-        "--data",
-        s(&data),
-        "--manifold",
-        "R1*R2",
-        "--components",
-        "3",
-        "--out",
-        s(&model),
-    ]);
+    tp_fit_ok(&data, "R1*R2", None, "3", &model);
     // More regularised steps than any iteration count: regularised
     // throughout, not an overflow.
     let r = riepbd(&[

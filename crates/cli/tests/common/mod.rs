@@ -32,6 +32,40 @@ pub(crate) fn ok(args: &[&str]) -> String {
     out.stdout
 }
 
+/// `riepbd tp fit` of `data` on `spec` with K = `k` (and `frames` when
+/// given), written to `out`.
+pub(crate) fn tp_fit(data: &Path, spec: &str, frames: Option<&Path>, k: &str, out: &Path) -> Out {
+    let mut args = vec![
+        "tp",
+        "fit",
+        "--data",
+        s(data),
+        "--manifold",
+        spec,
+        "--components",
+        k,
+        "--out",
+        s(out),
+    ];
+    if let Some(f) = frames {
+        args.extend(["--frames", s(f)]);
+    }
+    riepbd(&args)
+}
+
+/// [`tp_fit`] that must succeed; its standard output.
+pub(crate) fn tp_fit_ok(
+    data: &Path,
+    spec: &str,
+    frames: Option<&Path>,
+    k: &str,
+    out: &Path,
+) -> String {
+    let r = tp_fit(data, spec, frames, k, out);
+    assert!(r.ok, "tp fit of {} failed:\n{}", data.display(), r.stderr);
+    r.stdout
+}
+
 /// A fresh folder for one test.
 pub(crate) fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("riepbd-cli-{name}-{}", std::process::id()));

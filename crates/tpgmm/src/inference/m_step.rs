@@ -39,6 +39,18 @@ impl Problem<'_> {
 
     /// Gradient and Gauss–Newton matrix of Φ at θ.
     pub(super) fn gradient(&self, ev: &Eval, gamma: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
+        self.gradient_by_sample(ev, gamma, None)
+    }
+
+    /// [`gradient`](Self::gradient), and with `scores` every sample's term
+    /// of the gradient (N rows of G, the volume term shared out evenly): the
+    /// scores whose spread gives the robust standard errors.
+    pub(super) fn gradient_by_sample(
+        &self,
+        ev: &Eval,
+        gamma: &[f64],
+        mut scores: Option<&mut Vec<f64>>,
+    ) -> Result<(Vec<f64>, Vec<f64>)> {
         let (maps, y) = (&ev.maps, &ev.y);
         let sm: &dyn Manifold = &**self.gmm.manifold();
         let (amb, d, ns, k) = (sm.ambient_dim(), sm.dim(), self.samples, self.gmm.len());
@@ -53,7 +65,22 @@ impl Problem<'_> {
         let mut r = vec![0.0; d];
         let (mut gv, mut hm, mut hd) = (vec![0.0; d], vec![0.0; d * d], vec![0.0; d * g_total]);
         let parts = sm.as_product();
+        if let Some(out) = scores.as_deref_mut() {
+            out.clear();
+        }
+        let mut before = vec![0.0; g_total];
         for i in 0..ns {
+            if let Some(out) = scores.as_deref_mut() {
+                // The sample's term: the gradient after it minus before.
+                if i > 0 {
+                    let row = out.len() - g_total;
+                    for (o, (g, b)) in out[row..].iter_mut().zip(grad.iter().zip(&before)) {
+                        *o = g - b;
+                    }
+                }
+                before.copy_from_slice(&grad);
+                out.extend(std::iter::repeat_n(0.0, g_total));
+            }
             let yi = &y[i * amb..(i + 1) * amb];
             self.projection_jacobian(maps, &omegas, yi, &mut dy);
             if self.flat {
@@ -115,6 +142,14 @@ impl Problem<'_> {
                 }
             }
         }
+        if let Some(out) = scores.as_deref_mut()
+            && ns > 0
+        {
+            let row = out.len() - g_total;
+            for (o, (g, b)) in out[row..].iter_mut().zip(grad.iter().zip(&before)) {
+                *o = g - b;
+            }
+        }
         for a in 0..g_total {
             for b in 0..a {
                 hess[a * g_total + b] = hess[b * g_total + a];
@@ -127,6 +162,12 @@ impl Problem<'_> {
                 for (j, gen_j) in self.generators.iter().enumerate() {
                     let tr: f64 = (0..n).map(|a| gen_j[a * n + a]).sum();
                     grad[p * self.gp + j] += vol_weight * tr;
+                    if let Some(out) = scores.as_deref_mut() {
+                        let each = self.positions as f64 * tr;
+                        for row in out.chunks_exact_mut(g_total) {
+                            row[p * self.gp + j] += each;
+                        }
+                    }
                 }
             }
         }

@@ -317,8 +317,10 @@ pub fn infer(model: &TpGmm, data: &[f64], opts: &InferenceOptions) -> Result<Inf
             let t = model.task().position_transform(f)?;
             transforms.push(t.in_group(opts.group).unwrap_or(t));
             frames_out.push(f.clone());
+            let unknown = vec![f64::INFINITY; opts.group.params(model.task().spatial_dim())];
             uncertainty.push(FrameUncertainty {
-                standard_errors: vec![f64::INFINITY; opts.group.params(model.task().spatial_dim())],
+                standard_errors: unknown.clone(),
+                robust_standard_errors: unknown,
                 identifiable: false,
             });
         } else {

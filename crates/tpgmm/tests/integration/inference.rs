@@ -401,15 +401,13 @@ fn merging_and_pruning_starts_keep_the_best_start() {
     assert!(infer(&model, &data, &bad).is_err());
 }
 
-#[test]
-fn standard_errors_of_a_translation_are_the_closed_form_and_a_flat_frame_is_reported() {
-    // One Gaussian on (t, x, y): for translations, the Gauss–Newton matrix
-    // is exact, N (Σ⁻¹)_xx, so the standard errors are √(diag Σ_{x|t} / N).
+/// One Gaussian on (t, x, y) and a one-component model fitted to samples of
+/// it in four translated frames.
+fn one_gaussian_model() -> (TaskSpace, riepbd_stats::Gaussian, TpGmm) {
     let task = planar_task();
     let m = task.manifold().clone();
     let cov = [0.04, 0.01, -0.02, 0.01, 0.09, 0.03, -0.02, 0.03, 0.16];
     let g = riepbd_stats::Gaussian::new(m.clone(), vec![0.5, 1.0, -1.0], cov.to_vec()).unwrap();
-    let truth = Transform::translation(&[2.0, 3.0]).unwrap();
     let demos: Vec<Demonstration> = (0..4)
         .map(|i| {
             let place = Transform::translation(&[i as f64, -(i as f64)]).unwrap();
@@ -421,6 +419,15 @@ fn standard_errors_of_a_translation_are_the_closed_form_and_a_flat_frame_is_repo
         })
         .collect();
     let (model, _) = TpGmm::fit(&task, &demos, &FitOptions::new(1)).unwrap();
+    (task, g, model)
+}
+
+#[test]
+fn standard_errors_of_a_translation_are_the_closed_form_and_a_flat_frame_is_reported() {
+    // For translations the Gauss–Newton matrix is exact, N (Σ⁻¹)_xx, so the
+    // standard errors are √(diag Σ_{x|t} / N).
+    let (task, g, model) = one_gaussian_model();
+    let truth = Transform::translation(&[2.0, 3.0]).unwrap();
     let n = 150;
     let local = g.sample(&mut rng(60), n).unwrap();
     let mut data = vec![0.0; local.len()];
@@ -474,20 +481,16 @@ fn leave_and_arrive(
     noise: f64,
     g: &mut StdRng,
 ) -> Vec<f64> {
-    let mut pts = Vec::with_capacity(3 * n);
-    for i in 0..n {
-        let t = i as f64 / (n - 1) as f64;
-        let bump = |s: f64| 12.0 * (1.5 * std::f64::consts::PI * s).sin();
-        let xa = a.apply(&[40.0 * t, bump(t)]);
-        let xb = b.apply(&[-40.0 * (1.0 - t), bump(1.0 - t)]);
-        let s = ((t - 0.25) / 0.5).clamp(0.0, 1.0);
-        let w = s * s * (3.0 - 2.0 * s);
-        pts.push(t);
-        for c in 0..2 {
-            pts.push((1.0 - w) * xa[c] + w * xb[c] + noise * normal(g));
-        }
-    }
-    pts
+    let bump = |s: f64| 12.0 * (1.5 * std::f64::consts::PI * s).sin();
+    blended(
+        [a, b],
+        n,
+        noise,
+        g,
+        |s| [40.0 * s, bump(s)],
+        |s| [-40.0 * (1.0 - s), bump(1.0 - s)],
+        |s| smoothstep((s - 0.25) / 0.5),
+    )
 }
 
 #[test]
@@ -551,4 +554,53 @@ fn far_apart_frames_are_found_from_the_time_aligned_start_and_a_constant_frame_i
     )
     .unwrap();
     assert!(thesis.log_likelihood < got.log_likelihood - 1.0);
+}
+
+#[test]
+fn robust_standard_errors_follow_the_spread_of_the_estimates_when_noise_is_correlated() {
+    // Observations drawn from the model's own Gaussian, independently or as
+    // an AR(1) series with lag-one correlation ρ = 0.8 and the same marginal:
+    // the estimate of a translation then spreads √((1 + ρ)/(1 − ρ)) = 3 times
+    // more, which the information-based errors miss and the robust ones see.
+    let (_, g, model) = one_gaussian_model();
+    let mean = g.mean().to_vec();
+    let opts = InferenceOptions::new(Group::Translation);
+    let n = 400;
+    let run = |rho: f64, seed: u64| {
+        let iid = g.sample(&mut rng(seed), n).unwrap();
+        let mut data = Vec::with_capacity(iid.len());
+        let mut prev = iid[..3].to_vec();
+        for z in iid.chunks_exact(3) {
+            for c in 0..3 {
+                let d = rho * (prev[c] - mean[c]) + (1.0 - rho * rho).sqrt() * (z[c] - mean[c]);
+                prev[c] = mean[c] + d;
+            }
+            data.extend(&prev);
+        }
+        let got = infer(&model, &data, &opts).unwrap();
+        let u = &got.uncertainty[0];
+        (
+            got.transforms[0].translation_part()[0],
+            u.standard_errors[0],
+            u.robust_standard_errors[0],
+        )
+    };
+    for (rho, inflation) in [(0.0, 1.0), (0.8, 3.0)] {
+        let runs: Vec<(f64, f64, f64)> = (0..150).map(|r| run(rho, 1000 + r)).collect();
+        let m = runs.iter().map(|r| r.0).sum::<f64>() / runs.len() as f64;
+        let spread =
+            (runs.iter().map(|r| (r.0 - m).powi(2)).sum::<f64>() / (runs.len() - 1) as f64).sqrt();
+        let info = runs.iter().map(|r| r.1).sum::<f64>() / runs.len() as f64;
+        let robust = runs.iter().map(|r| r.2).sum::<f64>() / runs.len() as f64;
+        // The spread of 150 estimates is known to about 6 %; the robust
+        // errors of 400 correlated samples are biased low by a few %.
+        assert!(
+            (spread / info - inflation).abs() < 0.2 * inflation,
+            "ρ {rho}: spread {spread}, information {info}"
+        );
+        assert!(
+            (robust / spread - 1.0).abs() < 0.2,
+            "ρ {rho}: robust {robust}, spread {spread}"
+        );
+    }
 }

@@ -58,6 +58,36 @@ pub const LETTERS: [&str; 20] = [
     "Z",
 ];
 
+/// The smoothstep 3x² − 2x³ of x clamped to [0, 1].
+pub fn smoothstep(x: f64) -> f64 {
+    let x = x.clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
+}
+
+/// A two-frame planar motion over s ∈ [0, 1]: `along_a(s)` placed by frame a
+/// blended with `along_b(s)` placed by frame b, with weight `to_b(s)` on b,
+/// plus Gaussian position noise; rows (s, x, y).
+pub fn blended(
+    [a, b]: [&riepbd_tpgmm::Transform; 2],
+    n: usize,
+    noise: f64,
+    g: &mut StdRng,
+    along_a: impl Fn(f64) -> [f64; 2],
+    along_b: impl Fn(f64) -> [f64; 2],
+    to_b: impl Fn(f64) -> f64,
+) -> Vec<f64> {
+    let mut pts = Vec::with_capacity(3 * n);
+    for k in 0..n {
+        let s = k as f64 / (n - 1) as f64;
+        let (pa, pb, w) = (a.apply(&along_a(s)), b.apply(&along_b(s)), to_b(s));
+        pts.push(s);
+        for c in 0..2 {
+            pts.push((1.0 - w) * pa[c] + w * pb[c] + noise * normal(g));
+        }
+    }
+    pts
+}
+
 /// A two-frame planar reaching motion (a peg-in-hole like task, thesis
 /// §4.4.2): it leaves frame a along a's x axis and enters frame b along b's
 /// x axis, with a smooth blend between; `noise` is the position noise.
@@ -68,19 +98,15 @@ pub fn reach(
     noise: f64,
     g: &mut StdRng,
 ) -> Vec<f64> {
-    let mut pts = Vec::with_capacity(3 * n);
-    for k in 0..n {
-        let s = k as f64 / (n - 1) as f64;
-        let pa = a.apply(&[3.0 * s, 0.0]);
-        let pb = b.apply(&[-3.0 * (1.0 - s), 0.0]);
-        let w = s * s * (3.0 - 2.0 * s);
-        pts.extend([
-            s,
-            (1.0 - w) * pa[0] + w * pb[0] + noise * normal(g),
-            (1.0 - w) * pa[1] + w * pb[1] + noise * normal(g),
-        ]);
-    }
-    pts
+    blended(
+        [a, b],
+        n,
+        noise,
+        g,
+        |s| [3.0 * s, 0.0],
+        |s| [-3.0 * (1.0 - s), 0.0],
+        smoothstep,
+    )
 }
 
 /// Demonstrations of [`reach`] in `count` contexts: frame a turns and moves a

@@ -247,16 +247,7 @@ fn tp_fit_synth_infer_and_classify_recover_the_context() {
     fields[1] = "1e300".into();
     text.replace_range(header_end..first_row_end, &fields.join(","));
     std::fs::write(&far, text).unwrap();
-    let r = riepbd(&[
-        "tp",
-        "infer",
-        "--model",
-        s(&models[0]),
-        "--data",
-        s(&far),
-        "--group",
-        "se2",
-    ]);
+    let r = tp_infer(&models[0], &far, "se2", &[]);
     assert_eq!(r.code, Some(1), "{}\n{}", r.stdout, r.stderr);
     assert!(r.stdout.is_empty(), "{}", r.stdout);
     assert!(

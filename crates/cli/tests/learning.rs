@@ -166,16 +166,7 @@ fn components_on_the_floor_and_constant_frames_are_reported() {
         .collect();
     std::fs::write(&query, format!("t,x,y\n{rows}")).unwrap();
     for group in ["t2", "se2"] {
-        let r = riepbd(&[
-            "tp",
-            "infer",
-            "--model",
-            s(&tp),
-            "--data",
-            s(&query),
-            "--group",
-            group,
-        ]);
+        let r = tp_infer(&tp, &query, group, &[]);
         assert!(r.ok, "{group}: {}", r.stderr);
         assert!(
             r.stderr
@@ -432,16 +423,7 @@ fn a_uniform_scaling_is_inferred_with_the_scale_group() {
         })
         .collect();
     std::fs::write(&query, format!("t,x,y\n{rows}")).unwrap();
-    let r = riepbd(&[
-        "tp",
-        "infer",
-        "--model",
-        s(&model),
-        "--data",
-        s(&query),
-        "--group",
-        "s2",
-    ]);
+    let r = tp_infer(&model, &query, "s2", &[]);
     assert!(r.ok, "{}", r.stderr);
     let out: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     let m = numbers(&out["frames"][0]["aff2"]["matrix"]);

@@ -342,20 +342,12 @@ fn edited_model_files_and_inputs_are_refused_by_name() {
     tp_fit_ok(&data, "R1*R2", None, "3", &model);
     // More regularised steps than any iteration count: regularised
     // throughout, not an overflow.
-    let r = riepbd(&[
-        "tp",
-        "infer",
-        "--model",
-        s(&model),
-        "--data",
-        s(&data),
-        "--group",
+    let r = tp_infer(
+        &model,
+        &data,
         "se2",
-        "--lambda",
-        "1",
-        "--reg-steps",
-        "18446744073709551615",
-    ]);
+        &["--lambda", "1", "--reg-steps", "18446744073709551615"],
+    );
     assert!(r.ok && r.stdout.contains("\"converged\""), "{}", r.stderr);
     let context = dir.join("ctx.json");
     std::fs::write(

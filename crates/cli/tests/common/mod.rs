@@ -66,6 +66,23 @@ pub(crate) fn tp_fit_ok(
     r.stdout
 }
 
+/// `riepbd tp infer` of the trajectory `data` under `model` in `group`,
+/// with `extra` arguments.
+pub(crate) fn tp_infer(model: &Path, data: &Path, group: &str, extra: &[&str]) -> Out {
+    let mut args = vec![
+        "tp",
+        "infer",
+        "--model",
+        s(model),
+        "--data",
+        s(data),
+        "--group",
+        group,
+    ];
+    args.extend(extra);
+    riepbd(&args)
+}
+
 /// A fresh folder for one test.
 pub(crate) fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("riepbd-cli-{name}-{}", std::process::id()));

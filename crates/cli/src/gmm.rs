@@ -10,8 +10,8 @@ use riepbd::manifold::{Manifold, Product, SharedManifold};
 use riepbd::stats::{self, EmOptions, Gmr, GmrOptions, Init, KMeansOptions, Regularization};
 
 use crate::located;
-use crate::model_file::{Model, ModelFile};
 use crate::progress::{Progress, em_status};
+use riepbd::io::model_file::{Model, ModelFile};
 
 /// How EM starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -156,8 +156,9 @@ pub(crate) fn fit(args: &FitArgs) -> Result<()> {
         .with_context(|| format!("fitting {} components to {}", a.k, a.data.display()))?;
     let file = ModelFile::fitted(
         &a.spec,
-        &a.data,
-        &demos,
+        &a.data.display().to_string(),
+        demos.columns.clone(),
+        demos.demos.len(),
         samples,
         &report,
         a.reg,

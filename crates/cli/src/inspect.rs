@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use riepbd::stats::Gmm;
 
-use crate::model_file::{Model, ModelFile};
+use riepbd::io::model_file::{Model, ModelFile};
 
 #[derive(Debug, clap::Args)]
 pub(crate) struct Args {
@@ -109,7 +109,7 @@ pub(crate) fn summary(file: &ModelFile, path: &Path) -> String {
     out
 }
 
-fn write_fit(out: &mut String, f: &crate::model_file::FitSummary) {
+fn write_fit(out: &mut String, f: &riepbd::io::model_file::FitSummary) {
     let _ = writeln!(
         out,
         "fitted on {} ({} demonstrations, {} samples): average log-likelihood {:.4}, BIC {:.1}, {} EM iterations, converged {}",

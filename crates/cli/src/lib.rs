@@ -9,7 +9,6 @@ mod gmm;
 mod inspect;
 mod located;
 mod manifolds;
-mod model_file;
 mod progress;
 mod tp;
 
@@ -79,7 +78,7 @@ where
 /// # Errors
 /// What any command would report for that file.
 pub fn inspect_model_text(text: &str, name: &std::path::Path) -> Result<String> {
-    let file = model_file::ModelFile::from_text(text, name)?;
+    let file = riepbd::io::ModelFile::from_text(text, name)?;
     Ok(inspect::summary(&file, name))
 }
 

@@ -16,8 +16,8 @@ use riepbd::tpgmm::{
 };
 
 use crate::gmm::{DataArgs, InitArg, part_columns};
-use crate::model_file::{Model, ModelFile};
 use crate::progress::{Progress, em_status};
+use riepbd::io::model_file::{Model, ModelFile};
 
 #[derive(Debug, clap::Subcommand)]
 pub(crate) enum TpCommand {
@@ -170,8 +170,9 @@ fn fit(args: &FitArgs) -> Result<()> {
     let frames = model.frame_count();
     let mut file = ModelFile::fitted(
         &a.spec,
-        &a.data,
-        &demos,
+        &a.data.display().to_string(),
+        demos.columns.clone(),
+        demos.demos.len(),
         report.samples,
         &report.em,
         a.reg,
@@ -660,7 +661,7 @@ fn classify(args: &ClassifyArgs) -> Result<()> {
     let models: Vec<&TpGmm> = files
         .iter()
         .zip(&args.models)
-        .map(|(f, p)| f.tpgmm(p))
+        .map(|(f, p)| f.tpgmm(p).map_err(anyhow::Error::from))
         .collect::<Result<_>>()?;
     let (parts, points) = args
         .inference

@@ -4,6 +4,7 @@
 mod error;
 #[cfg(feature = "tpgmm")]
 pub mod frames;
+pub mod model_file;
 pub mod table;
 pub mod text;
 pub mod write;
@@ -11,6 +12,7 @@ pub mod write;
 pub use error::{IoError, Result};
 #[cfg(feature = "tpgmm")]
 pub use frames::{ContextFile, FrameSpec, FramesFile};
+pub use model_file::{Model, ModelFile};
 pub use table::{Demonstrations, Table};
 pub use text::read_text;
 pub use write::{

@@ -107,30 +107,6 @@ pub(crate) struct FitArgs {
     out: PathBuf,
 }
 
-/// One K-bins label per row: time when the first part is R¹, the sample's
-/// position within its demonstration (0 to 1) otherwise.
-fn kbins_labels(m: &dyn Manifold, demos: &Demonstrations) -> Vec<f64> {
-    let first_is_time = match m.as_product() {
-        Some(p) => p.parts()[0].dim() == 1 && p.parts()[0].ambient_dim() == 1,
-        None => false,
-    };
-    let a = m.ambient_dim();
-    demos
-        .demos
-        .iter()
-        .flat_map(|d| {
-            let n = d.len();
-            (0..n).map(move |i| {
-                if first_is_time {
-                    d.points[i * a]
-                } else {
-                    i as f64 / (n.max(2) - 1) as f64
-                }
-            })
-        })
-        .collect()
-}
-
 pub(crate) fn fit(args: &FitArgs) -> Result<()> {
     let a = &args.data;
     refuse_input_as_output(&args.out, &[&a.data])?;
@@ -141,7 +117,8 @@ pub(crate) fn fit(args: &FitArgs) -> Result<()> {
     let labels;
     let init = match a.init {
         InitArg::Kbins => {
-            labels = kbins_labels(&*m, &demos);
+            let lengths: Vec<usize> = demos.demos.iter().map(|d| d.len()).collect();
+            labels = stats::kbins_labels(&*m, &data, &lengths);
             Init::KBins(&labels)
         }
         InitArg::Kmeans => Init::KMeans(a.kmeans()),

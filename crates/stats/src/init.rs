@@ -451,6 +451,32 @@ fn gather(points: Batch<'_>, labels: &[usize], j: usize) -> Vec<f64> {
     out
 }
 
+/// One K-bins label per row of `data` (points of `m`, demonstrations of
+/// `lengths` rows one after another): the time when the first part of `m` is
+/// one-dimensional (R¹, as a task's time), otherwise the row's position within
+/// its demonstration, from 0 to 1.
+#[must_use]
+pub fn kbins_labels(m: &dyn Manifold, data: &[f64], lengths: &[usize]) -> Vec<f64> {
+    let first_is_time = match m.as_product() {
+        Some(p) => p.parts()[0].dim() == 1 && p.parts()[0].ambient_dim() == 1,
+        None => false,
+    };
+    let a = m.ambient_dim();
+    let mut out = Vec::with_capacity(data.len() / a.max(1));
+    let mut row = 0;
+    for &n in lengths {
+        for i in 0..n {
+            out.push(if first_is_time {
+                data[(row + i) * a]
+            } else {
+                i as f64 / (n.max(2) - 1) as f64
+            });
+        }
+        row += n;
+    }
+    out
+}
+
 /// K-bins (Algorithm A.2): split the range of `labels` (e.g. time stamps,
 /// one per data row) into K equal bins and fit one Gaussian per bin.
 ///

@@ -28,8 +28,8 @@ pub use gaussian::{FORMAT_VERSION, Gaussian};
 pub use gmm::{Gmm, log_sum_exp};
 pub use gmr::{Gmr, GmrCovariance, GmrOptions};
 pub use init::{
-    Init, KMeans, KMeansOptions, Seeding, best_of_runs, fit, fit_with_progress, kbins, kmeans,
-    run_seed, stream,
+    Init, KMeans, KMeansOptions, Seeding, best_of_runs, fit, fit_with_progress, kbins,
+    kbins_labels, kmeans, run_seed, stream,
 };
 pub use par::{CHUNK_ROWS, Par};
 pub use product::ProductOptions;

@@ -1,0 +1,49 @@
+"""riepbd: programming by demonstration on Riemannian manifolds.
+
+Positions in R^n, orientations as unit quaternions (w, x, y, z) or rotation
+matrices, directions on spheres, stiffness as SPD matrices and products of
+these, with statistics that respect each space's curvature: Gaussian mixture
+models fitted by Riemannian EM, Gaussian mixture regression, and the model
+files of the ``riepbd`` command line.
+
+>>> import numpy as np, riepbd
+>>> m = riepbd.Euclidean(1) * riepbd.Quaternion()
+>>> m.spec, m.dim, m.ambient_dim
+('R1*Quat', 4, 5)
+"""
+
+from ._riepbd import (
+    FileError,
+    InternalError,
+    Manifold,
+    ManifoldError,
+    RiepbdError,
+    ShapeError,
+    StatsError,
+    TpGmmError,
+    __version__,
+)
+from ._gmm import GMM, GMR, load
+from ._manifolds import SO3, SPD, Euclidean, Quaternion, Sphere, product, spec_tokens
+
+__all__ = [
+    "GMM",
+    "GMR",
+    "SO3",
+    "SPD",
+    "Euclidean",
+    "FileError",
+    "InternalError",
+    "Manifold",
+    "ManifoldError",
+    "Quaternion",
+    "RiepbdError",
+    "ShapeError",
+    "Sphere",
+    "StatsError",
+    "TpGmmError",
+    "__version__",
+    "load",
+    "product",
+    "spec_tokens",
+]

@@ -1,0 +1,67 @@
+//! numpy arrays in and out: inputs read in place (C-contiguous float64,
+//! which the Python layer guarantees with one `np.ascontiguousarray`),
+//! outputs moved into new arrays without a copy.
+
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+
+use crate::errors;
+
+/// The rows of a 2-D array, checked to have `width` columns when given: the
+/// numbers in row-major order, and the row count.
+pub(crate) fn rows<'a>(
+    x: &'a PyReadonlyArray2<'_, f64>,
+    width: Option<usize>,
+    what: &str,
+) -> PyResult<(&'a [f64], usize)> {
+    let shape = x.shape();
+    let (n, d) = (shape[0], shape[1]);
+    if let Some(w) = width
+        && d != w
+    {
+        return Err(errors::shape(format!(
+            "{what} has {d} columns where {w} are needed (an array of shape (n, {w}))"
+        )));
+    }
+    let data = x.as_slice().map_err(|_| {
+        errors::shape(format!(
+            "{what} is not a C-contiguous float64 array; pass np.ascontiguousarray({what}, dtype=np.float64)"
+        ))
+    })?;
+    Ok((data, n))
+}
+
+/// `data` (row-major, `cols` wide) as an (n, cols) array, without a copy.
+pub(crate) fn matrix(
+    py: Python<'_>,
+    data: Vec<f64>,
+    cols: usize,
+) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    let n = data.len().checked_div(cols).unwrap_or(0);
+    let a = Array2::from_shape_vec((n, cols), data)
+        .map_err(|e| errors::shape(format!("an output of {cols} columns: {e}")))?;
+    Ok(a.into_pyarray(py))
+}
+
+/// `data` as an (n, rows, cols) array of matrices, without a copy.
+pub(crate) fn matrices(
+    py: Python<'_>,
+    data: Vec<f64>,
+    rows: usize,
+    cols: usize,
+) -> PyResult<Bound<'_, PyArray3<f64>>> {
+    let each = rows * cols;
+    let n = data.len().checked_div(each).unwrap_or(0);
+    let a = Array3::from_shape_vec((n, rows, cols), data)
+        .map_err(|e| errors::shape(format!("an output of {rows}×{cols} matrices: {e}")))?;
+    Ok(a.into_pyarray(py))
+}
+
+/// Means (n, ambient) and covariances (n, d, d) as numpy arrays.
+pub(crate) type MeansCovs<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray3<f64>>);
+
+/// A 1-D float64 array, without a copy.
+pub(crate) fn vector(py: Python<'_>, data: Vec<f64>) -> Bound<'_, numpy::PyArray1<f64>> {
+    data.into_pyarray(py)
+}

@@ -1,0 +1,32 @@
+//! `riepbd._riepbd`, the Rust core of the Python package: manifolds, the
+//! mixture models and the model files, over the `riepbd` facade. The Python
+//! layer (`python/riepbd/*.py`) wraps it in scikit-learn style estimators;
+//! this module takes and returns C-contiguous float64 numpy arrays, which
+//! that layer makes once where needed.
+//!
+//! Every long computation runs with the interpreter detached (other Python
+//! threads run meanwhile), every error is a `riepbd` exception class (all
+//! subclasses of `ValueError`), and a panic in Rust is caught at the boundary
+//! and raised as `riepbd.InternalError` rather than crossing into Python.
+
+#![forbid(unsafe_code)]
+
+mod arrays;
+mod errors;
+mod gmm;
+mod manifold;
+
+use pyo3::prelude::*;
+
+/// The extension module.
+#[pymodule]
+fn _riepbd(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    errors::register(m)?;
+    m.add_class::<manifold::PyManifold>()?;
+    m.add_class::<gmm::PyGmm>()?;
+    m.add_class::<gmm::PyGmr>()?;
+    m.add_function(wrap_pyfunction!(manifold::spec_tokens, m)?)?;
+    m.add_function(wrap_pyfunction!(gmm::fit_gmm, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -394,3 +394,35 @@ impl PyGmr {
         ))
     }
 }
+
+/// Seconds per call of the regression of `x_in` (n, input ambient) run
+/// `repeats` times in Rust into buffers allocated once, the interpreter
+/// released: what the Python binding's `predict` is measured against in the
+/// same process (python/benches/binding_overhead.py).
+#[pyfunction]
+pub(crate) fn time_regression(
+    py: Python<'_>,
+    regression: &PyGmr,
+    x_in: PyReadonlyArray2<'_, f64>,
+    repeats: usize,
+) -> PyResult<f64> {
+    let (ia, oa, d) = regression.dims();
+    let (data, n) = rows(&x_in, Some(ia), "X_in")?;
+    let gmr = &regression.gmr;
+    py.detach(|| {
+        guarded("timing GMR", || {
+            let (mut means, mut covs) = (vec![0.0; n * oa], vec![0.0; n * d * d]);
+            let start = std::time::Instant::now();
+            for _ in 0..repeats.max(1) {
+                if n == 1 {
+                    let g = gmr.predict(data).map_err(errors::stats)?;
+                    means[..oa].copy_from_slice(g.mean());
+                } else {
+                    gmr.predict_batch_into(data, &mut means, &mut covs)
+                        .map_err(errors::stats)?;
+                }
+            }
+            Ok(start.elapsed().as_secs_f64() / repeats.max(1) as f64)
+        })
+    })
+}

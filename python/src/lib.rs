@@ -27,6 +27,7 @@ fn _riepbd(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<gmm::PyGmr>()?;
     m.add_function(wrap_pyfunction!(manifold::spec_tokens, m)?)?;
     m.add_function(wrap_pyfunction!(gmm::fit_gmm, m)?)?;
+    m.add_function(wrap_pyfunction!(gmm::time_regression, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

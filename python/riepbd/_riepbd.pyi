@@ -1,0 +1,113 @@
+"""Type stubs of the Rust extension module (shapes in the docstrings)."""
+
+from typing import List, Optional, Tuple
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+class RiepbdError(ValueError): ...
+class ManifoldError(RiepbdError): ...
+class StatsError(RiepbdError): ...
+class TpGmmError(RiepbdError): ...
+class FileError(RiepbdError): ...
+class ShapeError(RiepbdError): ...
+class InternalError(RiepbdError): ...
+
+Array = npt.NDArray[np.float64]
+
+class Manifold:
+    def __init__(self, spec: str) -> None: ...
+    @property
+    def spec(self) -> str: ...
+    @property
+    def label(self) -> str: ...
+    @property
+    def dim(self) -> int: ...
+    @property
+    def ambient_dim(self) -> int: ...
+    @property
+    def parts(self) -> List[str]: ...
+    def origin(self) -> Array:
+        """Shape (ambient_dim,)."""
+    def check(self, x: Array) -> None:
+        """x: (n, ambient_dim); raises ManifoldError naming the first bad row."""
+    def exp(self, x: Array, v: Array) -> Array:
+        """x (n, ambient_dim), v (n, dim) -> (n, ambient_dim)."""
+    def log(self, x: Array, y: Array) -> Array:
+        """x, y (n, ambient_dim) -> (n, dim)."""
+    def dist(self, x: Array, y: Array) -> Array:
+        """x, y (n, ambient_dim) -> (n,)."""
+    def transport(self, x: Array, y: Array, v: Array) -> Array:
+        """x, y (n, ambient_dim), v (n, dim) -> (n, dim)."""
+    def __mul__(self, other: "Manifold") -> "Manifold": ...
+    def __eq__(self, other: object) -> bool: ...
+
+def spec_tokens() -> List[Tuple[str, bool, str]]: ...
+
+class GmmModel:
+    @staticmethod
+    def from_json(text: str) -> "GmmModel": ...
+    def to_json(self) -> str: ...
+    def save(self, path: str) -> None: ...
+    @staticmethod
+    def load(path: str) -> "GmmModel": ...
+    @property
+    def manifold(self) -> Manifold: ...
+    @property
+    def columns(self) -> List[str]: ...
+    @property
+    def weights(self) -> Array:
+        """(K,)."""
+    @property
+    def means(self) -> Array:
+        """(K, ambient_dim)."""
+    @property
+    def covariances(self) -> Array:
+        """(K, dim, dim)."""
+    @property
+    def converged(self) -> bool: ...
+    @property
+    def n_iter(self) -> int: ...
+    @property
+    def train_log_likelihood(self) -> float: ...
+    @property
+    def runs(self) -> List[float]: ...
+    @property
+    def warnings(self) -> List[str]: ...
+    @property
+    def parameter_count(self) -> int: ...
+    def joint_log_densities(self, x: Array) -> Array:
+        """(n, ambient_dim) -> (n, K)."""
+    def responsibilities(self, x: Array) -> Array:
+        """(n, ambient_dim) -> (n, K)."""
+    def log_pdf(self, x: Array) -> Array:
+        """(n, ambient_dim) -> (n,)."""
+    def sample(self, n: int, seed: int) -> Array:
+        """-> (n, ambient_dim)."""
+    def regression(self, inputs: List[int]) -> "Regression": ...
+
+class Regression:
+    @property
+    def dims(self) -> Tuple[int, int, int]:
+        """(input ambient, output ambient, output dim)."""
+    def predict(self, x_in: Array) -> Tuple[Array, Array]:
+        """(n, input ambient) -> means (n, output ambient), covariances (n, d, d)."""
+    def predict_mixture(self, x_in: Array) -> Tuple[Array, Tuple[Array, Array]]:
+        """(1, input ambient) -> weights (K',), (means (K', output ambient), covariances (K', d, d))."""
+
+def fit_gmm(
+    spec: str,
+    x: Array,
+    n_components: int,
+    init: str,
+    n_init: int,
+    reg: float,
+    tol: float,
+    max_iter: int,
+    seed: int,
+    lengths: Optional[List[int]] = ...,
+    times: Optional[List[float]] = ...,
+    columns: Optional[List[str]] = ...,
+) -> GmmModel: ...

@@ -1,20 +1,29 @@
-//! numpy arrays in and out: inputs read in place (C-contiguous float64,
-//! which the Python layer guarantees with one `np.ascontiguousarray`),
-//! outputs moved into new arrays without a copy.
+//! numpy arrays in and out: inputs read in place when they are C-contiguous
+//! float64 arrays, converted once otherwise (other dtypes and lists by numpy,
+//! strided views by one copy here); outputs moved into new arrays without a
+//! copy.
+
+use std::borrow::Cow;
 
 use numpy::ndarray::{Array2, Array3};
-use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray2, PyArray3, PyArrayLike2, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 
 use crate::errors;
 
+/// A 2-D input: any array-like numpy can read as float64 rows.
+pub(crate) type Rows<'py> = PyArrayLike2<'py, f64, AllowTypeChange>;
+
 /// The rows of a 2-D array, checked to have `width` columns when given: the
-/// numbers in row-major order, and the row count.
+/// numbers in row-major order (borrowed from a C-contiguous array, copied
+/// once from a strided one), and the row count.
 pub(crate) fn rows<'a>(
-    x: &'a PyReadonlyArray2<'_, f64>,
+    x: &'a Rows<'_>,
     width: Option<usize>,
     what: &str,
-) -> PyResult<(&'a [f64], usize)> {
+) -> PyResult<(Cow<'a, [f64]>, usize)> {
     let shape = x.shape();
     let (n, d) = (shape[0], shape[1]);
     if let Some(w) = width
@@ -24,11 +33,10 @@ pub(crate) fn rows<'a>(
             "{what} has {d} columns where {w} are needed (an array of shape (n, {w}))"
         )));
     }
-    let data = x.as_slice().map_err(|_| {
-        errors::shape(format!(
-            "{what} is not a C-contiguous float64 array; pass np.ascontiguousarray({what}, dtype=np.float64)"
-        ))
-    })?;
+    let data = match x.as_slice() {
+        Ok(s) => Cow::Borrowed(s),
+        Err(_) => Cow::Owned(x.as_array().iter().copied().collect()),
+    };
     Ok((data, n))
 }
 

@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use numpy::{PyArray1, PyArray2, PyArray3, PyReadonlyArray2};
+use numpy::{PyArray1, PyArray2, PyArray3};
 use pyo3::prelude::*;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -13,7 +13,7 @@ use riepbd::stats::{
     EmOptions, Gmm, Gmr, GmrOptions, Init, KMeansOptions, Par, Regularization, kbins_labels,
 };
 
-use crate::arrays::{MeansCovs, matrices, matrix, rows, vector};
+use crate::arrays::{MeansCovs, Rows, matrices, matrix, rows, vector};
 use crate::errors::{self, guarded};
 use crate::manifold::PyManifold;
 
@@ -42,7 +42,7 @@ impl PyGmm {
 pub(crate) fn fit_gmm(
     py: Python<'_>,
     spec: &str,
-    x: PyReadonlyArray2<'_, f64>,
+    x: Rows<'_>,
     n_components: usize,
     init: &str,
     n_init: usize,
@@ -58,6 +58,7 @@ pub(crate) fn fit_gmm(
     let m = manifold.m.clone();
     let a = m.ambient_dim();
     let (data, n) = rows(&x, Some(a), "X")?;
+    let data: &[f64] = &data;
     let lengths = lengths.unwrap_or_else(|| vec![n]);
     if lengths.iter().sum::<usize>() != n {
         return Err(errors::shape(format!(
@@ -245,10 +246,11 @@ impl PyGmm {
     fn joint_log_densities<'py>(
         &self,
         py: Python<'py>,
-        x: PyReadonlyArray2<'py, f64>,
+        x: Rows<'py>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let g = self.gmm();
         let (data, _) = rows(&x, Some(g.manifold().ambient_dim()), "X")?;
+        let data: &[f64] = &data;
         let out = py.detach(|| {
             guarded("GMM densities", || {
                 g.joint_log_densities(data, Par::default())
@@ -262,10 +264,11 @@ impl PyGmm {
     fn responsibilities<'py>(
         &self,
         py: Python<'py>,
-        x: PyReadonlyArray2<'py, f64>,
+        x: Rows<'py>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let g = self.gmm();
         let (data, _) = rows(&x, Some(g.manifold().ambient_dim()), "X")?;
+        let data: &[f64] = &data;
         let out = py.detach(|| {
             guarded("GMM responsibilities", || {
                 g.responsibilities(data, Par::default())
@@ -276,14 +279,11 @@ impl PyGmm {
     }
 
     /// ln p(x_n) for every row, shape (n,).
-    fn log_pdf<'py>(
-        &self,
-        py: Python<'py>,
-        x: PyReadonlyArray2<'py, f64>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn log_pdf<'py>(&self, py: Python<'py>, x: Rows<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let g = self.gmm();
         let k = g.len();
         let (data, _) = rows(&x, Some(g.manifold().ambient_dim()), "X")?;
+        let data: &[f64] = &data;
         let out = py.detach(|| {
             guarded("GMM log-density", || {
                 let lp = g
@@ -340,13 +340,10 @@ impl PyGmr {
 
     /// Output means (n, output ambient) and covariances (n, d, d) at the
     /// rows of `x_in` (n, input ambient).
-    fn predict<'py>(
-        &self,
-        py: Python<'py>,
-        x_in: PyReadonlyArray2<'py, f64>,
-    ) -> PyResult<MeansCovs<'py>> {
+    fn predict<'py>(&self, py: Python<'py>, x_in: Rows<'py>) -> PyResult<MeansCovs<'py>> {
         let (ia, oa, d) = self.dims();
         let (data, n) = rows(&x_in, Some(ia), "X_in")?;
+        let data: &[f64] = &data;
         let gmr = &self.gmr;
         let (means, covs) = py.detach(|| {
             guarded("GMR", || {
@@ -366,10 +363,11 @@ impl PyGmr {
     fn predict_mixture<'py>(
         &self,
         py: Python<'py>,
-        x_in: PyReadonlyArray2<'py, f64>,
+        x_in: Rows<'py>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, MeansCovs<'py>)> {
         let (ia, oa, d) = self.dims();
         let (data, n) = rows(&x_in, Some(ia), "x_in")?;
+        let data: &[f64] = &data;
         if n != 1 {
             return Err(errors::shape(format!(
                 "x_in has {n} rows; the mixture is of one input"
@@ -403,11 +401,12 @@ impl PyGmr {
 pub(crate) fn time_regression(
     py: Python<'_>,
     regression: &PyGmr,
-    x_in: PyReadonlyArray2<'_, f64>,
+    x_in: Rows<'_>,
     repeats: usize,
 ) -> PyResult<f64> {
     let (ia, oa, d) = regression.dims();
     let (data, n) = rows(&x_in, Some(ia), "X_in")?;
+    let data: &[f64] = &data;
     let gmr = &regression.gmr;
     py.detach(|| {
         guarded("timing GMR", || {

@@ -1,11 +1,11 @@
 //! `Manifold`: a manifold from its spec (`"R3"`, `"Quat"`, `"R1*R3*Quat"`,
 //! any token a plugin registers), with its maps vectorised over rows.
 
-use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
+use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use riepbd::manifold::{Batch, BatchMut, SharedManifold, spec};
 
-use crate::arrays::{matrix, rows, vector};
+use crate::arrays::{Rows, matrix, rows, vector};
 use crate::errors;
 
 /// A Riemannian manifold, built from its spec.
@@ -101,9 +101,10 @@ impl PyManifold {
 
     /// Raises `ManifoldError` naming the first row of `x` (n, ambient_dim)
     /// that is not a point of the manifold.
-    fn check(&self, x: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
+    fn check(&self, x: Rows<'_>) -> PyResult<()> {
         let a = self.m.ambient_dim();
         let (data, _) = rows(&x, Some(a), "x")?;
+        let data: &[f64] = &data;
         for (i, row) in data.chunks_exact(a).enumerate() {
             self.m
                 .check(row)
@@ -117,11 +118,12 @@ impl PyManifold {
     fn exp<'py>(
         &self,
         py: Python<'py>,
-        x: PyReadonlyArray2<'py, f64>,
-        v: PyReadonlyArray2<'py, f64>,
+        x: Rows<'py>,
+        v: Rows<'py>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (a, d) = (self.m.ambient_dim(), self.m.dim());
         let ((xs, nx), (vs, nv)) = (rows(&x, Some(a), "x")?, rows(&v, Some(d), "v")?);
+        let (xs, vs): (&[f64], &[f64]) = (&xs, &vs);
         let n = common_rows(&[nx, nv], "exp")?;
         let m = &self.m;
         let out = py.detach(|| {
@@ -142,11 +144,12 @@ impl PyManifold {
     fn log<'py>(
         &self,
         py: Python<'py>,
-        x: PyReadonlyArray2<'py, f64>,
-        y: PyReadonlyArray2<'py, f64>,
+        x: Rows<'py>,
+        y: Rows<'py>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (a, d) = (self.m.ambient_dim(), self.m.dim());
         let ((xs, nx), (ys, ny)) = (rows(&x, Some(a), "x")?, rows(&y, Some(a), "y")?);
+        let (xs, ys): (&[f64], &[f64]) = (&xs, &ys);
         let n = common_rows(&[nx, ny], "log")?;
         let m = &self.m;
         let out = py.detach(|| {
@@ -167,11 +170,12 @@ impl PyManifold {
     fn dist<'py>(
         &self,
         py: Python<'py>,
-        x: PyReadonlyArray2<'py, f64>,
-        y: PyReadonlyArray2<'py, f64>,
+        x: Rows<'py>,
+        y: Rows<'py>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let a = self.m.ambient_dim();
         let ((xs, nx), (ys, ny)) = (rows(&x, Some(a), "x")?, rows(&y, Some(a), "y")?);
+        let (xs, ys): (&[f64], &[f64]) = (&xs, &ys);
         let n = common_rows(&[nx, ny], "dist")?;
         let m = &self.m;
         let out = py.detach(|| {
@@ -191,14 +195,17 @@ impl PyManifold {
     fn transport<'py>(
         &self,
         py: Python<'py>,
-        x: PyReadonlyArray2<'py, f64>,
-        y: PyReadonlyArray2<'py, f64>,
-        v: PyReadonlyArray2<'py, f64>,
+        x: Rows<'py>,
+        y: Rows<'py>,
+        v: Rows<'py>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (a, d) = (self.m.ambient_dim(), self.m.dim());
         let (xs, nx) = rows(&x, Some(a), "x")?;
+        let xs: &[f64] = &xs;
         let (ys, ny) = rows(&y, Some(a), "y")?;
+        let ys: &[f64] = &ys;
         let (vs, nv) = rows(&v, Some(d), "v")?;
+        let vs: &[f64] = &vs;
         let n = common_rows(&[nx, ny, nv], "transport")?;
         let m = &self.m;
         let out = py.detach(|| {

@@ -80,3 +80,17 @@ def test_bad_points_and_shapes_raise_riepbd_errors():
         riepbd.Manifold("R3*Nope")
     for cls in (riepbd.ManifoldError, riepbd.ShapeError, riepbd.StatsError, riepbd.FileError):
         assert issubclass(cls, riepbd.RiepbdError) and issubclass(cls, ValueError)
+
+
+def test_lists_other_dtypes_and_strided_views_are_converted():
+    m = riepbd.Euclidean(2)
+    x = np.arange(12, dtype=np.float64).reshape(6, 2)
+    y = x[::-1] * 2.0
+    want = m.log(x, y)
+    np.testing.assert_array_equal(m.log(x.tolist(), y.tolist()), want)
+    np.testing.assert_array_equal(m.log(x.astype(np.float32), y), want)
+    wide = np.zeros((6, 4))
+    wide[:, ::2] = x
+    assert not wide[:, ::2].flags.c_contiguous
+    np.testing.assert_array_equal(m.log(wide[:, ::2], y), want)
+    np.testing.assert_array_equal(m.log(np.asfortranarray(x), y), want)

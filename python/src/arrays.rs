@@ -33,9 +33,10 @@ pub(crate) fn rows<'a>(
             "{what} has {d} columns where {w} are needed (an array of shape (n, {w}))"
         )));
     }
+    // `as_slice` also accepts Fortran order, whose numbers are not rows.
     let data = match x.as_slice() {
-        Ok(s) => Cow::Borrowed(s),
-        Err(_) => Cow::Owned(x.as_array().iter().copied().collect()),
+        Ok(s) if x.is_c_contiguous() => Cow::Borrowed(s),
+        _ => Cow::Owned(x.as_array().iter().copied().collect()),
     };
     Ok((data, n))
 }

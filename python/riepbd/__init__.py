@@ -13,6 +13,7 @@ files of the ``riepbd`` command line.
 """
 
 from ._riepbd import (
+    ControlError,
     FileError,
     InternalError,
     Manifold,
@@ -23,6 +24,7 @@ from ._riepbd import (
     TpGmmError,
     __version__,
 )
+from ._control import Riccati, care, dare
 from ._gmm import GMM, GMR, load
 from ._manifolds import SO3, SPD, Euclidean, Quaternion, Sphere, product, spec_tokens
 
@@ -31,18 +33,22 @@ __all__ = [
     "GMR",
     "SO3",
     "SPD",
+    "ControlError",
     "Euclidean",
     "FileError",
     "InternalError",
     "Manifold",
     "ManifoldError",
     "Quaternion",
+    "Riccati",
     "RiepbdError",
     "ShapeError",
     "Sphere",
     "StatsError",
     "TpGmmError",
     "__version__",
+    "care",
+    "dare",
     "load",
     "product",
     "spec_tokens",

@@ -38,6 +38,12 @@ create_exception!(
 );
 create_exception!(
     _riepbd,
+    ControlError,
+    RiepbdError,
+    "A Riccati equation or controller refused its matrices or did not converge."
+);
+create_exception!(
+    _riepbd,
     FileError,
     RiepbdError,
     "A file that cannot be read, does not parse, or cannot be written."
@@ -62,6 +68,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ManifoldError", py.get_type::<ManifoldError>())?;
     m.add("StatsError", py.get_type::<StatsError>())?;
     m.add("TpGmmError", py.get_type::<TpGmmError>())?;
+    m.add("ControlError", py.get_type::<ControlError>())?;
     m.add("FileError", py.get_type::<FileError>())?;
     m.add("ShapeError", py.get_type::<ShapeError>())?;
     m.add("InternalError", py.get_type::<InternalError>())?;
@@ -113,6 +120,11 @@ pub(crate) fn stats(e: riepbd::stats::StatsError) -> PyErr {
     } else {
         StatsError::new_err(chain(&e))
     }
+}
+
+/// A control error as `ControlError`.
+pub(crate) fn control(e: riepbd::control::ControlError) -> PyErr {
+    ControlError::new_err(chain(&e))
 }
 
 /// A file error as `FileError`.

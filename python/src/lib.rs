@@ -1,5 +1,6 @@
 //! `riepbd._riepbd`, the Rust core of the Python package: manifolds, the
-//! mixture models and the model files, over the `riepbd` facade. The Python
+//! mixture models and the model files, Riccati solvers, over the `riepbd`
+//! facade. The Python
 //! layer (`python/riepbd/*.py`) wraps it in scikit-learn style estimators;
 //! this module takes and returns C-contiguous float64 numpy arrays, which
 //! that layer makes once where needed.
@@ -12,6 +13,7 @@
 #![forbid(unsafe_code)]
 
 mod arrays;
+mod control;
 mod errors;
 mod gmm;
 mod manifold;
@@ -28,6 +30,8 @@ fn _riepbd(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(manifold::spec_tokens, m)?)?;
     m.add_function(wrap_pyfunction!(gmm::fit_gmm, m)?)?;
     m.add_function(wrap_pyfunction!(gmm::time_regression, m)?)?;
+    m.add_function(wrap_pyfunction!(control::solve_care, m)?)?;
+    m.add_function(wrap_pyfunction!(control::solve_dare, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

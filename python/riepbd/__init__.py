@@ -4,7 +4,8 @@ Positions in R^n, orientations as unit quaternions (w, x, y, z) or rotation
 matrices, directions on spheres, stiffness as SPD matrices and products of
 these, with statistics that respect each space's curvature: Gaussian mixture
 models fitted by Riemannian EM, Gaussian mixture regression, and the model
-files of the ``riepbd`` command line.
+files of the ``riepbd`` command line; task-parameterized models (TP-GMM)
+with synthesis, context inference and recognition; Riccati solvers.
 
 >>> import numpy as np, riepbd
 >>> m = riepbd.Euclidean(1) * riepbd.Quaternion()
@@ -26,12 +27,14 @@ from ._riepbd import (
 )
 from ._control import Riccati, care, dare
 from ._gmm import GMM, GMR, load
+from ._tpgmm import TPGMM, classify
 from ._manifolds import SO3, SPD, Euclidean, Quaternion, Sphere, product, spec_tokens
 
 __all__ = [
     "GMM",
     "GMR",
     "SO3",
+    "TPGMM",
     "SPD",
     "ControlError",
     "Euclidean",
@@ -48,6 +51,7 @@ __all__ = [
     "TpGmmError",
     "__version__",
     "care",
+    "classify",
     "dare",
     "load",
     "product",

@@ -330,5 +330,14 @@ class GMR:
 
 
 def load(path: Union[str, os.PathLike]):
-    """Read a model file written by ``riepbd fit`` or :meth:`GMM.save`."""
-    return GMM._from_model(_riepbd.GmmModel.load(os.fspath(path)))
+    """Read a model file written by the command line or a model's ``save``:
+    a :class:`GMM` (``riepbd fit``) or a :class:`riepbd.TPGMM` (``riepbd tp fit``)."""
+    model = _riepbd.load_model(os.fspath(path))
+    if isinstance(model, _riepbd.GmmModel):
+        return GMM._from_model(model)
+    from ._tpgmm import TPGMM
+
+    t = TPGMM(model.manifold, model.n_components)
+    t.model_ = model
+    t._publish()
+    return t

@@ -119,3 +119,63 @@ def solve_dare(a: Array, b: Array, q: Array, r: Array) -> Tuple[Array, Array, fl
     """(X (n, n), K (m, n), relative residual, iterations)."""
 def time_regression(regression: Regression, x_in: Array, repeats: int) -> float:
     """Seconds per call of the regression looped in Rust."""
+
+class TpGmmModel:
+    @staticmethod
+    def from_json(text: str) -> "TpGmmModel": ...
+    def to_json(self) -> str: ...
+    def save(self, path: str) -> None: ...
+    @staticmethod
+    def load(path: str) -> "TpGmmModel": ...
+    @property
+    def manifold(self) -> Manifold: ...
+    @property
+    def frame_count(self) -> int: ...
+    @property
+    def n_components(self) -> int: ...
+    @property
+    def constant_frames(self) -> List[int]: ...
+    @property
+    def fit_summary(self) -> Tuple[bool, int, float]: ...
+    @property
+    def warnings(self) -> List[str]: ...
+    @property
+    def roles(self) -> List[str]: ...
+    def synthesize(self, context_json: str, times: Array, shrinkage: Optional[float]) -> Tuple[Array, Array]:
+        """times (n, inputs) -> means (n, output ambient), covariances (n, d, d)."""
+    def infer(
+        self,
+        x: Array,
+        group: str,
+        starts: str = ...,
+        lambda_: Optional[float] = ...,
+        reg_steps: int = ...,
+        hmm: bool = ...,
+        observed: Optional[List[int]] = ...,
+    ) -> str:
+        """The `tp infer` JSON."""
+
+def fit_tpgmm(
+    spec: str,
+    demos: List[Array],
+    frames_json: str,
+    n_components: int,
+    kind: str,
+    init: str,
+    n_init: int,
+    reg: float,
+    tol: float,
+    max_iter: int,
+    seed: int,
+    roles_names: Optional[List[str]] = ...,
+) -> TpGmmModel: ...
+def classify(
+    models: List[TpGmmModel],
+    x: Array,
+    group: str,
+    min_log_likelihood: float,
+    starts: str = ...,
+    observed: Optional[List[int]] = ...,
+) -> Tuple[int, List[float], bool, str]: ...
+def load_model(path: str) -> object:
+    """A GmmModel or a TpGmmModel."""

@@ -122,6 +122,17 @@ pub(crate) fn stats(e: riepbd::stats::StatsError) -> PyErr {
     }
 }
 
+/// A TP-GMM error as `TpGmmError` (`ManifoldError` when a manifold refused
+/// a point on the way), headed by what was being done.
+pub(crate) fn tpgmm(e: riepbd::tpgmm::TpGmmError, doing: &str) -> PyErr {
+    let text = format!("{doing}: {}", chain(&e));
+    if from_manifold(&e) {
+        ManifoldError::new_err(text)
+    } else {
+        TpGmmError::new_err(text)
+    }
+}
+
 /// A control error as `ControlError`.
 pub(crate) fn control(e: riepbd::control::ControlError) -> PyErr {
     ControlError::new_err(chain(&e))

@@ -20,7 +20,7 @@ use crate::manifold::PyManifold;
 /// A fitted (or loaded) Riemannian GMM with its model file.
 #[pyclass(name = "GmmModel", module = "riepbd._riepbd", frozen)]
 pub(crate) struct PyGmm {
-    file: ModelFile,
+    pub(crate) file: ModelFile,
 }
 
 impl PyGmm {

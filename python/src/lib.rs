@@ -1,6 +1,6 @@
 //! `riepbd._riepbd`, the Rust core of the Python package: manifolds, the
-//! mixture models and the model files, Riccati solvers, over the `riepbd`
-//! facade. The Python
+//! mixture models (GMM, GMR, TP-GMM) and their model files, Riccati
+//! solvers, over the `riepbd` facade. The Python
 //! layer (`python/riepbd/*.py`) wraps it in scikit-learn style estimators;
 //! this module takes and returns C-contiguous float64 numpy arrays, which
 //! that layer makes once where needed.
@@ -17,6 +17,7 @@ mod control;
 mod errors;
 mod gmm;
 mod manifold;
+mod tpgmm;
 
 use pyo3::prelude::*;
 
@@ -27,9 +28,13 @@ fn _riepbd(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<manifold::PyManifold>()?;
     m.add_class::<gmm::PyGmm>()?;
     m.add_class::<gmm::PyGmr>()?;
+    m.add_class::<tpgmm::PyTpGmm>()?;
     m.add_function(wrap_pyfunction!(manifold::spec_tokens, m)?)?;
     m.add_function(wrap_pyfunction!(gmm::fit_gmm, m)?)?;
     m.add_function(wrap_pyfunction!(gmm::time_regression, m)?)?;
+    m.add_function(wrap_pyfunction!(tpgmm::fit_tpgmm, m)?)?;
+    m.add_function(wrap_pyfunction!(tpgmm::classify, m)?)?;
+    m.add_function(wrap_pyfunction!(tpgmm::load_model, m)?)?;
     m.add_function(wrap_pyfunction!(control::solve_care, m)?)?;
     m.add_function(wrap_pyfunction!(control::solve_dare, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -9,7 +9,7 @@ use anyhow::{Context, Result, bail};
 use riepbd::io::{
     ContextFile, FrameSpec, FramesFile, Table, refuse_input_as_output, write_csv_rows,
 };
-use riepbd::manifold::{Kind, Product, SharedManifold};
+use riepbd::manifold::{Product, SharedManifold};
 use riepbd::tpgmm::{
     Demonstration, FitOptions, Frame, Group, InferenceOptions, InitMethod, ModelKind, Role, Starts,
     SynthesisOptions, TaskSpace, TpGmm, infer, recognize,
@@ -75,32 +75,12 @@ pub(crate) struct FitArgs {
     out: PathBuf,
 }
 
-/// The default roles: time for an R¹ first part, positions for R² and R³,
-/// orientations for quaternions, extras otherwise.
-fn default_roles(product: &Product) -> Vec<Role> {
-    product
-        .parts()
-        .iter()
-        .enumerate()
-        .map(|(i, part)| match part.kind() {
-            Some(Kind::Euclidean(1)) if i == 0 => Role::Time,
-            Some(Kind::Euclidean(2 | 3)) => Role::Position,
-            Some(Kind::UnitQuaternion) => Role::Orientation,
-            _ => Role::Extra,
-        })
-        .collect()
-}
-
 fn fit(args: &FitArgs) -> Result<()> {
     let a = &args.data;
     let mut inputs = vec![a.data.as_path()];
     inputs.extend(args.frames.as_deref());
     refuse_input_as_output(&args.out, &inputs)?;
     let m = a.manifold()?;
-    let product = m
-        .as_product()
-        .cloned()
-        .unwrap_or_else(|| Product::wrap(m.clone()));
     let roles = match &args.roles {
         Some(r) => r
             .iter()
@@ -111,7 +91,7 @@ fn fit(args: &FitArgs) -> Result<()> {
                 RoleArg::Extra => Role::Extra,
             })
             .collect(),
-        None => default_roles(&product),
+        None => TaskSpace::default_roles(&*m),
     };
     let task =
         TaskSpace::new(m.clone(), roles).with_context(|| format!("the task space {}", a.spec))?;
@@ -491,18 +471,8 @@ impl InferenceArgs {
     }
 
     fn options(&self, model: &TpGmm, observed: Vec<usize>) -> Result<InferenceOptions> {
-        let (group, n) = match self.group {
-            GroupArg::T2 => (Group::Translation, 2),
-            GroupArg::T3 => (Group::Translation, 3),
-            GroupArg::S2 => (Group::UniformScale, 2),
-            GroupArg::S3 => (Group::UniformScale, 3),
-            GroupArg::Se2 => (Group::Rigid, 2),
-            GroupArg::Se3 => (Group::Rigid, 3),
-            GroupArg::Sim2 => (Group::Similarity, 2),
-            GroupArg::Sim3 => (Group::Similarity, 3),
-            GroupArg::Aff2 => (Group::Affine, 2),
-            GroupArg::Aff3 => (Group::Affine, 3),
-        };
+        let name = clap::ValueEnum::to_possible_value(&self.group).expect("every group has a name");
+        let (group, n) = Group::named(name.get_name()).expect("the names of Group::named");
         let spatial = model.task().spatial_dim();
         if n != spatial {
             bail!("--group acts on R^{n}, but the model's positions are {spatial}-D");
@@ -579,35 +549,7 @@ fn infer_cmd(args: &InferArgs) -> Result<()> {
             );
         }
     }
-    let uncertainty: Vec<serde_json::Value> = result
-        .uncertainty
-        .iter()
-        .enumerate()
-        .map(|(p, u)| {
-            if result.constant.contains(&p) {
-                serde_json::json!({"identifiable": false, "constant": true})
-            } else if u.standard_errors.iter().all(|e| e.is_finite()) {
-                serde_json::json!({
-                    "identifiable": u.identifiable,
-                    "standard_errors": u.standard_errors,
-                    "robust_standard_errors": u.robust_standard_errors,
-                })
-            } else {
-                serde_json::json!({"identifiable": false, "flat": true})
-            }
-        })
-        .collect();
-    let first = &result.transforms[0];
-    let n = first.dim();
-    let json = serde_json::json!({
-        "A": first.linear().chunks(n).collect::<Vec<_>>(),
-        "b": first.translation_part(),
-        "log_likelihood": result.log_likelihood,
-        "iterations": result.iterations,
-        "converged": result.converged,
-        "frames": result.transforms.iter().map(FrameSpec::transform_json).collect::<Vec<_>>(),
-        "uncertainty": uncertainty,
-    });
+    let json = FrameSpec::inference_json(&result);
     print_json(&json, "context inference")
 }
 

@@ -37,7 +37,7 @@ use std::path::{Path, PathBuf};
 
 mod doc;
 
-use riepbd_tpgmm::{Frame, TaskSpace, Transform};
+use riepbd_tpgmm::{Frame, Inferred, TaskSpace, Transform};
 use serde::de::DeserializeOwned;
 use serde_json::Value;
 
@@ -90,6 +90,48 @@ impl FrameSpec {
         let matrix: Vec<&[f64]> = t.linear().chunks(n).collect();
         let key = if n == 2 { "aff2" } else { "aff3" };
         serde_json::json!({ key: { "matrix": matrix, "translation": t.translation_part() } })
+    }
+
+    /// The JSON of an inferred context (what `tp infer` prints and the
+    /// Python package returns): `frames`, one
+    /// [`transform_json`](Self::transform_json) per frame, so the document is
+    /// itself a context file; `A` and `b` of frame 0; `log_likelihood` (per sample),
+    /// `iterations`, `converged`; and per frame `uncertainty`: `identifiable`
+    /// with `standard_errors` and `robust_standard_errors` (the context's
+    /// local coordinates), `"flat": true` where the likelihood is flat, or
+    /// `"constant": true` for a frame that was the same in every
+    /// demonstration.
+    #[must_use]
+    pub fn inference_json(result: &Inferred) -> Value {
+        let uncertainty: Vec<Value> = result
+            .uncertainty
+            .iter()
+            .enumerate()
+            .map(|(p, u)| {
+                if result.constant.contains(&p) {
+                    serde_json::json!({"identifiable": false, "constant": true})
+                } else if u.standard_errors.iter().all(|e| e.is_finite()) {
+                    serde_json::json!({
+                        "identifiable": u.identifiable,
+                        "standard_errors": u.standard_errors,
+                        "robust_standard_errors": u.robust_standard_errors,
+                    })
+                } else {
+                    serde_json::json!({"identifiable": false, "flat": true})
+                }
+            })
+            .collect();
+        let first = &result.transforms[0];
+        let n = first.dim();
+        serde_json::json!({
+            "A": first.linear().chunks(n).collect::<Vec<_>>(),
+            "b": first.translation_part(),
+            "log_likelihood": result.log_likelihood,
+            "iterations": result.iterations,
+            "converged": result.converged,
+            "frames": result.transforms.iter().map(Self::transform_json).collect::<Vec<_>>(),
+            "uncertainty": uncertainty,
+        })
     }
 
     /// The frame of `doc`, found at `at` in `path`: the sizes of its vectors

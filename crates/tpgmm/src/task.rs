@@ -84,6 +84,28 @@ impl fmt::Debug for TaskSpace {
 }
 
 impl TaskSpace {
+    /// The roles a part usually has: time for an R¹ first part, positions for
+    /// R² and R³, orientations for quaternions, extras otherwise (what `riepbd
+    /// tp fit` and the Python package assume without explicit roles).
+    #[must_use]
+    pub fn default_roles(manifold: &dyn Manifold) -> Vec<Role> {
+        let one = [manifold];
+        let parts: Vec<&dyn Manifold> = match manifold.as_product() {
+            Some(p) => p.parts().iter().map(|q| &**q).collect(),
+            None => one.to_vec(),
+        };
+        parts
+            .iter()
+            .enumerate()
+            .map(|(i, part)| match part.kind() {
+                Some(Kind::Euclidean(1)) if i == 0 => Role::Time,
+                Some(Kind::Euclidean(2 | 3)) => Role::Position,
+                Some(Kind::UnitQuaternion) => Role::Orientation,
+                _ => Role::Extra,
+            })
+            .collect()
+    }
+
     /// A task space from a manifold (a product, or one part) and one role per
     /// part in the product's flat order.
     ///

@@ -43,6 +43,29 @@ pub enum Group {
 }
 
 impl Group {
+    /// The group and dimension of a short name: `t2`, `t3` (translations),
+    /// `s2`, `s3` (uniform scalings), `se2`, `se3` (rigid motions), `sim2`,
+    /// `sim3` (similarities), `aff2`, `aff3` (affine maps), as `tp infer
+    /// --group` and the Python package name them.
+    #[must_use]
+    pub fn named(name: &str) -> Option<(Group, usize)> {
+        let (group, n) = name.split_at(name.len().checked_sub(1)?);
+        let n = match n {
+            "2" => 2,
+            "3" => 3,
+            _ => return None,
+        };
+        let group = match group {
+            "t" => Group::Translation,
+            "s" => Group::UniformScale,
+            "se" => Group::Rigid,
+            "sim" => Group::Similarity,
+            "aff" => Group::Affine,
+            _ => return None,
+        };
+        Some((group, n))
+    }
+
     /// Whether the group has a translation.
     #[must_use]
     pub fn translates(self) -> bool {

@@ -394,3 +394,21 @@ fn a_transform_moves_between_the_groups_it_belongs_to() {
     assert!(shear.in_group(Group::UniformScale).is_err());
     assert!(shear.in_group(Group::Rigid).is_err());
 }
+
+#[test]
+fn groups_are_named_as_the_command_line_names_them() {
+    let cases = [
+        ("t2", Group::Translation, 2),
+        ("t3", Group::Translation, 3),
+        ("s2", Group::UniformScale, 2),
+        ("se3", Group::Rigid, 3),
+        ("sim2", Group::Similarity, 2),
+        ("aff3", Group::Affine, 3),
+    ];
+    for (name, group, n) in cases {
+        assert_eq!(Group::named(name), Some((group, n)), "{name}");
+    }
+    for bad in ["", "se", "se4", "rot2", "2", "SE2"] {
+        assert_eq!(Group::named(bad), None, "{bad}");
+    }
+}

@@ -5,7 +5,8 @@ matrices, directions on spheres, stiffness as SPD matrices and products of
 these, with statistics that respect each space's curvature: Gaussian mixture
 models fitted by Riemannian EM, Gaussian mixture regression, and the model
 files of the ``riepbd`` command line; task-parameterized models (TP-GMM)
-with synthesis, context inference and recognition; Riccati solvers.
+with synthesis, context inference and recognition; Riccati solvers; robot
+chains with kinematics, Jacobians and torques.
 
 >>> import numpy as np, riepbd
 >>> m = riepbd.Euclidean(1) * riepbd.Quaternion()
@@ -17,6 +18,7 @@ from ._riepbd import (
     ControlError,
     FileError,
     InternalError,
+    KinematicsError,
     Manifold,
     ManifoldError,
     RiepbdError,
@@ -27,6 +29,7 @@ from ._riepbd import (
 )
 from ._control import Riccati, care, dare
 from ._gmm import GMM, GMR, load
+from ._robots import Robot
 from ._tpgmm import TPGMM, classify
 from ._manifolds import SO3, SPD, Euclidean, Quaternion, Sphere, product, spec_tokens
 
@@ -40,10 +43,12 @@ __all__ = [
     "Euclidean",
     "FileError",
     "InternalError",
+    "KinematicsError",
     "Manifold",
     "ManifoldError",
     "Quaternion",
     "Riccati",
+    "Robot",
     "RiepbdError",
     "ShapeError",
     "Sphere",

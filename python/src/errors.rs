@@ -44,6 +44,12 @@ create_exception!(
 );
 create_exception!(
     _riepbd,
+    KinematicsError,
+    RiepbdError,
+    "A robot model, chain or configuration that cannot be used."
+);
+create_exception!(
+    _riepbd,
     FileError,
     RiepbdError,
     "A file that cannot be read, does not parse, or cannot be written."
@@ -69,6 +75,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("StatsError", py.get_type::<StatsError>())?;
     m.add("TpGmmError", py.get_type::<TpGmmError>())?;
     m.add("ControlError", py.get_type::<ControlError>())?;
+    m.add("KinematicsError", py.get_type::<KinematicsError>())?;
     m.add("FileError", py.get_type::<FileError>())?;
     m.add("ShapeError", py.get_type::<ShapeError>())?;
     m.add("InternalError", py.get_type::<InternalError>())?;
@@ -136,6 +143,11 @@ pub(crate) fn tpgmm(e: riepbd::tpgmm::TpGmmError, doing: &str) -> PyErr {
 /// A control error as `ControlError`.
 pub(crate) fn control(e: riepbd::control::ControlError) -> PyErr {
     ControlError::new_err(chain(&e))
+}
+
+/// A kinematics error as `KinematicsError`.
+pub(crate) fn kinematics(e: riepbd::kinematics::KinematicsError) -> PyErr {
+    KinematicsError::new_err(chain(&e))
 }
 
 /// A file error as `FileError`.

@@ -1,6 +1,6 @@
 //! `riepbd._riepbd`, the Rust core of the Python package: manifolds, the
 //! mixture models (GMM, GMR, TP-GMM) and their model files, Riccati
-//! solvers, over the `riepbd` facade. The Python
+//! solvers and robot chains, over the `riepbd` facade. The Python
 //! layer (`python/riepbd/*.py`) wraps it in scikit-learn style estimators;
 //! this module takes and returns C-contiguous float64 numpy arrays, which
 //! that layer makes once where needed.
@@ -16,6 +16,7 @@ mod arrays;
 mod control;
 mod errors;
 mod gmm;
+mod kinematics;
 mod manifold;
 mod tpgmm;
 
@@ -29,6 +30,7 @@ fn _riepbd(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<gmm::PyGmm>()?;
     m.add_class::<gmm::PyGmr>()?;
     m.add_class::<tpgmm::PyTpGmm>()?;
+    m.add_class::<kinematics::PyChain>()?;
     m.add_function(wrap_pyfunction!(manifold::spec_tokens, m)?)?;
     m.add_function(wrap_pyfunction!(gmm::fit_gmm, m)?)?;
     m.add_function(wrap_pyfunction!(gmm::time_regression, m)?)?;

@@ -23,10 +23,10 @@ class Riccati(NamedTuple):
 def care(A, B, Q, R) -> Riccati:
     """Solve A^T X + X A - X B R^-1 B^T X + Q = 0 for its stabilising X
     (scipy's ``solve_continuous_are`` returns X alone)."""
-    return Riccati(*_riepbd.solve_care(A, B, Q, R))
+    return Riccati(*_riepbd.solve_riccati("care", A, B, Q, R))
 
 
 def dare(A, B, Q, R) -> Riccati:
     """Solve A^T X A - X - A^T X B (R + B^T X B)^-1 B^T X A + Q = 0 for its
     stabilising X (scipy's ``solve_discrete_are`` returns X alone)."""
-    return Riccati(*_riepbd.solve_dare(A, B, Q, R))
+    return Riccati(*_riepbd.solve_riccati("dare", A, B, Q, R))

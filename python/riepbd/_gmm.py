@@ -77,7 +77,52 @@ class _Params:
         return f"{type(self).__name__}({args})"
 
 
-class GMM(_Params):
+class _Fitted(_Params):
+    """What the fitted models share: the Rust model ``model_``, which is the
+    command line's model file, written by :meth:`save` and carried through
+    pickling as its JSON (the fitted attributes are derived from it again)."""
+
+    _extension: Any = None  # the extension class of the model
+    _fit_call = "fit"
+
+    def _model(self):
+        model = getattr(self, "model_", None)
+        if model is None:
+            raise AttributeError(f"this {type(self).__name__} is not fitted yet; call {self._fit_call} first")
+        return model
+
+    def save(self, path: Union[str, os.PathLike]) -> None:
+        """Write the command line's model file (what ``riepbd fit --out`` or
+        ``riepbd tp fit --out`` writes)."""
+        self._model().save(os.fspath(path))
+
+    def __getstate__(self) -> Dict[str, Any]:
+        params = self.get_params()
+        if isinstance(params.get("manifold"), Manifold):
+            params["manifold"] = params["manifold"].spec
+            params["_manifold_was_object"] = True
+        model = getattr(self, "model_", None)
+        params["_model_json"] = None if model is None else model.to_json()
+        return params
+
+    def __setstate__(self, state: Dict[str, Any]) -> None:
+        text = state.pop("_model_json", None)
+        if state.pop("_manifold_was_object", False):
+            state["manifold"] = Manifold(state["manifold"])
+        self.__dict__.update(state)
+        if text is not None:
+            self.model_ = self._extension.from_json(text)
+            self._publish()
+
+    @classmethod
+    def _from_model(cls, model):
+        out = cls(model.manifold, int(model.n_components))
+        out.model_ = model
+        out._publish()
+        return out
+
+
+class GMM(_Fitted):
     """A Gaussian mixture model on a Riemannian manifold, fitted by EM
     (thesis Alg. 2.1; ``riepbd fit`` on the command line).
 
@@ -116,6 +161,9 @@ class GMM(_Params):
     lower_bound_ : float
         Average log-likelihood per sample of the training data.
     """
+
+    _extension = _riepbd.GmmModel
+    _fit_call = "fit(X)"
 
     def __init__(
         self,
@@ -202,11 +250,6 @@ class GMM(_Params):
         self.lower_bound_ = m.train_log_likelihood
         self.manifold_ = m.manifold
 
-    def _model(self):
-        model = getattr(self, "model_", None)
-        if model is None:
-            raise AttributeError(f"this {type(self).__name__} is not fitted yet; call fit(X) first")
-        return model
 
     # -- scoring -----------------------------------------------------------
     def _x(self, X: ArrayLike) -> np.ndarray:
@@ -244,38 +287,6 @@ class GMM(_Params):
     def sample(self, n_samples: int = 1, random_state: Any = None) -> np.ndarray:
         """``n_samples`` points drawn from the mixture, shape (n_samples, ambient_dim)."""
         return self._model().sample(int(n_samples), _seed(random_state if random_state is not None else self.random_state))
-
-    # -- files -----------------------------------------------------------
-    def save(self, path: Union[str, os.PathLike]) -> None:
-        """Write the command line's model file (what ``riepbd fit --out`` writes)."""
-        self._model().save(os.fspath(path))
-
-    def __getstate__(self) -> Dict[str, Any]:
-        state = self.__dict__.copy()
-        for key in ("model_", "weights_", "means_", "covariances_", "manifold_"):
-            state.pop(key, None)
-        model = getattr(self, "model_", None)
-        if isinstance(state.get("manifold"), Manifold):
-            state["manifold"] = state["manifold"].spec
-            state["_manifold_was_object"] = True
-        state["_model_json"] = None if model is None else model.to_json()
-        return state
-
-    def __setstate__(self, state: Dict[str, Any]) -> None:
-        text = state.pop("_model_json", None)
-        if state.pop("_manifold_was_object", False):
-            state["manifold"] = Manifold(state["manifold"])
-        self.__dict__.update(state)
-        if text is not None:
-            self.model_ = _riepbd.GmmModel.from_json(text)
-            self._publish()
-
-    @classmethod
-    def _from_model(cls, model) -> "GMM":
-        g = cls(model.manifold, int(len(model.weights)))
-        g.model_ = model
-        g._publish()
-        return g
 
 
 def _group(demos: Optional[ArrayLike], n: int) -> Tuple[Sequence[int], Optional[np.ndarray]]:
@@ -337,7 +348,4 @@ def load(path: Union[str, os.PathLike]):
         return GMM._from_model(model)
     from ._tpgmm import TPGMM
 
-    t = TPGMM(model.manifold, model.n_components)
-    t.model_ = model
-    t._publish()
-    return t
+    return TPGMM._from_model(model)

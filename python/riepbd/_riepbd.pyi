@@ -58,6 +58,8 @@ class GmmModel:
     @property
     def manifold(self) -> Manifold: ...
     @property
+    def n_components(self) -> int: ...
+    @property
     def columns(self) -> List[str]: ...
     @property
     def weights(self) -> Array:
@@ -114,10 +116,8 @@ def fit_gmm(
     columns: Optional[List[str]] = ...,
 ) -> GmmModel: ...
 
-def solve_care(a: Array, b: Array, q: Array, r: Array) -> Tuple[Array, Array, float, int]:
-    """(X (n, n), K (m, n), relative residual, iterations)."""
-def solve_dare(a: Array, b: Array, q: Array, r: Array) -> Tuple[Array, Array, float, int]:
-    """(X (n, n), K (m, n), relative residual, iterations)."""
+def solve_riccati(kind: str, a: Array, b: Array, q: Array, r: Array) -> Tuple[Array, Array, float, int]:
+    """kind "care" or "dare" -> (X (n, n), K (m, n), relative residual, iterations)."""
 def time_regression(regression: Regression, x_in: Array, repeats: int) -> float:
     """Seconds per call of the regression looped in Rust."""
 

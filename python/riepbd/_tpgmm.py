@@ -13,13 +13,12 @@ eqs. 4.9-4.10). The output of :meth:`TPGMM.infer` is itself a context.
 from __future__ import annotations
 
 import json
-import os
 from typing import Any, Dict, List, Optional, Sequence, Union
 
 import numpy as np
 
 from . import _riepbd
-from ._gmm import _manifold, _Params, _rows, _seed
+from ._gmm import _Fitted, _manifold, _rows, _seed
 from ._riepbd import Manifold, ShapeError
 
 Frame = Union[Dict[str, Any], Sequence[Any]]
@@ -49,7 +48,7 @@ def _context_doc(frames: Union[Dict[str, Any], Sequence[Frame]]) -> str:
     return json.dumps({"frames": docs}, allow_nan=False)
 
 
-class TPGMM(_Params):
+class TPGMM(_Fitted):
     """A task-parameterized Gaussian mixture model on a Riemannian task space
     (thesis Alg. 4.1; ``riepbd tp fit`` on the command line).
 
@@ -71,6 +70,9 @@ class TPGMM(_Params):
         ``"extra"`` (default: an R^1 first part is time, R^2/R^3 positions,
         quaternions orientations, the rest extras).
     """
+
+    _extension = _riepbd.TpGmmModel
+    _fit_call = "fit(demos, frames)"
 
     def __init__(
         self,
@@ -130,12 +132,6 @@ class TPGMM(_Params):
         self.roles_ = m.roles
         self.manifold_ = m.manifold
 
-    def _model(self):
-        model = getattr(self, "model_", None)
-        if model is None:
-            raise AttributeError(f"this {type(self).__name__} is not fitted yet; call fit(demos, frames) first")
-        return model
-
     def synthesize(self, frames, times, shrinkage: Optional[float] = None):
         """The motion in a new context (``frames``: P frames, or an
         inference result) at ``times`` (n,) or (n, 1): means
@@ -165,29 +161,6 @@ class TPGMM(_Params):
         x = np.ascontiguousarray(np.asarray(X, dtype=np.float64))
         obs = None if observed is None else [int(i) for i in observed]
         return json.loads(self._model().infer(x, group, starts, lambda_, int(reg_steps), bool(hmm), obs))
-
-    def save(self, path: Union[str, os.PathLike]) -> None:
-        """Write the command line's model file (what ``riepbd tp fit --out`` writes)."""
-        self._model().save(os.fspath(path))
-
-    def __getstate__(self) -> Dict[str, Any]:
-        state = {k: v for k, v in self.__dict__.items() if k not in ("model_", "manifold_")}
-        if isinstance(state.get("manifold"), Manifold):
-            state["manifold"] = state["manifold"].spec
-            state["_manifold_was_object"] = True
-        model = getattr(self, "model_", None)
-        state["_model_json"] = None if model is None else model.to_json()
-        return state
-
-    def __setstate__(self, state: Dict[str, Any]) -> None:
-        text = state.pop("_model_json", None)
-        if state.pop("_manifold_was_object", False):
-            state["manifold"] = Manifold(state["manifold"])
-        self.__dict__.update(state)
-        if text is not None:
-            self.model_ = _riepbd.TpGmmModel.from_json(text)
-            self._publish()
-
 
 
 def classify(

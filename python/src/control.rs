@@ -58,30 +58,25 @@ fn solve<'py>(
     out(py, solution)
 }
 
-/// The stabilising solution of the CARE Aᵀ X + X A − X B R⁻¹ Bᵀ X + Q = 0
-/// (thesis eq. 3.6) and the gain K = R⁻¹ Bᵀ X: (X, K, relative residual,
-/// iterations).
+/// The stabilising solution of the Riccati equation `kind`, with its gain:
+/// (X, K, relative residual, iterations). `"care"`:
+/// Aᵀ X + X A − X B R⁻¹ Bᵀ X + Q = 0 (thesis eq. 3.6), K = R⁻¹ Bᵀ X;
+/// `"dare"`: X = Aᵀ X A − Aᵀ X B (R + Bᵀ X B)⁻¹ Bᵀ X A + Q,
+/// K = (R + Bᵀ X B)⁻¹ Bᵀ X A.
 #[pyfunction]
-pub(crate) fn solve_care<'py>(
+pub(crate) fn solve_riccati<'py>(
     py: Python<'py>,
+    kind: &str,
     a: Rows<'py>,
     b: Rows<'py>,
     q: Rows<'py>,
     r: Rows<'py>,
 ) -> PyResult<Solution<'py>> {
-    solve(py, "CARE", [&a, &b, &q, &r])
-}
-
-/// The stabilising solution of the DARE
-/// X = Aᵀ X A − Aᵀ X B (R + Bᵀ X B)⁻¹ Bᵀ X A + Q and the gain
-/// K = (R + Bᵀ X B)⁻¹ Bᵀ X A: (X, K, relative residual, iterations).
-#[pyfunction]
-pub(crate) fn solve_dare<'py>(
-    py: Python<'py>,
-    a: Rows<'py>,
-    b: Rows<'py>,
-    q: Rows<'py>,
-    r: Rows<'py>,
-) -> PyResult<Solution<'py>> {
-    solve(py, "DARE", [&a, &b, &q, &r])
+    match kind {
+        "care" => solve(py, "CARE", [&a, &b, &q, &r]),
+        "dare" => solve(py, "DARE", [&a, &b, &q, &r]),
+        other => Err(errors::shape(format!(
+            "Riccati equation {other:?}: \"care\" or \"dare\""
+        ))),
+    }
 }

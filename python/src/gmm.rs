@@ -16,6 +16,7 @@ use riepbd::stats::{
 use crate::arrays::{MeansCovs, Rows, matrices, matrix, rows, vector};
 use crate::errors::{self, guarded};
 use crate::manifold::PyManifold;
+use crate::model_files;
 
 /// A fitted (or loaded) Riemannian GMM with its model file.
 #[pyclass(name = "GmmModel", module = "riepbd._riepbd", frozen)]
@@ -24,6 +25,22 @@ pub(crate) struct PyGmm {
 }
 
 impl PyGmm {
+    /// `f(gmm, rows of x)`, an (n, K) array, computed with the interpreter
+    /// released.
+    fn per_component<'py>(
+        &self,
+        py: Python<'py>,
+        x: Rows<'py>,
+        what: &str,
+        f: impl Fn(&Gmm, &[f64]) -> riepbd::stats::Result<Vec<f64>> + Send + Sync,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let g = self.gmm();
+        let (data, _) = rows(&x, Some(g.manifold().ambient_dim()), "X")?;
+        let data: &[f64] = &data;
+        let out = py.detach(|| guarded(what, || f(g, data).map_err(errors::stats)))?;
+        matrix(py, out, g.len())
+    }
+
     fn gmm(&self) -> &Gmm {
         match &self.file.model {
             Model::Gmm(g) => g,
@@ -132,34 +149,31 @@ impl PyGmm {
     /// A model from the text of a model file.
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<Self> {
-        let file = ModelFile::from_text(text, "<model text>".as_ref()).map_err(errors::file)?;
-        match file.model {
-            Model::Gmm(_) => Ok(PyGmm { file }),
-            Model::TpGmm(_) => Err(errors::file(riepbd::io::IoError::Value {
-                path: "<model text>".into(),
-                at: "model_type".into(),
-                reason: "a TP-GMM where a GMM is needed".into(),
-            })),
-        }
+        let file = model_files::from_text(text, |f, p| f.gmm(p).map(|_| ()))?;
+        Ok(PyGmm { file })
     }
 
     /// The model file's text (JSON).
     fn to_json(&self) -> PyResult<String> {
-        riepbd::io::to_json(&self.file, false)
-            .map_err(|e| errors::file(e.in_file("<model text>".as_ref())))
+        model_files::text(&self.file)
     }
 
     /// Writes the model file (atomically), as `riepbd fit --out` does.
     fn save(&self, path: PathBuf) -> PyResult<()> {
-        self.file.write(&path).map_err(errors::file)
+        model_files::write(&self.file, &path)
     }
 
     /// Reads a model file written by `riepbd fit` or `save`.
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Self> {
-        let file = ModelFile::read(&path).map_err(errors::file)?;
-        file.gmm(&path).map_err(errors::file)?;
+        let file = model_files::read(&path, |f, p| f.gmm(p).map(|_| ()))?;
         Ok(PyGmm { file })
+    }
+
+    /// The number of components K.
+    #[getter]
+    fn n_components(&self) -> usize {
+        self.gmm().len()
     }
 
     /// The manifold.
@@ -248,16 +262,9 @@ impl PyGmm {
         py: Python<'py>,
         x: Rows<'py>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let g = self.gmm();
-        let (data, _) = rows(&x, Some(g.manifold().ambient_dim()), "X")?;
-        let data: &[f64] = &data;
-        let out = py.detach(|| {
-            guarded("GMM densities", || {
-                g.joint_log_densities(data, Par::default())
-                    .map_err(errors::stats)
-            })
-        })?;
-        matrix(py, out, g.len())
+        self.per_component(py, x, "GMM densities", |g, data| {
+            g.joint_log_densities(data, Par::default())
+        })
     }
 
     /// The responsibilities γ_nk, shape (n, K).
@@ -266,16 +273,9 @@ impl PyGmm {
         py: Python<'py>,
         x: Rows<'py>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let g = self.gmm();
-        let (data, _) = rows(&x, Some(g.manifold().ambient_dim()), "X")?;
-        let data: &[f64] = &data;
-        let out = py.detach(|| {
-            guarded("GMM responsibilities", || {
-                g.responsibilities(data, Par::default())
-                    .map_err(errors::stats)
-            })
-        })?;
-        matrix(py, out, g.len())
+        self.per_component(py, x, "GMM responsibilities", |g, data| {
+            g.responsibilities(data, Par::default())
+        })
     }
 
     /// ln p(x_n) for every row, shape (n,).

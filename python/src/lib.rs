@@ -18,6 +18,7 @@ mod errors;
 mod gmm;
 mod kinematics;
 mod manifold;
+mod model_files;
 mod tpgmm;
 
 use pyo3::prelude::*;
@@ -37,8 +38,7 @@ fn _riepbd(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tpgmm::fit_tpgmm, m)?)?;
     m.add_function(wrap_pyfunction!(tpgmm::classify, m)?)?;
     m.add_function(wrap_pyfunction!(tpgmm::load_model, m)?)?;
-    m.add_function(wrap_pyfunction!(control::solve_care, m)?)?;
-    m.add_function(wrap_pyfunction!(control::solve_dare, m)?)?;
+    m.add_function(wrap_pyfunction!(control::solve_riccati, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

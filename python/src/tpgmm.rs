@@ -18,6 +18,7 @@ use riepbd::tpgmm::{
 use crate::arrays::{MeansCovs, Rows, matrices, matrix, rows};
 use crate::errors::{self, guarded};
 use crate::manifold::PyManifold;
+use crate::model_files;
 
 /// A fitted (or loaded) TP-GMM with its model file.
 #[pyclass(name = "TpGmmModel", module = "riepbd._riepbd", frozen)]
@@ -217,28 +218,24 @@ impl PyTpGmm {
     /// A model from the text of a model file.
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<Self> {
-        let name = "<model text>";
-        let file = ModelFile::from_text(text, name.as_ref()).map_err(errors::file)?;
-        file.tpgmm(name.as_ref()).map_err(errors::file)?;
+        let file = model_files::from_text(text, |f, p| f.tpgmm(p).map(|_| ()))?;
         Ok(PyTpGmm { file })
     }
 
     /// The model file's text (JSON).
     fn to_json(&self) -> PyResult<String> {
-        riepbd::io::to_json(&self.file, false)
-            .map_err(|e| errors::file(e.in_file("<model text>".as_ref())))
+        model_files::text(&self.file)
     }
 
     /// Writes the model file (atomically), as `riepbd tp fit --out` does.
     fn save(&self, path: PathBuf) -> PyResult<()> {
-        self.file.write(&path).map_err(errors::file)
+        model_files::write(&self.file, &path)
     }
 
     /// Reads a model file written by `riepbd tp fit` or `save`.
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Self> {
-        let file = ModelFile::read(&path).map_err(errors::file)?;
-        file.tpgmm(&path).map_err(errors::file)?;
+        let file = model_files::read(&path, |f, p| f.tpgmm(p).map(|_| ()))?;
         Ok(PyTpGmm { file })
     }
 
@@ -411,7 +408,7 @@ pub(crate) fn classify(
 /// `TpGmmModel` (`riepbd tp fit`).
 #[pyfunction]
 pub(crate) fn load_model(py: Python<'_>, path: PathBuf) -> PyResult<Py<PyAny>> {
-    let file = ModelFile::read(&path).map_err(errors::file)?;
+    let file = model_files::read(&path, |_, _| Ok(()))?;
     match file.model {
         Model::Gmm(_) => Ok(Py::new(py, crate::gmm::PyGmm { file })?.into_any()),
         Model::TpGmm(_) => Ok(Py::new(py, PyTpGmm { file })?.into_any()),

@@ -27,7 +27,7 @@ from ._riepbd import (
     TpGmmError,
     __version__,
 )
-from ._control import Riccati, care, dare
+from ._control import LQR, Riccati, care, dare
 from ._gmm import GMM, GMR, load
 from ._robots import Robot
 from ._tpgmm import TPGMM, classify
@@ -36,6 +36,7 @@ from ._manifolds import SO3, SPD, Euclidean, Quaternion, Sphere, product, spec_t
 __all__ = [
     "GMM",
     "GMR",
+    "LQR",
     "SO3",
     "TPGMM",
     "SPD",

@@ -207,3 +207,27 @@ class Chain:
         """(1, dof) -> (dof,)."""
     def torques(self, q: Array, u: Array) -> Array:
         """(1, dof), (1, 6) -> (dof,)."""
+
+class Lqr:
+    def __init__(
+        self,
+        manifold: Manifold,
+        mean: List[float],
+        cov: Array,
+        inertia: object,
+        damping: object,
+        control_cost: object,
+        regularization: float,
+    ) -> None: ...
+    @property
+    def gain(self) -> Array:
+        """(d, 2d)."""
+    @property
+    def riccati(self) -> Array:
+        """(2d, 2d)."""
+    def control(self, point: List[float], velocity: List[float]) -> Array:
+        """(d,)."""
+    def simulate(
+        self, start: List[float], velocity: List[float], rate_hz: float, steps: int
+    ) -> Tuple[Array, Array, Array, Array, Array]:
+        """times (n,), points (n, ambient), velocities (n, d), controls (n, d), Lyapunov (n,)."""

@@ -32,6 +32,7 @@ fn _riepbd(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<gmm::PyGmr>()?;
     m.add_class::<tpgmm::PyTpGmm>()?;
     m.add_class::<kinematics::PyChain>()?;
+    m.add_class::<control::PyLqr>()?;
     m.add_function(wrap_pyfunction!(manifold::spec_tokens, m)?)?;
     m.add_function(wrap_pyfunction!(gmm::fit_gmm, m)?)?;
     m.add_function(wrap_pyfunction!(gmm::time_regression, m)?)?;

@@ -51,3 +51,32 @@ def test_bad_matrices_raise_control_errors():
     with pytest.raises(riepbd.ControlError):
         riepbd.care(np.diag([1.0, -1.0]), np.array([[0.0], [1.0]]), np.eye(2), np.eye(1))
     assert issubclass(riepbd.ControlError, ValueError)
+
+
+def test_lqr_gain_is_the_care_of_the_double_integrator_and_it_converges_on_the_sphere():
+    scipy = pytest.importorskip("scipy.linalg")
+    d = 3
+    cov = np.diag([0.04, 0.09, 0.01])
+    m_, c_, r_ = np.diag([2.0, 1.0, 0.5]), 0.3 * np.eye(d), np.diag([1.0, 2.0, 0.5])
+    lqr = riepbd.LQR("R3", [1.0, -1.0, 0.5], cov, inertia=np.diag(m_), damping=0.3, control_cost=r_, regularization=1e-3)
+    minv = np.linalg.inv(m_)
+    a = np.block([[np.zeros((d, d)), np.eye(d)], [np.zeros((d, d)), -minv @ c_]])
+    b = np.vstack([np.zeros((d, d)), minv])
+    q = np.zeros((2 * d, 2 * d))
+    q[:d, :d] = np.linalg.inv(cov + 1e-3 * np.eye(d))
+    x = scipy.solve_continuous_are(a, b, q, r_)
+    np.testing.assert_allclose(lqr.riccati, x, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(lqr.gain, np.linalg.solve(r_, b.T @ x), rtol=1e-9, atol=1e-9)
+    # u = -L xi with xi = (p - mean, v) on R^3.
+    p, v = np.array([0.0, 0.0, 0.0]), np.array([0.1, 0.0, -0.2])
+    xi = np.concatenate([p - [1.0, -1.0, 0.5], v])
+    np.testing.assert_allclose(lqr.control(p, v), -lqr.gain @ xi, atol=1e-12)
+    # On S^2 the closed loop reaches the set point and V decreases.
+    s2 = riepbd.LQR(riepbd.Sphere(2), [0.0, 0.0, 1.0], 0.01 * np.eye(2), damping=2.0)
+    run = s2.simulate([1.0, 0.0, 0.0], rate_hz=100.0, steps=2000)
+    end = run["points"][-1]
+    assert riepbd.Sphere(2).dist(end[None], np.array([[0.0, 0.0, 1.0]]))[0] < 1e-3
+    np.testing.assert_allclose(np.linalg.norm(run["points"], axis=1), 1.0, atol=1e-12)
+    assert run["lyapunov"][-1] < 1e-3 * run["lyapunov"][0]
+    with pytest.raises(riepbd.ControlError):
+        riepbd.LQR("R3", [0.0, 0.0, 0.0], cov, inertia=-1.0)

@@ -207,6 +207,10 @@ class Chain:
         """(1, dof) -> (dof,)."""
     def torques(self, q: Array, u: Array) -> Array:
         """(1, dof), (1, 6) -> (dof,)."""
+    def ik(
+        self, pose: List[float], q0: Array, covariance: Optional[Array] = ..., best: bool = ...
+    ) -> Tuple[Array, float, bool]:
+        """pose (7,), q0 (1, dof), covariance (6, 6) -> q (dof,), weighted error, converged."""
 
 class Lqr:
     def __init__(

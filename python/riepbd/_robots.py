@@ -90,6 +90,20 @@ class Robot:
 
         return self._chain.torques(_one(q), np.asarray(u, dtype=np.float64)[None, :])
 
+    def ik(self, pose, q0=None, covariance=None, best: bool = False):
+        """A configuration (dof,) whose tip reaches ``pose`` (7,), from
+        ``q0`` (the middle of the joint limits by default), the error
+        weighted by the inverse of ``covariance`` (6, 6) in the tangent space
+        at the target (e.g. a GMR output covariance; unit weights by
+        default). Raises ``KinematicsError`` when no attempt converges,
+        unless ``best``. Returns (q, weighted error, converged)."""
+        import numpy as np
+
+        if q0 is None:
+            q0 = self.limits.mean(axis=1)
+        cov = None if covariance is None else np.asarray(covariance, dtype=np.float64)
+        return self._chain.ik(np.asarray(pose, dtype=np.float64).tolist(), _one(q0), cov, bool(best))
+
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, dof={self.dof})"
 

@@ -6,7 +6,8 @@ use std::path::PathBuf;
 
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
-use riepbd::kinematics::{Chain, Robot, TangentForce, robots};
+use riepbd::kinematics::ik::{self, IkOptions, IkTarget};
+use riepbd::kinematics::{Chain, Pose, Robot, TangentForce, robots};
 
 use crate::arrays::{Rows, matrix, rows, vector};
 use crate::errors::{self, guarded};
@@ -153,6 +154,48 @@ impl PyChain {
         Ok((
             vector(py, pose.to_point().to_vec()),
             matrix(py, j.as_row_major().to_vec(), self.chain.dof())?,
+        ))
+    }
+
+    /// Covariance-weighted inverse kinematics: a configuration (dof,) whose
+    /// tip reaches `pose` (7,) from the start `q0`, the task error weighted by
+    /// the inverse of `covariance` (6, 6) in the tangent space at the target
+    /// (unit weights by default); with `best`, the closest attempt instead of
+    /// an error when none converges. Returns (q, weighted error, converged).
+    #[pyo3(signature = (pose, q0, covariance=None, best=false))]
+    fn ik<'py>(
+        &self,
+        py: Python<'py>,
+        pose: Vec<f64>,
+        q0: Rows<'py>,
+        covariance: Option<Rows<'py>>,
+        best: bool,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64, bool)> {
+        let q0 = self.configuration(&q0)?;
+        let target_pose = Pose::from_point(&pose).map_err(errors::kinematics)?;
+        let target = match &covariance {
+            Some(c) => {
+                let (c, _) = rows(c, Some(6), "covariance")?;
+                IkTarget::with_covariance(target_pose, &c).map_err(errors::kinematics)?
+            }
+            None => IkTarget::new(target_pose),
+        };
+        let chain = &self.chain;
+        let solution = py.detach(|| {
+            guarded("inverse kinematics", || {
+                let opts = IkOptions::default();
+                let solved = if best {
+                    ik::solve_best(chain, &target, &q0, &opts)
+                } else {
+                    ik::solve(chain, &target, &q0, &opts)
+                };
+                solved.map_err(errors::kinematics)
+            })
+        })?;
+        Ok((
+            vector(py, solution.q),
+            solution.weighted_error,
+            solution.converged,
         ))
     }
 

@@ -77,3 +77,23 @@ def test_batches_urdf_files_and_errors(tmp_path):
         riepbd.Robot.from_urdf(tmp_path / "missing.urdf")
     with pytest.raises(ValueError, match="arm"):
         riepbd.Robot.baxter("middle")
+
+
+def test_inverse_kinematics_reaches_a_reachable_pose_and_weights_directions():
+    robot = riepbd.Robot.wam()
+    target = robot.fk(q_of(robot, 5))
+    q, err, converged = robot.ik(target)
+    assert converged and err < 1e-6
+    pose_m = riepbd.Euclidean(3) * riepbd.Quaternion()
+    assert pose_m.dist(robot.fk(q)[None], target[None])[0] < 1e-6
+    lo, hi = robot.limits.T
+    assert np.all(q >= lo - 1e-12) and np.all(q <= hi + 1e-12)
+    # Out of reach (four times as far): an error, or with best=True the
+    # closest attempt, marked not converged.
+    far = target.copy()
+    far[:3] *= 4.0
+    cov = np.diag([1e-4, 1e-4, 1e-4, 1.0, 1.0, 1.0])
+    with pytest.raises(riepbd.KinematicsError):
+        robot.ik(far, covariance=cov)
+    q, err, converged = robot.ik(far, covariance=cov, best=True)
+    assert not converged and np.isfinite(err)

@@ -16,6 +16,7 @@ chains with kinematics, Jacobians and torques.
 
 from ._riepbd import (
     ControlError,
+    EmShard,
     FileError,
     InternalError,
     KinematicsError,
@@ -41,6 +42,7 @@ __all__ = [
     "TPGMM",
     "SPD",
     "ControlError",
+    "EmShard",
     "Euclidean",
     "FileError",
     "InternalError",

@@ -240,6 +240,54 @@ class GMM(_Fitted):
         self._publish()
         return self
 
+    def fit_shards(
+        self,
+        shards: Optional[Sequence[Any]] = None,
+        *,
+        init: Any,
+        map: Optional[Any] = None,
+        rows: Optional[int] = None,
+        demonstrations: int = 1,
+    ) -> "GMM":
+        """Fit by EM over data held in shards (thesis Alg. 2.1 with the
+        passes over the data done where the data are).
+
+        ``shards`` are :class:`riepbd.EmShard` objects in this process; for
+        shards elsewhere (Ray actors holding ``EmShard`` objects, say) give
+        instead ``map(method, *args)``, which calls ``method`` on every shard
+        and returns the results in shard order, and the total number of
+        ``rows``. The shards' sums are added in that order, so shards of
+        whole 256-row chunks give the model a single-process fit from the
+        same start gives, bit for bit. ``init`` is where EM starts: a fitted
+        :class:`GMM`, or an array of rows (a sample of the data) to
+        initialise one on with this estimator's ``init``, ``n_init`` and
+        ``random_state``. Returns self.
+        """
+        if map is None:
+            if shards is None:
+                raise ValueError("fit_shards needs shards or a map over remote shards")
+            local = list(shards)
+            map = lambda method, *args: [getattr(s, method)(*args) for s in local]  # noqa: E731
+            rows = sum(s.rows for s in local)
+        if rows is None:
+            raise ValueError("fit_shards with a map needs the total number of rows")
+        if not isinstance(init, GMM):
+            init = GMM(
+                self.manifold,
+                self.n_components,
+                init=self.init,
+                n_init=self.n_init,
+                reg=self.reg,
+                tol=self.tol,
+                max_iter=self.max_iter,
+                random_state=self.random_state,
+            ).fit(init)
+        self.model_ = _riepbd.fit_gmm_shards(
+            init._model(), map, int(rows), float(self.reg), float(self.tol), int(self.max_iter), int(demonstrations)
+        )
+        self._publish()
+        return self
+
     def _publish(self) -> None:
         m = self.model_
         self.weights_ = m.weights

@@ -235,3 +235,16 @@ class Lqr:
         self, start: List[float], velocity: List[float], rate_hz: float, steps: int
     ) -> Tuple[Array, Array, Array, Array, Array]:
         """times (n,), points (n, ambient), velocities (n, d), controls (n, d), Lyapunov (n,)."""
+
+class EmShard:
+    def __init__(self, spec: str, x: Array) -> None: ...
+    @property
+    def rows(self) -> int: ...
+    def e_step(self, model_json: str) -> Tuple[float, Array, Array]:
+        """(sum ln p, N_k (K,), sum gamma Log (K, d))."""
+    def residual_pass(self, model_json: str, means: Array, active: List[int]) -> Tuple[Array, Array, Array]:
+        """(sum gamma u (A, d), sum gamma u u^T (A, d*d), sum gamma |u|^2 (A,))."""
+
+def fit_gmm_shards(
+    init: GmmModel, map: object, rows: int, reg: float, tol: float, max_iter: int, demonstrations: int
+) -> GmmModel: ...

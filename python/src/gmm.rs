@@ -41,7 +41,30 @@ impl PyGmm {
         matrix(py, out, g.len())
     }
 
-    fn gmm(&self) -> &Gmm {
+    /// A fitted model with the spec and columns of `like` (what a sharded
+    /// fit started from).
+    pub(crate) fn fitted_from(
+        like: &PyGmm,
+        gmm: Gmm,
+        report: &riepbd::stats::EmReport,
+        rows: usize,
+        reg: f64,
+        demonstrations: usize,
+    ) -> Self {
+        let file = ModelFile::fitted(
+            &like.file.spec,
+            "shards",
+            like.file.columns.clone(),
+            demonstrations,
+            rows,
+            report,
+            reg,
+            Model::Gmm(gmm),
+        );
+        PyGmm { file }
+    }
+
+    pub(crate) fn gmm(&self) -> &Gmm {
         match &self.file.model {
             Model::Gmm(g) => g,
             Model::TpGmm(t) => t.stacked(),

@@ -19,6 +19,7 @@ mod gmm;
 mod kinematics;
 mod manifold;
 mod model_files;
+mod shards;
 mod tpgmm;
 
 use pyo3::prelude::*;
@@ -33,8 +34,10 @@ fn _riepbd(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<tpgmm::PyTpGmm>()?;
     m.add_class::<kinematics::PyChain>()?;
     m.add_class::<control::PyLqr>()?;
+    m.add_class::<shards::PyEmShard>()?;
     m.add_function(wrap_pyfunction!(manifold::spec_tokens, m)?)?;
     m.add_function(wrap_pyfunction!(gmm::fit_gmm, m)?)?;
+    m.add_function(wrap_pyfunction!(shards::fit_gmm_shards, m)?)?;
     m.add_function(wrap_pyfunction!(gmm::time_regression, m)?)?;
     m.add_function(wrap_pyfunction!(tpgmm::fit_tpgmm, m)?)?;
     m.add_function(wrap_pyfunction!(tpgmm::classify, m)?)?;

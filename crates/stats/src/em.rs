@@ -218,19 +218,37 @@ pub(crate) fn em_points(
     progress: &mut dyn FnMut(&EmProgress),
 ) -> Result<(Gmm, EmReport)> {
     opts.validate()?;
-    let manifold = init.manifold().clone();
-    let m: &dyn Manifold = &*manifold;
-    let (n, k) = (points.len(), init.len());
-    check_k(k, n, "EM")?;
+    check_k(init.len(), points.len(), "EM")?;
+    let mut data = EmShard::new(points, init, opts);
+    em_passes(&mut data, init, opts, progress)
+}
+
+/// EM from `init` over data reached through `data`'s passes (thesis Alg.
+/// 2.1): the loop of [`em`], for data that live elsewhere, e.g. in shards on
+/// other machines whose sums are merged ([`EStepSums::add`],
+/// [`ResidualSums::add`]). With the data in one [`EmShard`] this is [`em`];
+/// with the data split into shards of whole [`CHUNK_ROWS`] chunks whose sums
+/// are added in shard order, the model is bit-identical to [`em`] on the
+/// concatenated data when every shard is one chunk.
+///
+/// # Errors
+/// As [`em`], and what the passes return.
+pub fn em_passes(
+    data: &mut dyn EmPasses,
+    init: &Gmm,
+    opts: &EmOptions,
+    progress: &mut dyn FnMut(&EmProgress),
+) -> Result<(Gmm, EmReport)> {
+    opts.validate()?;
+    let n = data.rows();
+    check_k(init.len(), n, "EM")?;
     let mut gmm = init.clone();
-    let mut gamma = vec![0.0; n * k];
-    let mut cache = ResidualCache::new(n, k, m.dim(), opts.residual_cache_bytes);
     let mut report = EmReport {
         final_change: f64::INFINITY,
         ..EmReport::default()
     };
     for iteration in 1..=opts.max_iter {
-        let stats = e_step(opts.par, &gmm, points, &mut gamma, cache.as_mut())?;
+        let stats = data.e_step(&gmm)?;
         let ll = stats.ll / n as f64;
         let change = match report.log_likelihood.last() {
             Some(prev) => ll - prev,
@@ -254,19 +272,172 @@ pub(crate) fn em_points(
         if iteration == opts.max_iter {
             break;
         }
-
-        gmm = m_step(
-            &gmm,
-            &stats,
-            points,
-            &mut gamma,
-            opts,
-            iteration,
-            &mut report,
-            cache.as_mut(),
-        )?;
+        gmm = m_step(&gmm, &stats, data, opts, iteration, &mut report)?;
     }
     Ok((gmm, report))
+}
+
+/// The passes EM makes over its data: an E-step at a mixture (keeping the
+/// responsibilities) and residual passes at moved means (with them). The
+/// data may be in this process ([`EmShard`]) or anywhere whose sums can be
+/// brought back ([`em_passes`]).
+pub trait EmPasses {
+    /// The number N of data rows.
+    fn rows(&self) -> usize;
+
+    /// The E-step at `gmm`: the responsibilities are kept for the residual
+    /// passes that follow; the sums are returned.
+    ///
+    /// # Errors
+    /// A point improbable under every component, or on a cut locus.
+    fn e_step(&mut self, gmm: &Gmm) -> Result<EStepSums>;
+
+    /// A residual pass for the components `active`, at `means` (one per
+    /// component of `gmm`), with the last E-step's responsibilities.
+    ///
+    /// # Errors
+    /// A point on the cut locus of a mean.
+    fn residual_pass(
+        &mut self,
+        gmm: &Gmm,
+        means: &[Vec<f64>],
+        active: &[usize],
+    ) -> Result<ResidualSums>;
+}
+
+/// The responsibilities and cached residuals of one shard of EM's data,
+/// kept between its passes.
+#[derive(Debug)]
+pub struct EmShardState {
+    gamma: Vec<f64>,
+    cache: Option<ResidualCache>,
+    par: Par,
+}
+
+impl EmShardState {
+    /// The state for `n` rows under a mixture of `k` components on a
+    /// manifold of dimension `d`, with `opts`' cache budget and threads.
+    #[must_use]
+    pub fn new(n: usize, k: usize, d: usize, opts: &EmOptions) -> Self {
+        EmShardState {
+            gamma: vec![0.0; n * k],
+            cache: ResidualCache::new(n, k, d, opts.residual_cache_bytes),
+            par: opts.par,
+        }
+    }
+
+    /// The E-step over `points` (the rows this state was made for).
+    ///
+    /// # Errors
+    /// As [`EmPasses::e_step`], and rows that do not match the state.
+    pub fn e_step(&mut self, gmm: &Gmm, points: Batch<'_>) -> Result<EStepSums> {
+        self.check(gmm, points)?;
+        e_step(self.par, gmm, points, &mut self.gamma, self.cache.as_mut())
+    }
+
+    /// A residual pass over `points` (see [`EmPasses::residual_pass`]).
+    ///
+    /// # Errors
+    /// As [`EmPasses::residual_pass`], and rows that do not match the state.
+    pub fn residual_pass(
+        &mut self,
+        gmm: &Gmm,
+        means: &[Vec<f64>],
+        active: &[usize],
+        points: Batch<'_>,
+    ) -> Result<ResidualSums> {
+        self.check(gmm, points)?;
+        if means.len() != gmm.len() || active.iter().any(|&j| j >= gmm.len()) {
+            return Err(StatsError::Input(InputError::InvalidParameter {
+                name: "residual pass",
+                value: format!("{} means, active {active:?}", means.len()),
+                reason: "one mean per component and active components among them",
+            }));
+        }
+        residual_pass(
+            self.par,
+            gmm,
+            means,
+            active,
+            points,
+            &mut self.gamma,
+            self.cache.as_mut(),
+        )
+    }
+
+    fn check(&self, gmm: &Gmm, points: Batch<'_>) -> Result<()> {
+        if points.len() * gmm.len() != self.gamma.len() {
+            return Err(StatsError::Input(InputError::Shape {
+                what: "rows of an EM shard (the state was made for another size)".into(),
+                expected: self.gamma.len() / gmm.len().max(1),
+                got: points.len(),
+            }));
+        }
+        Ok(())
+    }
+}
+
+/// EM's data in this process: a batch of points and its state.
+#[derive(Debug)]
+pub struct EmShard<'a> {
+    points: Batch<'a>,
+    state: EmShardState,
+}
+
+impl<'a> EmShard<'a> {
+    /// The rows `points` for a mixture shaped as `gmm`.
+    #[must_use]
+    pub fn new(points: Batch<'a>, gmm: &Gmm, opts: &EmOptions) -> Self {
+        let state = EmShardState::new(points.len(), gmm.len(), gmm.manifold().dim(), opts);
+        EmShard { points, state }
+    }
+}
+
+impl EmPasses for EmShard<'_> {
+    fn rows(&self) -> usize {
+        self.points.len()
+    }
+
+    fn e_step(&mut self, gmm: &Gmm) -> Result<EStepSums> {
+        self.state.e_step(gmm, self.points)
+    }
+
+    fn residual_pass(
+        &mut self,
+        gmm: &Gmm,
+        means: &[Vec<f64>],
+        active: &[usize],
+    ) -> Result<ResidualSums> {
+        self.state.residual_pass(gmm, means, active, self.points)
+    }
+}
+
+/// Shards passed in order: their sums are added shard by shard.
+impl<S: EmPasses> EmPasses for Vec<S> {
+    fn rows(&self) -> usize {
+        self.iter().map(EmPasses::rows).sum()
+    }
+
+    fn e_step(&mut self, gmm: &Gmm) -> Result<EStepSums> {
+        let mut total = EStepSums::zero(gmm.len(), gmm.manifold().dim());
+        for shard in self.iter_mut() {
+            total.add(&shard.e_step(gmm)?);
+        }
+        Ok(total)
+    }
+
+    fn residual_pass(
+        &mut self,
+        gmm: &Gmm,
+        means: &[Vec<f64>],
+        active: &[usize],
+    ) -> Result<ResidualSums> {
+        let mut total = ResidualSums::zero(active.len(), gmm.manifold().dim());
+        for shard in self.iter_mut() {
+            total.add(&shard.residual_pass(gmm, means, active)?);
+        }
+        Ok(total)
+    }
 }
 
 /// Buffers reused across EM iterations, for callers that drive the loop
@@ -302,19 +473,17 @@ impl EmWorkspace {
         let (n, k) = (points.len(), gmm.len());
         check_k(k, n, "EM")?;
         self.gamma.resize(n * k, 0.0);
-        let stats = e_step(opts.par, gmm, points, &mut self.gamma, None)?;
-        let next = m_step(
-            gmm,
-            &stats,
-            points,
-            &mut self.gamma,
-            opts,
-            report.iterations + 1,
-            report,
-            None,
-        )?;
+        let state = EmShardState {
+            gamma: std::mem::take(&mut self.gamma),
+            cache: None,
+            par: opts.par,
+        };
+        let mut data = EmShard { points, state };
+        let stats = data.e_step(gmm)?;
+        let next = m_step(gmm, &stats, &mut data, opts, report.iterations + 1, report);
+        self.gamma = data.state.gamma;
         report.iterations += 1;
-        Ok((next, stats.ll / n as f64))
+        Ok((next?, stats.ll / n as f64))
     }
 }
 
@@ -325,17 +494,15 @@ impl EmWorkspace {
 /// components in `report`.
 fn m_step(
     gmm: &Gmm,
-    stats: &EStats,
-    points: Batch<'_>,
-    gamma: &mut [f64],
+    stats: &EStepSums,
+    data: &mut dyn EmPasses,
     opts: &EmOptions,
     iteration: usize,
     report: &mut EmReport,
-    mut cache: Option<&mut ResidualCache>,
 ) -> Result<Gmm> {
     let manifold = gmm.manifold().clone();
     let m: &dyn Manifold = &*manifold;
-    let (n, k, d) = (points.len(), gmm.len(), m.dim());
+    let (n, k, d) = (data.rows(), gmm.len(), m.dim());
     let mut next = vec![0.0; m.ambient_dim()];
     let mut means: Vec<Vec<f64>> = Vec::with_capacity(k);
     // M-step. First Gauss–Newton step from the E-step's residuals.
@@ -374,15 +541,7 @@ fn m_step(
             });
         }
         report.mean_passes += 1;
-        let acc = residual_pass(
-            opts.par,
-            gmm,
-            &means,
-            &active,
-            points,
-            gamma,
-            cache.as_deref_mut(),
-        )?;
+        let acc = data.residual_pass(gmm, &means, &active)?;
         let mut still = Vec::new();
         for (a, &j) in active.iter().enumerate() {
             let nk = stats.nk[j];
@@ -428,6 +587,7 @@ fn m_step(
 /// they fit in [`EmOptions::residual_cache_bytes`]: the covariance pass of an
 /// M-step computes them at the final means, which are exactly the means the
 /// next E-step needs. Layout: chunk by chunk, then component, row, coordinate.
+#[derive(Debug)]
 struct ResidualCache {
     logs: Vec<f64>,
     /// The mean each component's residuals were computed at.
@@ -487,11 +647,35 @@ where
 /// Below this total responsibility per data point a component counts as empty.
 const EMPTY_WEIGHT: f64 = 1e-12;
 
-/// Sums of the E-step: log-likelihood, N_k and Σ_n γ_nk Log_μk(x_n).
-struct EStats {
-    ll: f64,
-    nk: Vec<f64>,
-    s1: Vec<f64>,
+/// Sums of an E-step over some rows: Σ_n ln p(x_n), N_k = Σ_n γ_nk and
+/// Σ_n γ_nk Log_μk(x_n) (K × d).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EStepSums {
+    /// Σ_n ln p(x_n).
+    pub ll: f64,
+    /// N_k, one per component.
+    pub nk: Vec<f64>,
+    /// Σ_n γ_nk Log_μk(x_n), K rows of d.
+    pub s1: Vec<f64>,
+}
+
+impl EStepSums {
+    /// The sums over no rows.
+    #[must_use]
+    pub fn zero(k: usize, d: usize) -> Self {
+        EStepSums {
+            ll: 0.0,
+            nk: vec![0.0; k],
+            s1: vec![0.0; k * d],
+        }
+    }
+
+    /// Adds the sums of more rows (another chunk or shard).
+    pub fn add(&mut self, other: &Self) {
+        self.ll += other.ll;
+        self.nk.iter_mut().zip(&other.nk).for_each(|(a, b)| *a += b);
+        self.s1.iter_mut().zip(&other.s1).for_each(|(a, b)| *a += b);
+    }
 }
 
 /// The E-step over all chunks; writes γ into `gamma` (N × K). Residuals are
@@ -503,7 +687,7 @@ fn e_step(
     points: Batch<'_>,
     gamma: &mut [f64],
     mut cache: Option<&mut ResidualCache>,
-) -> Result<EStats> {
+) -> Result<EStepSums> {
     let (k, d) = (gmm.len(), gmm.manifold().dim());
     let reuse: Vec<bool> = gmm
         .components()
@@ -517,18 +701,14 @@ fn e_step(
         cache.as_deref_mut(),
         k,
         d,
-        |ci, g, logs| -> Result<EStats> {
+        |ci, g, logs| -> Result<EStepSums> {
             let rows = g.len() / k;
             let first = ci * CHUNK_ROWS;
             let chunk = points
                 .rows_range(first, rows)
                 .map_err(|e| StatsError::at("data", e))?;
             gmm.joint_log_densities_chunk(chunk, first, &reuse, logs, g)?;
-            let mut s = EStats {
-                ll: 0.0,
-                nk: vec![0.0; k],
-                s1: vec![0.0; k * d],
-            };
+            let mut s = EStepSums::zero(k, d);
             for (r, row) in g.chunks_exact_mut(k).enumerate() {
                 let lse = normalize_log_row(row);
                 if !lse.is_finite() {
@@ -560,26 +740,42 @@ fn e_step(
             c.at[j] = Some(comp.mean().to_vec());
         }
     }
-    let mut total = EStats {
-        ll: 0.0,
-        nk: vec![0.0; k],
-        s1: vec![0.0; k * d],
-    };
+    let mut total = EStepSums::zero(k, d);
     for p in parts {
-        let p = p?;
-        total.ll += p.ll;
-        total.nk.iter_mut().zip(&p.nk).for_each(|(a, b)| *a += b);
-        total.s1.iter_mut().zip(&p.s1).for_each(|(a, b)| *a += b);
+        total.add(&p?);
     }
     Ok(total)
 }
 
-/// Sums of a residual pass for the `active` components: Σ γ u, Σ γ u uᵀ
-/// (lower triangle) and Σ γ ‖u‖², with u = Log_{means[j]}(x_n).
-struct Residuals {
-    s1: Vec<f64>,
-    s2: Vec<f64>,
-    sq: Vec<f64>,
+/// Sums of a residual pass over some rows for the `active` components: Σ γ u,
+/// Σ γ u uᵀ (lower triangle) and Σ γ ‖u‖², with u = Log_{means[j]}(x_n).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ResidualSums {
+    /// Σ γ u, one row of d per active component.
+    pub s1: Vec<f64>,
+    /// Σ γ u uᵀ (lower triangle filled), d × d per active component.
+    pub s2: Vec<f64>,
+    /// Σ γ ‖u‖², one per active component.
+    pub sq: Vec<f64>,
+}
+
+impl ResidualSums {
+    /// The sums over no rows for `active` components.
+    #[must_use]
+    pub fn zero(active: usize, d: usize) -> Self {
+        ResidualSums {
+            s1: vec![0.0; active * d],
+            s2: vec![0.0; active * d * d],
+            sq: vec![0.0; active],
+        }
+    }
+
+    /// Adds the sums of more rows (another chunk or shard).
+    pub fn add(&mut self, other: &Self) {
+        self.s1.iter_mut().zip(&other.s1).for_each(|(a, b)| *a += b);
+        self.s2.iter_mut().zip(&other.s2).for_each(|(a, b)| *a += b);
+        self.sq.iter_mut().zip(&other.sq).for_each(|(a, b)| *a += b);
+    }
 }
 
 fn residual_pass(
@@ -590,21 +786,17 @@ fn residual_pass(
     points: Batch<'_>,
     gamma: &mut [f64],
     mut cache: Option<&mut ResidualCache>,
-) -> Result<Residuals> {
+) -> Result<ResidualSums> {
     let (k, d, na) = (gmm.len(), gmm.manifold().dim(), active.len());
     let m = &**gmm.manifold();
-    let zero = || Residuals {
-        s1: vec![0.0; na * d],
-        s2: vec![0.0; na * d * d],
-        sq: vec![0.0; na],
-    };
+    let zero = || ResidualSums::zero(na, d);
     let parts = over_chunks(
         par,
         gamma,
         cache.as_deref_mut(),
         k,
         d,
-        |ci, g, logs| -> Result<Residuals> {
+        |ci, g, logs| -> Result<ResidualSums> {
             let rows = g.len() / k;
             let first = ci * CHUNK_ROWS;
             let chunk = points
@@ -630,10 +822,7 @@ fn residual_pass(
     }
     let mut total = zero();
     for p in parts {
-        let p = p?;
-        total.s1.iter_mut().zip(&p.s1).for_each(|(a, b)| *a += b);
-        total.s2.iter_mut().zip(&p.s2).for_each(|(a, b)| *a += b);
-        total.sq.iter_mut().zip(&p.sq).for_each(|(a, b)| *a += b);
+        total.add(&p?);
     }
     Ok(total)
 }

@@ -21,7 +21,10 @@ pub mod selection;
 pub use condition::{ConditionOptions, Conditioner};
 pub use covariance::{Regularization, correlation, spectrum};
 pub use cv::{Split, combinations, cross_validate, k_fold};
-pub use em::{EmOptions, EmProgress, EmReport, EmWorkspace, em, em_with_progress};
+pub use em::{
+    EStepSums, EmOptions, EmPasses, EmProgress, EmReport, EmShard, EmShardState, EmWorkspace,
+    ResidualSums, em, em_passes, em_with_progress,
+};
 pub use error::{Result, StatsError};
 pub use gauss_newton::{GaussNewton, GnReport};
 pub use gaussian::{FORMAT_VERSION, Gaussian};

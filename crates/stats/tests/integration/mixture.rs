@@ -530,3 +530,54 @@ fn n_init_keeps_the_most_likely_of_its_runs() {
     assert!(kb.runs.is_empty());
     assert!(EmOptions::new().n_init(0).validate().is_err());
 }
+
+#[test]
+fn em_over_shards_of_whole_chunks_is_em_on_the_whole_data() {
+    // Three shards of one CHUNK_ROWS chunk each and a shorter last one, their
+    // sums added in shard order: the same model, bit for bit, as EM on the
+    // concatenated rows (which sums the same chunks in the same order).
+    use riepbd_manifold_core::Batch;
+    use riepbd_stats::{CHUNK_ROWS, EmPasses, EmShard, em_passes};
+    let truth = pose_truth();
+    let n = 3 * CHUNK_ROWS + CHUNK_ROWS / 2;
+    let data = truth.sample(&mut rng(23), n).unwrap();
+    let a = truth.manifold().ambient_dim();
+    let init = Gmm::new(
+        vec![0.2, 0.5, 0.3],
+        truth
+            .components()
+            .iter()
+            .map(|c| {
+                let mut mean = c.mean().to_vec();
+                mean[0] += 0.1;
+                Gaussian::new(truth.manifold().clone(), mean, c.cov().to_vec()).unwrap()
+            })
+            .collect(),
+    )
+    .unwrap();
+    let opts = EmOptions::default().max_iter(15);
+    let (whole, whole_report) = em(&data, &init, &opts).unwrap();
+    let mut shards: Vec<EmShard<'_>> = data
+        .chunks(CHUNK_ROWS * a)
+        .map(|rows| EmShard::new(Batch::new(rows, a).unwrap(), &init, &opts))
+        .collect();
+    assert_eq!(shards.len(), 4);
+    assert_eq!(shards.rows(), n);
+    let (sharded, report) = em_passes(&mut shards, &init, &opts, &mut |_| {}).unwrap();
+    assert_eq!(report.log_likelihood, whole_report.log_likelihood);
+    assert_eq!(sharded.priors(), whole.priors());
+    for (s, w) in sharded.components().iter().zip(whole.components()) {
+        assert_eq!(s.mean(), w.mean());
+        assert_eq!(s.cov(), w.cov());
+    }
+    // Shards of other sizes sum in another order: the same model to round-off.
+    let mut halves: Vec<EmShard<'_>> = data
+        .chunks(n / 2 * a)
+        .map(|rows| EmShard::new(Batch::new(rows, a).unwrap(), &init, &opts))
+        .collect();
+    let (other, _) = em_passes(&mut halves, &init, &opts, &mut |_| {}).unwrap();
+    for (s, w) in other.components().iter().zip(whole.components()) {
+        let m = truth.manifold();
+        assert!(m.dist(s.mean(), w.mean()).unwrap() < 1e-12);
+    }
+}

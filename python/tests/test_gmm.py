@@ -199,3 +199,31 @@ def test_ten_thousand_calls_do_not_grow_memory():
         gmr.predict(q)
     grown = rss_kb() - before
     assert grown < 4096, f"{grown} kB more after 10^4 calls"
+
+
+def test_two_threads_fitting_at_once_run_in_parallel():
+    # Fits of fewer rows than one EM chunk (256) run on one core each: two
+    # threads fitting at once take about the time of one when the
+    # interpreter is released, twice it when it is not.
+    if os.cpu_count() < 2:
+        pytest.skip("needs two cores")
+    x = mixture(np.random.default_rng(11), 250, k=3, d=4)
+
+    def work():
+        for seed in range(30):
+            riepbd.GMM("R4", 3, tol=0, max_iter=300, reg=1e-3, random_state=seed).fit(x)
+
+    def timed(threads):
+        ts = [threading.Thread(target=work) for _ in range(threads)]
+        start = time.perf_counter()
+        for t in ts:
+            t.start()
+        for t in ts:
+            t.join()
+        return time.perf_counter() - start
+
+    timed(1)
+    one = min(timed(1) for _ in range(3))
+    two = min(timed(2) for _ in range(3))
+    # Two threads' work in well under twice one thread's time.
+    assert two < 1.6 * one, (one, two)

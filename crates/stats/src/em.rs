@@ -748,7 +748,8 @@ fn e_step(
 }
 
 /// Sums of a residual pass over some rows for the `active` components: Σ γ u,
-/// Σ γ u uᵀ (lower triangle) and Σ γ ‖u‖², with u = Log_{means[j]}(x_n).
+/// Σ γ u uᵀ (lower triangle) and Σ γ ‖u‖², with u = Log_{μ_j}(x_n) at the
+/// pass's means μ_j.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ResidualSums {
     /// Σ γ u, one row of d per active component.

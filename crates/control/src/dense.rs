@@ -6,7 +6,10 @@
 //! carrying the [`Par`] of the options in force
 //! ([`RiccatiOptions::par`](crate::RiccatiOptions::par)), so that
 //! [`Par::Seq`] keeps the work on the calling thread and nothing depends on,
-//! or changes, a global.
+//! or changes, a global. Operations smaller than [`PARALLEL_DIM`] run on the
+//! calling thread whatever the setting: at the sizes of a controller (24 or
+//! 48 states) splitting a product or a factorisation over threads costs
+//! more in scheduling than it saves.
 //!
 //! Each method runs the kernels, parameters and copies of the faer method it
 //! replaces, in the same order, so its results are those of that method bit
@@ -42,6 +45,10 @@ pub(crate) trait View: AsMatRef<T = f64, Rows = usize, Cols = usize> {}
 
 impl<M: AsMatRef<T = f64, Rows = usize, Cols = usize>> View for M {}
 
+/// The dimension from which the dense kernels use the parallelism they are
+/// given; smaller ones run on the calling thread.
+pub(crate) const PARALLEL_DIM: usize = 128;
+
 /// The dense kernels of this crate on one parallelism setting.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Dense(faer::Par);
@@ -53,12 +60,26 @@ impl Dense {
         Dense(faer_par(par))
     }
 
+    /// faer's parallelism for an operation whose largest dimension is `n`:
+    /// on the calling thread below [`PARALLEL_DIM`], where splitting the work
+    /// costs more than it saves (a 48 × 48 product or inverse runs faster on
+    /// one thread than on two), the setting given otherwise. faer's results
+    /// do not depend on the parallelism, so neither do ours.
+    fn at(self, n: usize) -> faer::Par {
+        if n < PARALLEL_DIM {
+            faer::Par::Seq
+        } else {
+            self.0
+        }
+    }
+
     /// A B (faer's `&a * &b`).
     #[must_use]
     pub(crate) fn mul(self, a: impl View, b: impl View) -> Mat<f64> {
         let (a, b) = (a.as_mat_ref(), b.as_mat_ref());
         let mut out = Mat::zeros(a.nrows(), b.ncols());
-        matmul::matmul(out.as_mut(), Accum::Replace, a, b, 1.0, self.0);
+        let n = a.nrows().max(a.ncols()).max(b.ncols());
+        matmul::matmul(out.as_mut(), Accum::Replace, a, b, 1.0, self.at(n));
         out
     }
 
@@ -78,14 +99,14 @@ impl Dense {
         let scratch = lu::partial_pivoting::factor::lu_in_place_scratch::<usize, f64>(
             n,
             n,
-            self.0,
+            self.at(n),
             Default::default(),
         );
         lu::partial_pivoting::factor::lu_in_place(
             lu.as_mut(),
             &mut fwd,
             &mut bwd,
-            self.0,
+            self.at(n),
             MemStack::new(&mut MemBuffer::new(scratch)),
             Default::default(),
         );
@@ -100,7 +121,7 @@ impl Dense {
             l,
             u,
             perm: Perm::new_checked(fwd.into_boxed_slice(), bwd.into_boxed_slice(), n),
-            par: self.0,
+            par: self.at(n),
         }
     }
 
@@ -112,12 +133,15 @@ impl Dense {
         let n = a.nrows();
         let mut l = Mat::zeros(n, n);
         l.copy_from_triangular_lower(a);
-        let scratch =
-            cholesky::llt::factor::cholesky_in_place_scratch::<f64>(n, self.0, Default::default());
+        let scratch = cholesky::llt::factor::cholesky_in_place_scratch::<f64>(
+            n,
+            self.at(n),
+            Default::default(),
+        );
         cholesky::llt::factor::cholesky_in_place(
             l.as_mut(),
             Default::default(),
-            self.0,
+            self.at(n),
             MemStack::new(&mut MemBuffer::new(scratch)),
             Default::default(),
         )
@@ -127,7 +151,7 @@ impl Dense {
                 l[(i, j)] = 0.0;
             }
         }
-        Some(Llt { l, par: self.0 })
+        Some(Llt { l, par: self.at(n) })
     }
 
     /// The QR factorisation of a matrix with at least as many rows as columns
@@ -142,13 +166,13 @@ impl Dense {
             m,
             n,
             block,
-            self.0,
+            self.at(m.max(n)),
             Default::default(),
         );
         qr::no_pivoting::factor::qr_in_place(
             qr.as_mut(),
             coeff.as_mut(),
-            self.0,
+            self.at(m.max(n)),
             MemStack::new(&mut MemBuffer::new(scratch)),
             Default::default(),
         );
@@ -168,7 +192,7 @@ impl Dense {
             basis: qr,
             coeff,
             r,
-            par: self.0,
+            par: self.at(m.max(n)),
         }
     }
 
@@ -183,14 +207,14 @@ impl Dense {
         let scratch = evd::self_adjoint_evd_scratch::<f64>(
             n,
             evd::ComputeEigenvectors::No,
-            self.0,
+            self.at(n),
             Default::default(),
         );
         evd::self_adjoint_evd(
             a,
             s.as_mut(),
             None,
-            self.0,
+            self.at(n),
             MemStack::new(&mut MemBuffer::new(scratch)),
             Default::default(),
         )
@@ -206,14 +230,14 @@ impl Dense {
         let n = a.nrows();
         let (mut re, mut im) = (Diag::<f64>::zeros(n), Diag::<f64>::zeros(n));
         let no = evd::ComputeEigenvectors::No;
-        let scratch = evd::evd_scratch::<f64>(n, no, no, self.0, Default::default());
+        let scratch = evd::evd_scratch::<f64>(n, no, no, self.at(n), Default::default());
         evd::evd_real(
             a,
             re.as_mut(),
             im.as_mut(),
             None,
             None,
-            self.0,
+            self.at(n),
             MemStack::new(&mut MemBuffer::new(scratch)),
             Default::default(),
         )

@@ -98,6 +98,8 @@ class Regression:
         """(input ambient, output ambient, output dim)."""
     def predict(self, x_in: Array) -> Tuple[Array, Array]:
         """(n, input ambient) -> means (n, output ambient), covariances (n, d, d)."""
+    def predict_means(self, x_in: Array) -> Array:
+        """(n, input ambient) -> means (n, output ambient)."""
     def predict_mixture(self, x_in: Array) -> Tuple[Array, Tuple[Array, Array]]:
         """(1, input ambient) -> weights (K',), (means (K', output ambient), covariances (K', d, d))."""
 

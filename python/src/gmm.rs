@@ -379,6 +379,28 @@ impl PyGmr {
         Ok((matrix(py, means, oa)?, matrices(py, covs, d, d)?))
     }
 
+    /// Output means alone (n, output ambient) at the rows of `x_in`: the
+    /// means of `predict` bit for bit, without computing the covariances.
+    fn predict_means<'py>(
+        &self,
+        py: Python<'py>,
+        x_in: Rows<'py>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (ia, oa, _) = self.dims();
+        let (data, n) = rows(&x_in, Some(ia), "X_in")?;
+        let data: &[f64] = &data;
+        let gmr = &self.gmr;
+        let means = py.detach(|| {
+            guarded("GMR", || {
+                let mut means = vec![0.0; n * oa];
+                gmr.predict_means_into(data, &mut means)
+                    .map_err(errors::stats)?;
+                Ok(means)
+            })
+        })?;
+        matrix(py, means, oa)
+    }
+
     /// The conditional mixture at one input row `x_in` (1, input ambient):
     /// weights (K',), means (K', output ambient), covariances (K', d, d) in
     /// the tangent spaces at the means (components of negligible weight

@@ -81,7 +81,7 @@ def test_gmr_equals_the_gmr_package_with_the_same_parameters():
         second = np.einsum("k,kij->ij", cond.priors, cond.covariances + np.einsum("ki,kj->kij", cond.means, cond.means))
         np.testing.assert_allclose(cov, second - np.outer(mu, mu), atol=1e-10)
     only = riepbd.GMR(g, [0]).predict(queries, return_cov=False)
-    np.testing.assert_allclose(only, means, atol=0)
+    np.testing.assert_array_equal(only, means)
 
 
 def test_quaternion_gmr_interpolates_orientations_on_the_sphere():

@@ -147,6 +147,12 @@ fn gmr(c: &mut Criterion) {
             black_box((&means, &covs));
         })
     });
+    group.bench_function("means_into_1000", |b| {
+        b.iter(|| {
+            gmr.predict_means_into(&ts, &mut means).unwrap();
+            black_box(&means);
+        })
+    });
     group.finish();
 }
 

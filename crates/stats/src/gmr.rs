@@ -155,7 +155,7 @@ impl Gmr {
     pub fn predict_with_report(&self, x_in: &[f64]) -> Result<(Gaussian, GnReport)> {
         let (amb, d) = (self.output.ambient_dim(), self.output.dim());
         let (mut mu, mut cov) = (vec![0.0; amb], vec![0.0; d * d]);
-        let report = self.predict_in(&mut Workspace::new(self), x_in, &mut mu, &mut cov)?;
+        let report = self.predict_in(&mut Workspace::new(self), x_in, &mut mu, Some(&mut cov))?;
         let g = Gaussian::from_parts(self.output.clone(), mu, cov, &|| {
             "GMR output covariance".into()
         })?;
@@ -202,6 +202,48 @@ impl Gmr {
         Ok(())
     }
 
+    /// The output means alone for many inputs, row by row into `means`
+    /// (N × output ambient_dim): [`predict_batch_into`](Self::predict_batch_into)
+    /// without the output covariances (no transports of the conditional
+    /// covariances, no moment matching), the same means bit for bit.
+    ///
+    /// # Errors
+    /// A buffer of the wrong length, or the first failing input, named by
+    /// its row.
+    pub fn predict_means_into(
+        &self,
+        inputs: &(impl AsRows + ?Sized),
+        means: &mut [f64],
+    ) -> Result<()> {
+        let rows = data_batch(&*self.input, inputs, "GMR inputs")?;
+        let (n, amb) = (rows.len(), self.output.ambient_dim());
+        if means.len() != n * amb {
+            return Err(StatsError::Input(InputError::Shape {
+                what: format!("GMR output means for {n} inputs"),
+                expected: n * amb,
+                got: means.len(),
+            }));
+        }
+        let results = par::map_chunks_mut(
+            self.opts.par,
+            means,
+            QUERIES_PER_CHUNK * amb,
+            || Workspace::new(self),
+            |ws, chunk, mus| {
+                let first = chunk * QUERIES_PER_CHUNK;
+                mus.chunks_exact_mut(amb.max(1))
+                    .enumerate()
+                    .try_for_each(|(r, mu)| {
+                        let row = first + r;
+                        self.predict_in(ws, rows.row(row), mu, None)
+                            .map(|_| ())
+                            .map_err(|e| in_row(e, row))
+                    })
+            },
+        );
+        results.into_iter().collect()
+    }
+
     /// The queries of a batch in parallel chunks of [`QUERIES_PER_CHUNK`]
     /// rows, into `means` and `covs` (their lengths checked), and
     /// `finish(row, mean, cov)` of each row, by chunk.
@@ -239,7 +281,7 @@ impl Gmr {
                     .enumerate()
                     .map(|(r, (mu, cov))| {
                         let row = first + r;
-                        self.predict_in(ws, rows.row(row), mu, cov)
+                        self.predict_in(ws, rows.row(row), mu, Some(&mut *cov))
                             .map_err(|e| in_row(e, row))?;
                         finish(row, mu, cov)
                     })
@@ -330,7 +372,7 @@ impl Gmr {
         ws: &mut Workspace,
         x_in: &[f64],
         mu: &mut [f64],
-        cov: &mut [f64],
+        cov: Option<&mut [f64]>,
     ) -> Result<GnReport> {
         let (im, om): (&dyn Manifold, &dyn Manifold) = (&*self.input, &*self.output);
         im.check(x_in).map_err(|e| StatsError::at("GMR input", e))?;
@@ -403,6 +445,9 @@ impl Gmr {
         )?;
 
         // Output covariance (2.60–2.61), moment-matched by default.
+        let Some(cov) = cov else {
+            return Ok(report);
+        };
         cov.fill(0.0);
         spread.fill(0.0);
         let moment = self.opts.covariance == GmrCovariance::MomentMatching;

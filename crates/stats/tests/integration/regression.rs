@@ -156,6 +156,15 @@ fn gmr_on_poses_is_stationary_sign_invariant_and_batch_consistent() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("GMR output means for 25 inputs"), "{err}");
+    // The means alone: the same bits, without the covariances.
+    let mut only = vec![0.0; 25 * 7];
+    gmr.predict_means_into(&ts, &mut only).unwrap();
+    assert_eq!(only, means);
+    let err = gmr
+        .predict_means_into(&ts, &mut only[..7])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("GMR output means for 25 inputs"), "{err}");
     let om = gmr.output_manifold().clone();
     for (r, (t, b)) in ts.iter().zip(&batch).enumerate() {
         let (out, report) = gmr.predict_with_report(&[*t]).unwrap();

@@ -185,6 +185,10 @@ pub(crate) struct RegressArgs {
     /// (components of negligible weight are left out).
     #[arg(long)]
     mixture: bool,
+    /// Write the means alone, without the cov_ columns (the same means,
+    /// computed faster: no covariance is transported).
+    #[arg(long = "no-cov", conflicts_with = "mixture")]
+    no_cov: bool,
 }
 
 /// The column names of parts `parts` of a product with columns `columns`.
@@ -234,7 +238,9 @@ pub(crate) fn regress(args: &RegressArgs) -> Result<()> {
         header.extend(["component".to_string(), "weight".to_string()]);
     }
     header.extend((0..m).map(|i| format!("mean_{i}")));
-    header.extend((0..d).flat_map(|i| (0..d).map(move |j| format!("cov_{i}_{j}"))));
+    if !args.no_cov {
+        header.extend((0..d).flat_map(|i| (0..d).map(move |j| format!("cov_{i}_{j}"))));
+    }
     let w = input_columns.len();
     let (mut count, mut means, mut covs) = (0, Vec::new(), Vec::new());
     // The queries are read, predicted and written a chunk at a time, so
@@ -275,15 +281,22 @@ pub(crate) fn regress(args: &RegressArgs) -> Result<()> {
                 return Ok(());
             }
             means.resize(n * m, 0.0);
-            covs.resize(n * d * d, 0.0);
-            gmr.predict_batch_into(&inputs, &mut means, &mut covs)
+            let predicted = if args.no_cov {
+                gmr.predict_means_into(&inputs, &mut means)
+            } else {
+                covs.resize(n * d * d, 0.0);
+                gmr.predict_batch_into(&inputs, &mut means, &mut covs)
+            };
+            predicted
                 .map_err(|e| located::in_table(e.into(), query))
                 .with_context(|| format!("regression on {}", args.data.display()))?;
             for i in 0..n {
                 row.clear();
                 row.extend_from_slice(&inputs[i * w..(i + 1) * w]);
                 row.extend_from_slice(&means[i * m..(i + 1) * m]);
-                row.extend_from_slice(&covs[i * d * d..(i + 1) * d * d]);
+                if !args.no_cov {
+                    row.extend_from_slice(&covs[i * d * d..(i + 1) * d * d]);
+                }
                 out.push(&row)?;
             }
             Ok(())

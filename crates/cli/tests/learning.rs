@@ -254,6 +254,20 @@ fn regress_writes_the_conditional_mixture() {
             .sum();
         assert!(weight > 0.4, "weight {weight} near {side}: {rows:?}");
     }
+    // --no-cov: the same means, no covariance columns; not with --mixture.
+    let means_only = dir.join("means.csv");
+    let r = regress_with(&model, &query, &means_only, &["--no-cov"]);
+    assert!(r.ok, "{}", r.stderr);
+    let (header, only) = read_csv(&means_only);
+    assert_eq!(header, ["t", "mean_0"]);
+    assert_eq!(only[0], one[0][..2]);
+    let r = regress_with(
+        &model,
+        &query,
+        &dir.join("x.csv"),
+        &["--no-cov", "--mixture"],
+    );
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
 }
 
 /// Demonstrations of one stroke placed by translations only, as pbdlib's

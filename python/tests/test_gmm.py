@@ -133,6 +133,9 @@ def test_model_files_and_pickles_round_trip(tmp_path):
     np.testing.assert_array_equal(gmr.predict(x[:5, :1])[0], riepbd.GMR(g, [0]).predict(x[:5, :1])[0])
     clone = riepbd.GMM(**g.get_params()).set_params(n_components=2)
     assert clone.n_components == 2 and not hasattr(clone, "model_")
+    sklearn_base = pytest.importorskip("sklearn.base")
+    cloned = sklearn_base.clone(g)
+    assert cloned.get_params() == g.get_params() and not hasattr(cloned, "model_")
 
 
 def test_bad_inputs_raise_each_exception_class(tmp_path):

@@ -7,6 +7,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import _riepbd
+from ._gmm import _manifold
 
 
 class Riccati(NamedTuple):
@@ -49,7 +50,6 @@ class LQR:
             a = np.asarray(x, dtype=np.float64)
             return float(a) if a.ndim == 0 else a.tolist()
 
-        from ._gmm import _manifold
 
         self.manifold = _manifold(manifold)
         self._lqr = _riepbd.Lqr(

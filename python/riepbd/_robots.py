@@ -5,6 +5,8 @@ from __future__ import annotations
 import os
 from typing import Optional, Union
 
+import numpy as np
+
 from ._riepbd import Chain
 
 
@@ -63,8 +65,6 @@ class Robot:
     def fk(self, q):
         """The tip pose (7,) at ``q`` (dof,); with ``q`` (m, dof), the poses
         (m, 7), quaternion signs continuous along the rows."""
-        import numpy as np
-
         q = np.asarray(q, dtype=np.float64)
         if q.ndim == 2:
             return self._chain.poses(q)
@@ -86,8 +86,6 @@ class Robot:
     def torques(self, q, u):
         """tau = tau_g(q) + J_T(q)^T u (thesis eq. 3.10) for a tangent-space
         force ``u`` (6,) at the tip."""
-        import numpy as np
-
         return self._chain.torques(_one(q), np.asarray(u, dtype=np.float64)[None, :])
 
     def ik(self, pose, q0=None, covariance=None, best: bool = False):
@@ -97,8 +95,6 @@ class Robot:
         at the target (e.g. a GMR output covariance; unit weights by
         default). Raises ``KinematicsError`` when no attempt converges,
         unless ``best``. Returns (q, weighted error, converged)."""
-        import numpy as np
-
         if q0 is None:
             q0 = self.limits.mean(axis=1)
         cov = None if covariance is None else np.asarray(covariance, dtype=np.float64)
@@ -109,7 +105,5 @@ class Robot:
 
 
 def _one(q):
-    import numpy as np
-
     q = np.asarray(q, dtype=np.float64)
     return q[None, :] if q.ndim == 1 else q

@@ -252,7 +252,6 @@ fn bad_sums(method: &str) -> StatsError {
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn fit_gmm_shards(
-    py: Python<'_>,
     init: &PyGmm,
     map: Bound<'_, PyAny>,
     rows: usize,
@@ -277,7 +276,6 @@ pub(crate) fn fit_gmm_shards(
         return Err(e);
     }
     let (gmm, report) = fitted.map_err(errors::stats)?;
-    let _ = py;
     Ok(PyGmm::fitted_from(
         init,
         gmm,
